@@ -1,0 +1,96 @@
+//! `glanced`: the glance perception daemon (slip-boundary loop at 650 Hz).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::Parser;
+use glance::node::GlancedConfig;
+use glance::node::daemon::{RunOptions, run};
+use glance::rt::LoopSummary;
+
+/// The glance perception daemon: computes the slip boundary of the held object and the margin
+/// of the measured wrench to it at 650 Hz, and publishes both over iceoryx2.
+#[derive(Parser, Debug)]
+#[command(version, about, long_about = None)]
+struct Args {
+    /// Configuration file (TOML); every key is optional. `--print-config` shows the defaults.
+    #[arg(long, short)]
+    config: Option<PathBuf>,
+    /// Service prefix, overriding `ipc.prefix`.
+    #[arg(long)]
+    prefix: Option<String>,
+    /// Slip model file, overriding `slip.model` (train one with `glance slip train`).
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Loop rate in Hz, overriding `slip.rate_hz`.
+    #[arg(long)]
+    rate: Option<f64>,
+    /// CPU to pin the loop to, overriding `rt.cpu`.
+    #[arg(long)]
+    cpu: Option<usize>,
+    /// SCHED_FIFO priority, overriding `rt.priority`.
+    #[arg(long)]
+    priority: Option<i32>,
+    /// Do not ask for SCHED_FIFO, locked memory or pinning.
+    #[arg(long)]
+    no_rt: bool,
+    /// Stop after this many seconds.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Write the final loop statistics as JSON to this file.
+    #[arg(long)]
+    stats_json: Option<PathBuf>,
+    /// Print the default configuration and exit.
+    #[arg(long)]
+    print_config: bool,
+}
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()))
+        .with_writer(std::io::stderr)
+        .init();
+    match real_main() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("glanced: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn real_main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    if args.print_config {
+        print!("{}", GlancedConfig::default_toml());
+        return Ok(());
+    }
+    let mut config = match &args.config {
+        Some(p) => GlancedConfig::load(p)?,
+        None => GlancedConfig::default(),
+    };
+    if let Some(p) = args.prefix {
+        config.ipc.prefix = p;
+    }
+    if let Some(r) = args.rate {
+        config.slip.rate_hz = r;
+    }
+    if let Some(c) = args.cpu {
+        config.rt.cpu = Some(c);
+    }
+    if let Some(p) = args.priority {
+        config.rt.priority = Some(p);
+    }
+    config
+        .validate(args.config.as_deref().unwrap_or(std::path::Path::new("<command line>")))
+        .context("invalid configuration")?;
+    let options = RunOptions { duration_s: args.duration, no_rt: args.no_rt, model: args.model };
+    let stats = run(&config, &options)?;
+    let summary = LoopSummary::of(&stats);
+    eprintln!("glanced: {summary}");
+    if let Some(p) = args.stats_json {
+        std::fs::write(&p, serde_json::to_string_pretty(&summary)? + "\n").with_context(|| format!("writing {}", p.display()))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,11 @@
+//! glance: perception algorithms for robot manipulation, and the runtime of `glanced`.
+//!
+//! The algorithm modules ([`gp`], [`slip`], [`rt`]) are plain Rust with no IPC, so a motion
+//! controller can embed them in its own loop. [`node`] is the thin iceoryx2 shell around them.
+
+#![warn(missing_docs)]
+
+pub mod gp;
+pub mod slip;
+pub mod rt;
+pub mod node;

@@ -1,0 +1,94 @@
+//! `glanced`: builds the slip loop from a configuration and runs it until SIGINT/SIGTERM.
+
+use std::path::PathBuf;
+
+use glance_ipc::{LoopStatistics, ServiceNames};
+use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
+
+use super::{GlancedConfig, SlipLoop, SlipLoopError, SlipLoopSettings, signals};
+use crate::rt::{FixedRate, LoopRecorder, LoopSummary, RtRequest, apply_rt, monotonic_ns};
+use crate::slip::{ModelError, SlipModel, SlipMonitor};
+
+/// Errors starting or running the daemon.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum DaemonError {
+    /// The slip model could not be loaded.
+    #[error("slip model: {0}")]
+    Model(#[from] ModelError),
+    /// The iceoryx2 node could not be created.
+    #[error("iceoryx2 node: {0}")]
+    Node(String),
+    /// The slip loop failed.
+    #[error(transparent)]
+    Loop(#[from] SlipLoopError),
+}
+
+/// Options of one daemon run beyond the configuration file.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Stop after this many seconds (benchmarks, tests); run until a signal when `None`.
+    pub duration_s: Option<f64>,
+    /// Skip the real-time set-up entirely.
+    pub no_rt: bool,
+    /// Override of the model path.
+    pub model: Option<PathBuf>,
+}
+
+/// Runs the slip loop until a stop is requested; returns its final statistics.
+pub fn run(config: &GlancedConfig, options: &RunOptions) -> Result<LoopStatistics, DaemonError> {
+    signals::install();
+    let model_path = options.model.clone().or_else(|| config.slip.model.clone());
+    let monitor = match &model_path {
+        Some(p) => {
+            let model = SlipModel::load(p)?;
+            tracing::info!(
+                path = %p.display(),
+                f_examples = model.f_slip.len(),
+                tau_examples = model.tau_slip.len(),
+                "slip model loaded"
+            );
+            Some(SlipMonitor::new(model, config.mount()))
+        }
+        None => {
+            tracing::warn!("no slip model configured: every slip state carries NO_MODEL");
+            None
+        }
+    };
+    let name = NodeName::new("glanced").map_err(|e| DaemonError::Node(format!("{e:?}")))?;
+    let node = NodeBuilder::new()
+        .name(&name)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| DaemonError::Node(format!("{e:?}")))?;
+    let period_ns = (1e9 / config.slip.rate_hz).round() as u64;
+    let settings = SlipLoopSettings {
+        names: ServiceNames::new(config.prefix()),
+        period_ns,
+        stale_after_ns: (config.slip.stale_periods * period_ns as f64) as u64,
+        grasp_timeout_ns: (config.slip.grasp_timeout_ms * 1e6) as u64,
+        limits: config.wrench_limits(),
+        stats_interval_ns: 1_000_000_000,
+    };
+    let rt = if options.no_rt {
+        apply_rt(&RtRequest { priority: None, cpu: None, lock_memory: false })
+    } else {
+        apply_rt(&config.rt)
+    };
+    tracing::info!(prefix = %config.prefix(), rate_hz = config.slip.rate_hz, "real-time set-up: {}", rt.summary());
+    let recorder = LoopRecorder::new(period_ns, rt.grant, rt.cpu);
+    let mut slip_loop = SlipLoop::new(&node, settings, monitor, recorder)?;
+    let mut timer = FixedRate::new(period_ns);
+    let stop_at = options.duration_s.map(|s| monotonic_ns() + (s * 1e9) as u64);
+    tracing::info!("slip loop running");
+    while !signals::stop_requested() {
+        let Some(tick) = timer.wait() else { continue };
+        slip_loop.tick(&tick)?;
+        if stop_at.is_some_and(|t| tick.woke_ns >= t) {
+            break;
+        }
+    }
+    let stats = slip_loop.statistics();
+    tracing::info!("slip loop stopped: {}", LoopSummary::of(&stats));
+    Ok(stats)
+}

@@ -1,0 +1,10 @@
+//! The IPC shell: configuration, signal handling and the loops that connect the algorithms to
+//! iceoryx2 services.
+
+pub mod config;
+pub mod daemon;
+pub mod signals;
+pub mod slip_loop;
+
+pub use config::{ConfigError, GlancedConfig};
+pub use slip_loop::{SlipLoop, SlipLoopError, SlipLoopSettings};

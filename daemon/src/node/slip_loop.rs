@@ -1,0 +1,327 @@
+//! The 650 Hz slip loop: newest wrench and grasp in, one [`SlipState`] out per tick, loop
+//! statistics at 1 Hz. Allocation-free after [`SlipLoop::new`] in the steady state.
+
+use glance_ipc::{
+    GraspState, Header, LoopStatistics, ServiceNames, SlipMode, SlipState, SlipStatus, WrenchLimits, WrenchSample, qos,
+};
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::Node;
+use iceoryx2::service::Service;
+
+use crate::rt::{LoopRecorder, Tick, monotonic_ns};
+use crate::slip::SlipMonitor;
+
+/// Errors of the slip loop's IPC.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SlipLoopError {
+    /// A service or port could not be opened or created.
+    #[error("service {service}: {message}")]
+    Service {
+        /// The service name.
+        service: String,
+        /// The iceoryx2 error.
+        message: String,
+    },
+    /// A sample could not be loaned or sent.
+    #[error("publishing on {service}: {message}")]
+    Publish {
+        /// The service name.
+        service: &'static str,
+        /// The iceoryx2 error.
+        message: String,
+    },
+}
+
+/// Settings of a [`SlipLoop`].
+#[derive(Debug, Clone)]
+pub struct SlipLoopSettings {
+    /// Service names.
+    pub names: ServiceNames,
+    /// Loop period, ns.
+    pub period_ns: u64,
+    /// A wrench older than this (by arrival) is stale, ns.
+    pub stale_after_ns: u64,
+    /// A grasp state older than this is stale, ns.
+    pub grasp_timeout_ns: u64,
+    /// Accepted sensor range.
+    pub limits: WrenchLimits,
+    /// Interval of the statistics publication, ns.
+    pub stats_interval_ns: u64,
+}
+
+/// The slip loop's ports and state.
+pub struct SlipLoop<S: Service> {
+    settings: SlipLoopSettings,
+    wrench_sub: Subscriber<S, WrenchSample, ()>,
+    grasp_sub: Subscriber<S, GraspState, ()>,
+    slip_pub: Publisher<S, SlipState, ()>,
+    slip_event: Notifier<S>,
+    stats_pub: Publisher<S, LoopStatistics, ()>,
+    stats_event: Notifier<S>,
+    monitor: Option<SlipMonitor>,
+    wrench: Option<(WrenchSample, u64)>,
+    grasp: Option<(GraspState, u64)>,
+    seq: u64,
+    stats_seq: u64,
+    last_stats_ns: u64,
+    recorder: LoopRecorder,
+    was_stale: bool,
+    receive_errors: u64,
+}
+
+fn service_err(service: &impl core::fmt::Display, e: impl core::fmt::Debug) -> SlipLoopError {
+    SlipLoopError::Service { service: service.to_string(), message: format!("{e:?}") }
+}
+
+impl<S: Service> SlipLoop<S> {
+    /// Opens every service of the loop on `node`.
+    pub fn new(node: &Node<S>, settings: SlipLoopSettings, monitor: Option<SlipMonitor>, recorder: LoopRecorder) -> Result<Self, SlipLoopError> {
+        let n = &settings.names;
+        let (wn, gn, sn, tn) = (n.wrench(), n.grasp(), n.slip(), n.slip_stats());
+        let wrench_sub = qos::open_data::<S, WrenchSample>(node, &wn)
+            .map_err(|e| service_err(&wn, e))?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| service_err(&wn, e))?;
+        let grasp_sub = qos::open_data::<S, GraspState>(node, &gn)
+            .map_err(|e| service_err(&gn, e))?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| service_err(&gn, e))?;
+        let slip_pub = qos::open_data::<S, SlipState>(node, &sn)
+            .map_err(|e| service_err(&sn, e))?
+            .publisher_builder()
+            .create()
+            .map_err(|e| service_err(&sn, e))?;
+        let slip_event = qos::open_event(node, &sn)
+            .map_err(|e| service_err(&sn, e))?
+            .notifier_builder()
+            .create()
+            .map_err(|e| service_err(&sn, e))?;
+        let stats_pub = qos::open_data::<S, LoopStatistics>(node, &tn)
+            .map_err(|e| service_err(&tn, e))?
+            .publisher_builder()
+            .create()
+            .map_err(|e| service_err(&tn, e))?;
+        let stats_event = qos::open_event(node, &tn)
+            .map_err(|e| service_err(&tn, e))?
+            .notifier_builder()
+            .create()
+            .map_err(|e| service_err(&tn, e))?;
+        Ok(Self {
+            settings,
+            wrench_sub,
+            grasp_sub,
+            slip_pub,
+            slip_event,
+            stats_pub,
+            stats_event,
+            monitor,
+            wrench: None,
+            grasp: None,
+            seq: 0,
+            stats_seq: 0,
+            last_stats_ns: monotonic_ns(),
+            recorder,
+            was_stale: false,
+            receive_errors: 0,
+        })
+    }
+
+    /// Statistics so far.
+    pub fn statistics(&self) -> LoopStatistics {
+        self.recorder.statistics()
+    }
+
+    /// Receive errors so far (e.g. a dead publisher's segment that could not be read).
+    pub fn receive_errors(&self) -> u64 {
+        self.receive_errors
+    }
+
+    /// Takes every new sample, keeps the newest valid one, counts the rest. Returns whether a
+    /// sample was rejected.
+    fn ingest(&mut self, now: u64) -> bool {
+        let mut rejected = false;
+        let mut fresh = 0u64;
+        loop {
+            match self.wrench_sub.receive() {
+                Ok(Some(sample)) => {
+                    let w = *sample;
+                    if w.validate(&self.settings.limits).is_ok() {
+                        self.wrench = Some((w, now));
+                        fresh += 1;
+                    } else {
+                        rejected = true;
+                        self.recorder.rejected(1);
+                    }
+                }
+                Ok(None) => break,
+                Err(_) => {
+                    self.receive_errors += 1;
+                    break;
+                }
+            }
+        }
+        self.recorder.superseded(fresh.saturating_sub(1));
+        loop {
+            match self.grasp_sub.receive() {
+                Ok(Some(sample)) => {
+                    let g = *sample;
+                    if g.validate().is_ok() {
+                        self.grasp = Some((g, now));
+                    } else {
+                        rejected = true;
+                        self.recorder.rejected(1);
+                    }
+                }
+                Ok(None) => break,
+                Err(_) => {
+                    self.receive_errors += 1;
+                    break;
+                }
+            }
+        }
+        rejected
+    }
+
+    /// The slip state for the current inputs at time `now`.
+    fn compute(&mut self, now: u64, rejected: bool) -> SlipState {
+        let mut status = 0;
+        if rejected {
+            status |= SlipStatus::REJECTED_INPUT;
+        }
+        let mut state = SlipState { header: Header::new(self.seq, now, 0), ..Default::default() };
+        let wrench = match self.wrench {
+            Some((w, at)) if now.saturating_sub(at) <= self.settings.stale_after_ns => Some(w),
+            Some((w, _)) => {
+                status |= SlipStatus::STALE_WRENCH;
+                state.wrench_seq = w.header.seq;
+                state.header.source_stamp_ns = w.header.source_stamp_ns;
+                None
+            }
+            None => {
+                status |= SlipStatus::STALE_WRENCH;
+                None
+            }
+        };
+        let grasp = match self.grasp {
+            Some((g, at)) => {
+                state.grasp_seq = g.header.seq;
+                if now.saturating_sub(at) > self.settings.grasp_timeout_ns {
+                    status |= SlipStatus::STALE_GRASP;
+                }
+                if g.grasped == 0 {
+                    status |= SlipStatus::NO_GRASP;
+                }
+                Some(g)
+            }
+            None => {
+                status |= SlipStatus::NO_GRASP;
+                None
+            }
+        };
+        let boundary = match (&mut self.monitor, &grasp) {
+            (None, _) => {
+                status |= SlipStatus::NO_MODEL;
+                None
+            }
+            (Some(m), Some(g)) => {
+                let b = m.boundary(g);
+                if b.is_none() {
+                    status |= SlipStatus::UNCERTAIN_MODEL;
+                }
+                b
+            }
+            (Some(_), None) => None,
+        };
+        if let Some(b) = &boundary {
+            state.f_slip_mean = b.f_mean;
+            state.f_slip_lower = b.f_lower;
+            state.tau_slip_mean = b.tau_mean;
+            state.tau_slip_lower = b.tau_lower;
+            if b.uncertain {
+                status |= SlipStatus::UNCERTAIN_MODEL;
+            }
+        }
+        // A margin only from a fresh wrench: a stale state carries NaN, never an old number
+        // that looks fresh.
+        state.margin = f64::NAN;
+        state.f_t = f64::NAN;
+        state.tau_n = f64::NAN;
+        if let (Some(w), Some(m), Some(b)) = (wrench, &self.monitor, &boundary) {
+            let e = m.evaluate(&w.force, &w.torque, b);
+            state.wrench_seq = w.header.seq;
+            state.header.source_stamp_ns = w.header.source_stamp_ns;
+            state.f_t = e.f_t;
+            state.tau_n = e.tau_n;
+            state.margin = e.margin;
+            state.mode = e.mode as u32;
+            if e.beyond {
+                status |= SlipStatus::BEYOND_BOUNDARY;
+            }
+        } else {
+            state.mode = SlipMode::Unknown as u32;
+        }
+        state.status = SlipStatus(status);
+        state
+    }
+
+    /// One tick: ingest, compute, publish, and every `stats_interval` the statistics.
+    pub fn tick(&mut self, tick: &Tick) -> Result<SlipState, SlipLoopError> {
+        self.recorder.tick(tick);
+        let start = monotonic_ns();
+        let rejected = self.ingest(start);
+        let state = self.compute(start, rejected);
+        let stale = state.status.has(SlipStatus::STALE_WRENCH);
+        if stale {
+            self.recorder.stale();
+        }
+        if stale != self.was_stale {
+            // A rare transition, not the steady state: logging may allocate here.
+            if stale {
+                tracing::warn!(service = %self.settings.names.wrench(), "wrench stream stale: margins are marked STALE");
+            } else {
+                tracing::info!(service = %self.settings.names.wrench(), "wrench stream fresh again");
+            }
+            self.was_stale = stale;
+        }
+        let sample = self
+            .slip_pub
+            .loan_uninit()
+            .map_err(|e| SlipLoopError::Publish { service: "slip/state", message: format!("{e:?}") })?;
+        sample
+            .write_payload(state)
+            .send()
+            .map_err(|e| SlipLoopError::Publish { service: "slip/state", message: format!("{e:?}") })?;
+        // A notification with no listener attached is not an error.
+        let _ = self.slip_event.notify();
+        self.seq += 1;
+        let end = monotonic_ns();
+        self.recorder.compute(end - start);
+        if end.saturating_sub(self.last_stats_ns) >= self.settings.stats_interval_ns {
+            self.last_stats_ns = end;
+            self.publish_stats(end)?;
+        }
+        Ok(state)
+    }
+
+    fn publish_stats(&mut self, now: u64) -> Result<(), SlipLoopError> {
+        let sample = self
+            .stats_pub
+            .loan_uninit()
+            .map_err(|e| SlipLoopError::Publish { service: "slip/stats", message: format!("{e:?}") })?;
+        let mut stats = LoopStatistics::default();
+        self.recorder.write_into(&mut stats);
+        stats.header = Header::new(self.stats_seq, now, now);
+        sample
+            .write_payload(stats)
+            .send()
+            .map_err(|e| SlipLoopError::Publish { service: "slip/stats", message: format!("{e:?}") })?;
+        let _ = self.stats_event.notify();
+        self.stats_seq += 1;
+        Ok(())
+    }
+}

@@ -1,0 +1,180 @@
+//! f_slip / τ_slip from the force or torque profile of a training action: the peak of the
+//! static-friction phase just before the drop to kinetic friction (paper B, Fig. 3 and 7).
+
+/// Options of [`extract_peak`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PeakOptions {
+    /// Width of the centred moving average that suppresses sensor noise, samples.
+    pub smoothing: usize,
+    /// A drop must reach at least this fraction of the peak …
+    pub min_drop_fraction: f64,
+    /// … and at least this many noise standard deviations.
+    pub min_drop_sigmas: f64,
+    /// The drop must happen within this many samples after the peak.
+    pub drop_window: usize,
+}
+
+impl Default for PeakOptions {
+    fn default() -> Self {
+        // 7 samples ≈ 11 ms at 650 Hz; a 5 % drop within 0.3 s.
+        Self { smoothing: 7, min_drop_fraction: 0.05, min_drop_sigmas: 6.0, drop_window: 200 }
+    }
+}
+
+/// Why no slip peak was found.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PeakError {
+    /// Fewer samples than the smoothing window needs.
+    #[error("profile has {len} samples, need at least {need}")]
+    TooShort {
+        /// Samples given.
+        len: usize,
+        /// Samples needed.
+        need: usize,
+    },
+    /// A sample is NaN or infinite.
+    #[error("profile sample {index} is not finite")]
+    NotFinite {
+        /// Index of the sample.
+        index: usize,
+    },
+    /// The signal never drops after a maximum: the object did not slip.
+    #[error("no drop after the peak: the object did not slip (largest load {max:.4})")]
+    NoSlip {
+        /// Largest smoothed value.
+        max: f64,
+    },
+}
+
+/// A detected slip peak.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Peak {
+    /// Sample index of the peak.
+    pub index: usize,
+    /// Smoothed value at the peak: the estimate of f_slip or τ_slip.
+    pub value: f64,
+    /// Robust estimate of the per-sample noise standard deviation.
+    pub noise_std: f64,
+}
+
+/// Robust noise level: MAD of first differences, scaled to a Gaussian σ.
+fn noise_std(signal: &[f64]) -> f64 {
+    let mut d: Vec<f64> = signal.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+    if d.is_empty() {
+        return 0.0;
+    }
+    let mid = d.len() / 2;
+    let (_, median, _) = d.select_nth_unstable_by(mid, f64::total_cmp);
+    // Differences of i.i.d. noise have std √2 σ; MAD → σ by 1.4826 (median of |N(0,1)|·… ).
+    1.4826 * *median / std::f64::consts::SQRT_2
+}
+
+/// Finds the first peak of `signal` (the load magnitude along the action) that is followed by
+/// a clear drop: the onset of slip.
+pub fn extract_peak(signal: &[f64], options: &PeakOptions) -> Result<Peak, PeakError> {
+    let w = options.smoothing.max(1) | 1;
+    if signal.len() < 3 * w {
+        return Err(PeakError::TooShort { len: signal.len(), need: 3 * w });
+    }
+    if let Some(index) = signal.iter().position(|v| !v.is_finite()) {
+        return Err(PeakError::NotFinite { index });
+    }
+    let sigma = noise_std(signal);
+    let half = w / 2;
+    let n = signal.len();
+    let mut smooth = vec![0.0; n];
+    let mut acc: f64 = signal[..w].iter().sum();
+    for i in half..n - half {
+        smooth[i] = acc / w as f64;
+        if i + half + 1 < n {
+            acc += signal[i + half + 1] - signal[i - half];
+        }
+    }
+    for i in 0..half {
+        smooth[i] = smooth[half];
+        smooth[n - 1 - i] = smooth[n - 1 - half];
+    }
+    let smoothed_sigma = sigma / (w as f64).sqrt();
+    let mut max_seen = f64::NEG_INFINITY;
+    let mut i = half;
+    while i < n - half {
+        let v = smooth[i];
+        max_seen = max_seen.max(v);
+        let is_local_max = smooth[i - 1] <= v && v >= smooth[i + 1] && v > 0.0;
+        if is_local_max {
+            let need = (options.min_drop_fraction * v).max(options.min_drop_sigmas * smoothed_sigma);
+            let end = (i + options.drop_window).min(n - half);
+            let mut dropped = false;
+            for &u in &smooth[i + 1..end] {
+                if u > v {
+                    break; // a higher value comes first: not the peak yet
+                }
+                if v - u >= need {
+                    dropped = true;
+                    break;
+                }
+            }
+            if dropped {
+                return Ok(Peak { index: i, value: v, noise_std: sigma });
+            }
+        }
+        i += 1;
+    }
+    Err(PeakError::NoSlip { max: max_seen })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{SeedableRng, rngs::SmallRng};
+    use rand::Rng;
+
+    /// Linear rise to `peak`, sudden drop to 0.7 peak, kinetic plateau with ripple.
+    fn profile(peak: f64, noise: f64, seed: u64) -> Vec<f64> {
+        let mut rng = SmallRng::seed_from_u64(seed);
+        let mut v = Vec::new();
+        for i in 0..650 {
+            v.push(peak * i as f64 / 650.0);
+        }
+        for i in 0..400 {
+            v.push(0.7 * peak + 0.02 * peak * (i as f64 * 0.2).sin());
+        }
+        // Box–Muller Gaussian noise.
+        v.iter()
+            .map(|x| {
+                let (u1, u2): (f64, f64) = (rng.random::<f64>().max(1e-300), rng.random());
+                x + noise * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn finds_the_peak_under_sensor_noise() {
+        for (seed, peak) in [(1, 6.0), (2, 11.0), (3, 0.25)] {
+            let noise = if peak < 1.0 { 0.002 } else { 0.06 };
+            let p = extract_peak(&profile(peak, noise, seed), &PeakOptions::default()).unwrap();
+            let rel = (p.value - peak).abs() / peak;
+            assert!(rel < 0.03, "peak {peak}: got {} ({:.1} %)", p.value, 100.0 * rel);
+            assert!((p.index as i64 - 649).abs() < 10, "index {}", p.index);
+            assert!((p.noise_std - noise).abs() < 0.3 * noise, "noise {} vs {noise}", p.noise_std);
+        }
+    }
+
+    #[test]
+    fn ignores_noise_wiggles_before_the_real_peak() {
+        // Heavy noise on the ramp must not produce an early false "drop".
+        let p = extract_peak(&profile(8.0, 0.2, 9), &PeakOptions::default()).unwrap();
+        assert!(p.index > 600, "false early peak at {}", p.index);
+    }
+
+    #[test]
+    fn no_slip_is_an_error() {
+        let ramp: Vec<f64> = (0..800).map(|i| i as f64 * 0.01).collect();
+        assert!(matches!(extract_peak(&ramp, &PeakOptions::default()), Err(PeakError::NoSlip { .. })));
+        assert!(matches!(extract_peak(&[1.0; 5], &PeakOptions::default()), Err(PeakError::TooShort { .. })));
+        let mut p = profile(5.0, 0.05, 4);
+        p[17] = f64::NAN;
+        assert_eq!(extract_peak(&p, &PeakOptions::default()), Err(PeakError::NotFinite { index: 17 }));
+    }
+}

@@ -1,0 +1,50 @@
+//! Quality-of-service settings of every glance service, defined once so that every process
+//! (daemon, simulator, clients, recorder) opens a service with compatible settings.
+
+use core::fmt::Debug;
+
+use iceoryx2::prelude::{Node, ServiceName, ZeroCopySend};
+use iceoryx2::service::Service;
+use iceoryx2::service::builder::event::EventOpenOrCreateError;
+use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+
+/// Samples a subscriber buffers before the oldest is overwritten. A slow client loses old
+/// samples (counted by sequence gaps), it never blocks a publisher.
+pub const SUBSCRIBER_BUFFER: usize = 16;
+/// Samples delivered to a subscriber that attaches late, so it has the latest value at once.
+pub const HISTORY: usize = 1;
+/// Subscribers per service (clients, recorder, monitors).
+pub const MAX_SUBSCRIBERS: usize = 32;
+/// Publishers per service: one live source, room for a restarted one before the dead one is
+/// cleaned up.
+pub const MAX_PUBLISHERS: usize = 4;
+/// Nodes per service.
+pub const MAX_NODES: usize = 64;
+
+/// Opens (or creates) the publish–subscribe service `name` carrying `T`.
+pub fn open_data<S: Service, T: Debug + ZeroCopySend + 'static>(
+    node: &Node<S>,
+    name: &ServiceName,
+) -> Result<publish_subscribe::PortFactory<S, T, ()>, PublishSubscribeOpenOrCreateError> {
+    node.service_builder(name)
+        .publish_subscribe::<T>()
+        .enable_safe_overflow(true)
+        .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
+        .history_size(HISTORY)
+        .max_subscribers(MAX_SUBSCRIBERS)
+        .max_publishers(MAX_PUBLISHERS)
+        .max_nodes(MAX_NODES)
+        .open_or_create()
+}
+
+/// Opens (or creates) the event service paired with the data service `name`; publishers
+/// notify on it after each sample.
+pub fn open_event<S: Service>(node: &Node<S>, name: &ServiceName) -> Result<event::PortFactory<S>, EventOpenOrCreateError> {
+    node.service_builder(name)
+        .event()
+        .max_notifiers(MAX_PUBLISHERS * 2)
+        .max_listeners(MAX_SUBSCRIBERS)
+        .max_nodes(MAX_NODES)
+        .open_or_create()
+}

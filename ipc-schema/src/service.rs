@@ -1,0 +1,146 @@
+use iceoryx2::prelude::ServiceName;
+
+/// Prefix used when none is configured.
+pub const DEFAULT_PREFIX: &str = "glance";
+
+/// Error for a service prefix that iceoryx2 cannot use.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ServicePrefixError {
+    /// The prefix is empty.
+    #[error("service prefix is empty")]
+    Empty,
+    /// The prefix contains a character outside `[A-Za-z0-9_.-/]`, or starts or ends with `/`.
+    #[error("service prefix {prefix:?} may only contain letters, digits, '_', '-', '.' and inner '/'")]
+    BadCharacter {
+        /// The rejected prefix.
+        prefix: String,
+    },
+    /// The prefix is longer than 64 bytes.
+    #[error("service prefix {prefix:?} is longer than 64 bytes")]
+    TooLong {
+        /// The rejected prefix.
+        prefix: String,
+    },
+}
+
+/// A validated service prefix; two glance instances with different prefixes never see each
+/// other's services.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ServicePrefix(String);
+
+impl ServicePrefix {
+    /// Validates `prefix`.
+    pub fn new(prefix: &str) -> Result<Self, ServicePrefixError> {
+        if prefix.is_empty() {
+            return Err(ServicePrefixError::Empty);
+        }
+        if prefix.len() > 64 {
+            return Err(ServicePrefixError::TooLong { prefix: prefix.into() });
+        }
+        let ok_chars = prefix
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.' | '/'));
+        if !ok_chars || prefix.starts_with('/') || prefix.ends_with('/') || prefix.contains("//") {
+            return Err(ServicePrefixError::BadCharacter { prefix: prefix.into() });
+        }
+        Ok(Self(prefix.into()))
+    }
+
+    /// The prefix as written.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+impl Default for ServicePrefix {
+    fn default() -> Self {
+        Self(DEFAULT_PREFIX.into())
+    }
+}
+
+impl std::fmt::Display for ServicePrefix {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// The names of all glance services under one prefix.
+///
+/// Each data service (publish–subscribe) has an event service of the same name, on which the
+/// publisher notifies after every sample so that subscribers can sleep until data arrives.
+/// iceoryx2 keys services by name *and* messaging pattern, so the two do not collide.
+#[derive(Debug, Clone)]
+pub struct ServiceNames {
+    prefix: ServicePrefix,
+}
+
+impl ServiceNames {
+    /// Service names under `prefix`.
+    pub fn new(prefix: ServicePrefix) -> Self {
+        Self { prefix }
+    }
+
+    /// The prefix.
+    pub fn prefix(&self) -> &ServicePrefix {
+        &self.prefix
+    }
+
+    fn name(&self, leaf: &str) -> ServiceName {
+        let full = format!("{}/{}", self.prefix.as_str(), leaf);
+        // The prefix is validated and the leaves are constants, so this cannot fail.
+        ServiceName::new(&full).expect("validated prefix yields a valid service name")
+    }
+
+    /// Wrist force/torque samples, [`crate::WrenchSample`], 650 Hz.
+    pub fn wrench(&self) -> ServiceName {
+        self.name("ft/wrench")
+    }
+
+    /// Grasp state, [`crate::GraspState`], on change and at a low rate.
+    pub fn grasp(&self) -> ServiceName {
+        self.name("grasp/state")
+    }
+
+    /// Slip state, [`crate::SlipState`], one per slip-loop tick.
+    pub fn slip(&self) -> ServiceName {
+        self.name("slip/state")
+    }
+
+    /// Statistics of the slip loop, [`crate::LoopStatistics`], 1 Hz.
+    pub fn slip_stats(&self) -> ServiceName {
+        self.name("slip/stats")
+    }
+
+    /// Every service name with the message type it carries, for tools that list services.
+    pub fn all(&self) -> Vec<(ServiceName, &'static str)> {
+        vec![
+            (self.wrench(), "glance::WrenchSample"),
+            (self.grasp(), "glance::GraspState"),
+            (self.slip(), "glance::SlipState"),
+            (self.slip_stats(), "glance::LoopStatistics"),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn prefix_rules() {
+        assert!(ServicePrefix::new("glance").is_ok());
+        assert!(ServicePrefix::new("lab/arm-2").is_ok());
+        assert_eq!(ServicePrefix::new(""), Err(ServicePrefixError::Empty));
+        assert!(matches!(ServicePrefix::new("a b"), Err(ServicePrefixError::BadCharacter { .. })));
+        assert!(matches!(ServicePrefix::new("/a"), Err(ServicePrefixError::BadCharacter { .. })));
+        assert!(matches!(ServicePrefix::new(&"x".repeat(65)), Err(ServicePrefixError::TooLong { .. })));
+    }
+
+    #[test]
+    fn names_are_under_the_prefix() {
+        let names = ServiceNames::new(ServicePrefix::new("inst-a").unwrap());
+        assert_eq!(names.slip().as_str(), "inst-a/slip/state");
+        assert_eq!(names.wrench().as_str(), "inst-a/ft/wrench");
+    }
+}

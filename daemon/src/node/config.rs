@@ -94,13 +94,15 @@ pub struct SlipSection {
     pub stale_periods: f64,
     /// The grasp state is stale after this long without an update, ms.
     pub grasp_timeout_ms: f64,
+    /// Tare the F/T sensor at the start of each grasp (bias = mean unloaded reading).
+    pub tare_on_grasp: bool,
     /// Sensor range and mount.
     pub sensor: SensorSection,
 }
 
 impl Default for SlipSection {
     fn default() -> Self {
-        Self { rate_hz: 650.0, model: None, stale_periods: 2.0, grasp_timeout_ms: 1000.0, sensor: SensorSection::default() }
+        Self { rate_hz: 650.0, model: None, stale_periods: 2.0, grasp_timeout_ms: 1000.0, tare_on_grasp: true, sensor: SensorSection::default() }
     }
 }
 

@@ -35,9 +35,15 @@ pub struct RunOptions {
     pub model: Option<PathBuf>,
 }
 
+/// iceoryx2 logs to stdout on its own; keep it to errors unless `IOX2_LOG_LEVEL` says otherwise.
+pub fn quiet_iceoryx2_log() {
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
+}
+
 /// Runs the slip loop until a stop is requested; returns its final statistics.
 pub fn run(config: &GlancedConfig, options: &RunOptions) -> Result<LoopStatistics, DaemonError> {
     signals::install();
+    quiet_iceoryx2_log();
     let model_path = options.model.clone().or_else(|| config.slip.model.clone());
     let monitor = match &model_path {
         Some(p) => {
@@ -69,6 +75,7 @@ pub fn run(config: &GlancedConfig, options: &RunOptions) -> Result<LoopStatistic
         grasp_timeout_ns: (config.slip.grasp_timeout_ms * 1e6) as u64,
         limits: config.wrench_limits(),
         stats_interval_ns: 1_000_000_000,
+        tare_on_grasp: config.slip.tare_on_grasp,
     };
     let rt = if options.no_rt {
         apply_rt(&RtRequest { priority: None, cpu: None, lock_memory: false })

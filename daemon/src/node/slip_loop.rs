@@ -50,7 +50,12 @@ pub struct SlipLoopSettings {
     pub limits: WrenchLimits,
     /// Interval of the statistics publication, ns.
     pub stats_interval_ns: u64,
+    /// Tare the sensor when a grasp starts: the bias is the mean wrench while nothing was held.
+    pub tare_on_grasp: bool,
 }
+
+/// Time constant of the running bias estimate while nothing is held, s.
+const TARE_TIME_CONSTANT_S: f64 = 0.1;
 
 /// The slip loop's ports and state.
 pub struct SlipLoop<S: Service> {
@@ -70,6 +75,8 @@ pub struct SlipLoop<S: Service> {
     recorder: LoopRecorder,
     was_stale: bool,
     receive_errors: u64,
+    /// Running mean of the unloaded wrench (sensor bias), `[f; τ]`.
+    bias: Option<[f64; 6]>,
 }
 
 fn service_err(service: &impl core::fmt::Display, e: impl core::fmt::Debug) -> SlipLoopError {
@@ -128,6 +135,7 @@ impl<S: Service> SlipLoop<S> {
             recorder,
             was_stale: false,
             receive_errors: 0,
+            bias: None,
         })
     }
 
@@ -151,6 +159,7 @@ impl<S: Service> SlipLoop<S> {
                 Ok(Some(sample)) => {
                     let w = *sample;
                     if w.validate(&self.settings.limits).is_ok() {
+                        self.track_bias(&w);
                         self.wrench = Some((w, now));
                         fresh += 1;
                     } else {
@@ -185,6 +194,31 @@ impl<S: Service> SlipLoop<S> {
             }
         }
         rejected
+    }
+
+    /// While nothing is held, follows the sensor's unloaded reading; frozen during a grasp.
+    fn track_bias(&mut self, w: &WrenchSample) {
+        // Only with a grasp state that says the hand is empty: without one we cannot tell an
+        // unloaded sensor from a held object.
+        let empty_hand = self.grasp.is_some_and(|(g, _)| g.grasped == 0);
+        if !self.settings.tare_on_grasp || !empty_hand {
+            return;
+        }
+        let v = [w.force[0], w.force[1], w.force[2], w.torque[0], w.torque[1], w.torque[2]];
+        let alpha = (self.settings.period_ns as f64 * 1e-9 / TARE_TIME_CONSTANT_S).min(1.0);
+        match &mut self.bias {
+            None => self.bias = Some(v),
+            Some(b) => {
+                for i in 0..6 {
+                    b[i] += alpha * (v[i] - b[i]);
+                }
+            }
+        }
+    }
+
+    /// The current sensor bias `[f; τ]` (zero before any sample or without taring).
+    pub fn bias(&self) -> [f64; 6] {
+        self.bias.unwrap_or([0.0; 6])
     }
 
     /// The slip state for the current inputs at time `now`.
@@ -252,7 +286,10 @@ impl<S: Service> SlipLoop<S> {
         state.f_t = f64::NAN;
         state.tau_n = f64::NAN;
         if let (Some(w), Some(m), Some(b)) = (wrench, &self.monitor, &boundary) {
-            let e = m.evaluate(&w.force, &w.torque, b);
+            let z = self.bias();
+            let force = [w.force[0] - z[0], w.force[1] - z[1], w.force[2] - z[2]];
+            let torque = [w.torque[0] - z[3], w.torque[1] - z[4], w.torque[2] - z[5]];
+            let e = m.evaluate(&force, &torque, b);
             state.wrench_seq = w.header.seq;
             state.header.source_stamp_ns = w.header.source_stamp_ns;
             state.f_t = e.f_t;

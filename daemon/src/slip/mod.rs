@@ -13,6 +13,7 @@ pub mod friction;
 pub mod model;
 pub mod monitor;
 pub mod peak;
+pub mod training;
 
 pub use features::{Feature, FeatureError};
 pub use model::{ModelError, SlipModel, TrainingAction, TrainingExample};

@@ -42,6 +42,23 @@ impl SensorMount {
         let pxf = [p[1] * f[2] - p[2] * f[1], p[2] * f[0] - p[0] * f[2], p[0] * f[1] - p[1] * f[0]];
         (f, [t[0] + pxf[0], t[1] + pxf[1], t[2] + pxf[2]])
     }
+
+    /// Inverse of [`Self::to_hand`]: what the sensor reads for a hand-frame wrench.
+    pub fn to_sensor(&self, force: &[f64; 3], torque: &[f64; 3]) -> ([f64; 3], [f64; 3]) {
+        let r = &self.hand_from_sensor;
+        let p = &self.sensor_in_hand;
+        let f = force;
+        let pxf = [p[1] * f[2] - p[2] * f[1], p[2] * f[0] - p[0] * f[2], p[0] * f[1] - p[1] * f[0]];
+        let t = [torque[0] - pxf[0], torque[1] - pxf[1], torque[2] - pxf[2]];
+        let rot_t = |v: &[f64; 3]| {
+            [
+                r[0][0] * v[0] + r[1][0] * v[1] + r[2][0] * v[2],
+                r[0][1] * v[0] + r[1][1] * v[1] + r[2][1] * v[2],
+                r[0][2] * v[0] + r[1][2] * v[1] + r[2][2] * v[2],
+            ]
+        };
+        (rot_t(f), rot_t(&t))
+    }
 }
 
 impl Default for SensorMount {
@@ -207,6 +224,11 @@ mod tests {
         let (f, t) = mount.to_hand(&[0.0, 2.0, 0.0], &[-0.2, 0.0, 0.0]);
         assert_eq!(f, [0.0, 2.0, 0.0]);
         assert!(t.iter().all(|v| v.abs() < 1e-12), "{t:?}");
+        let (fs, ts) = mount.to_sensor(&[0.3, -1.0, 2.0], &[0.05, 0.1, -0.2]);
+        let (fh, th) = mount.to_hand(&fs, &ts);
+        for (a, b) in fh.iter().chain(&th).zip([0.3, -1.0, 2.0, 0.05, 0.1, -0.2].iter()) {
+            assert!((a - b).abs() < 1e-12);
+        }
     }
 
     #[test]

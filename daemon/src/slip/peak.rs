@@ -12,12 +12,16 @@ pub struct PeakOptions {
     pub min_drop_sigmas: f64,
     /// The drop must happen within this many samples after the peak.
     pub drop_window: usize,
+    /// Samples of the rise before the peak fitted by a line whose end is the estimate; a
+    /// regression over many samples cancels sensor noise that a plain maximum would pick up.
+    pub fit_window: usize,
 }
 
 impl Default for PeakOptions {
     fn default() -> Self {
-        // 7 samples ≈ 11 ms at 650 Hz; a 5 % drop within 0.3 s.
-        Self { smoothing: 7, min_drop_fraction: 0.05, min_drop_sigmas: 6.0, drop_window: 200 }
+        // 7 samples ≈ 11 ms at 650 Hz for detection; a 5 % drop within 0.3 s; the rise fitted
+        // over the 0.12 s before the peak.
+        Self { smoothing: 7, min_drop_fraction: 0.05, min_drop_sigmas: 6.0, drop_window: 200, fit_window: 80 }
     }
 }
 
@@ -70,6 +74,25 @@ fn noise_std(signal: &[f64]) -> f64 {
     1.4826 * *median / std::f64::consts::SQRT_2
 }
 
+/// Least-squares line through `signal[end − window ..= end]`, evaluated at `at`.
+fn rise_fit_end(signal: &[f64], end: usize, window: usize, at: usize) -> Option<f64> {
+    let start = end.saturating_sub(window);
+    let m = end + 1 - start;
+    if window < 2 || m < 3 {
+        return None;
+    }
+    let xs = (start..=end).map(|k| k as f64);
+    let mean_x = xs.clone().sum::<f64>() / m as f64;
+    let mean_y = signal[start..=end].iter().sum::<f64>() / m as f64;
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (x, y) in xs.zip(&signal[start..=end]) {
+        sxy += (x - mean_x) * (y - mean_y);
+        sxx += (x - mean_x) * (x - mean_x);
+    }
+    let slope = sxy / sxx;
+    Some(mean_y + slope * (at as f64 - mean_x))
+}
+
 /// Finds the first peak of `signal` (the load magnitude along the action) that is followed by
 /// a clear drop: the onset of slip.
 pub fn extract_peak(signal: &[f64], options: &PeakOptions) -> Result<Peak, PeakError> {
@@ -116,7 +139,11 @@ pub fn extract_peak(signal: &[f64], options: &PeakOptions) -> Result<Peak, PeakE
                 }
             }
             if dropped {
-                return Ok(Peak { index: i, value: v, noise_std: sigma });
+                // The centred average peaks `half` samples before the drop; the value there is
+                // the end of the rise, estimated by a least-squares line over the rise.
+                let top = (i + half).min(n - 1);
+                let value = rise_fit_end(signal, i.saturating_sub(half), options.fit_window, top).unwrap_or(v);
+                return Ok(Peak { index: top, value, noise_std: sigma });
             }
         }
         i += 1;
@@ -155,8 +182,8 @@ mod tests {
             let noise = if peak < 1.0 { 0.002 } else { 0.06 };
             let p = extract_peak(&profile(peak, noise, seed), &PeakOptions::default()).unwrap();
             let rel = (p.value - peak).abs() / peak;
-            assert!(rel < 0.03, "peak {peak}: got {} ({:.1} %)", p.value, 100.0 * rel);
-            assert!((p.index as i64 - 649).abs() < 10, "index {}", p.index);
+            assert!(rel < 0.01, "peak {peak}: got {} ({:.1} %)", p.value, 100.0 * rel);
+            assert!((p.index as i64 - 649).abs() < 4, "index {}", p.index);
             assert!((p.noise_std - noise).abs() < 0.3 * noise, "noise {} vs {noise}", p.noise_std);
         }
     }

@@ -1,0 +1,144 @@
+use core::fmt::Debug;
+use std::time::Duration;
+
+use glance_ipc::{LoopStatistics, ServiceNames, ServicePrefix, ServicePrefixError, SlipState, qos};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::{Node, NodeBuilder, ServiceName, SignalHandlingMode, ZeroCopySend, ipc};
+
+/// Errors attaching to glance or reading from it.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum AttachError {
+    /// The prefix is not valid.
+    #[error(transparent)]
+    Prefix(#[from] ServicePrefixError),
+    /// The iceoryx2 node could not be created.
+    #[error("iceoryx2 node: {0}")]
+    Node(String),
+    /// A service could not be opened.
+    #[error("service {service}: {message}")]
+    Service {
+        /// The service.
+        service: String,
+        /// The iceoryx2 error.
+        message: String,
+    },
+    /// Receiving failed.
+    #[error("receiving from {service}: {message}")]
+    Receive {
+        /// The service.
+        service: String,
+        /// The iceoryx2 error.
+        message: String,
+    },
+}
+
+/// A connection to one glance instance (one service prefix).
+pub struct Glance {
+    node: Node<ipc::Service>,
+    names: ServiceNames,
+}
+
+/// A typed subscription with its wake-up listener.
+pub struct Subscription<T: Debug + ZeroCopySend + Copy + 'static> {
+    service: ServiceName,
+    subscriber: Subscriber<ipc::Service, T, ()>,
+    listener: Listener<ipc::Service>,
+}
+
+impl Glance {
+    /// Attaches to the instance with service prefix `prefix` (glance's default is `"glance"`).
+    /// Does not need the daemon to be running; services are opened or created on demand.
+    pub fn attach(prefix: &str) -> Result<Self, AttachError> {
+        let prefix = ServicePrefix::new(prefix)?;
+        glance::node::daemon::quiet_iceoryx2_log();
+        let node = NodeBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| AttachError::Node(format!("{e:?}")))?;
+        Ok(Self { node, names: ServiceNames::new(prefix) })
+    }
+
+    /// The service names of this instance.
+    pub fn names(&self) -> &ServiceNames {
+        &self.names
+    }
+
+    /// The iceoryx2 node, for users who open further ports themselves.
+    pub fn node(&self) -> &Node<ipc::Service> {
+        &self.node
+    }
+
+    /// Subscribes to `service` carrying `T`.
+    pub fn subscribe<T: Debug + ZeroCopySend + Copy + 'static>(&self, service: ServiceName) -> Result<Subscription<T>, AttachError> {
+        let err = |e: String| AttachError::Service { service: service.to_string(), message: e };
+        let subscriber = qos::open_data::<ipc::Service, T>(&self.node, &service)
+            .map_err(|e| err(format!("{e:?}")))?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| err(format!("{e:?}")))?;
+        let listener = qos::open_event(&self.node, &service)
+            .map_err(|e| err(format!("{e:?}")))?
+            .listener_builder()
+            .create()
+            .map_err(|e| err(format!("{e:?}")))?;
+        Ok(Subscription { service, subscriber, listener })
+    }
+
+    /// Slip states, one per slip-loop tick.
+    pub fn slip(&self) -> Result<Subscription<SlipState>, AttachError> {
+        self.subscribe(self.names.slip())
+    }
+
+    /// Slip-loop statistics, 1 Hz.
+    pub fn slip_stats(&self) -> Result<Subscription<LoopStatistics>, AttachError> {
+        self.subscribe(self.names.slip_stats())
+    }
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static> Subscription<T> {
+    fn receive_one(&self) -> Result<Option<T>, AttachError> {
+        self.subscriber
+            .receive()
+            .map(|s| s.map(|s| *s))
+            .map_err(|e| AttachError::Receive { service: self.service.to_string(), message: format!("{e:?}") })
+    }
+
+    /// The newest sample, discarding older queued ones; `None` if nothing new arrived.
+    /// Never blocks and never allocates: safe to call every cycle of a control loop.
+    pub fn latest(&mut self) -> Result<Option<T>, AttachError> {
+        let mut newest = None;
+        while let Some(s) = self.receive_one()? {
+            newest = Some(s);
+        }
+        // Clear pending wake-ups so that `next` does not return early for consumed data.
+        let _ = self.listener.try_wait(|_| {});
+        Ok(newest)
+    }
+
+    /// The next sample in order, waiting up to `timeout` for one to arrive.
+    pub fn next(&mut self, timeout: Duration) -> Result<Option<T>, AttachError> {
+        if let Some(s) = self.receive_one()? {
+            return Ok(Some(s));
+        }
+        let deadline = std::time::Instant::now() + timeout;
+        loop {
+            let left = deadline.saturating_duration_since(std::time::Instant::now());
+            if left.is_zero() {
+                return self.receive_one();
+            }
+            self.listener
+                .timed_wait(|_| {}, left)
+                .map_err(|e| AttachError::Receive { service: self.service.to_string(), message: format!("{e:?}") })?;
+            if let Some(s) = self.receive_one()? {
+                return Ok(Some(s));
+            }
+        }
+    }
+
+    /// The service this subscription reads.
+    pub fn service(&self) -> &ServiceName {
+        &self.service
+    }
+}

@@ -1,0 +1,85 @@
+//! The `glance` command-line tool. Each subcommand lives in its own module; `main` in
+//! `bin/glance.rs` only parses and dispatches.
+
+pub mod demo;
+pub mod experiment_slip;
+pub mod monitor;
+pub mod plot;
+pub mod procs;
+pub mod slip_fit;
+pub mod slip_train;
+
+use clap::{Parser, Subcommand};
+
+/// glance: real-time perception for robot manipulation (slip boundary, robot pose, touch
+/// planning, task gating) over iceoryx2 shared memory.
+#[derive(Parser, Debug)]
+#[command(name = "glance", version, about, propagate_version = true)]
+pub struct Cli {
+    /// Service prefix of the glance instance to talk to.
+    #[arg(long, global = true, default_value = glance_ipc::DEFAULT_PREFIX)]
+    pub prefix: String,
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run the simulator and the daemon, play a grasp-and-manipulate scenario and show the
+    /// slip margin live; leaves no processes or shared memory behind.
+    Demo(demo::DemoArgs),
+    /// Print live states of a service.
+    Monitor {
+        /// Which service.
+        #[command(subcommand)]
+        what: MonitorWhat,
+    },
+    /// Slip models: train from the simulator, fit a GP to your own table.
+    Slip {
+        /// Which action.
+        #[command(subcommand)]
+        command: SlipCommand,
+    },
+    /// Reproduce a paper's experiment in simulation: CSV, PNG plots and a Markdown table.
+    Experiment {
+        /// Which experiment.
+        #[command(subcommand)]
+        what: ExperimentWhat,
+    },
+}
+
+/// `glance monitor …`.
+#[derive(Subcommand, Debug)]
+pub enum MonitorWhat {
+    /// Slip states from `glanced` (one line each; `--json` for JSON lines).
+    Slip(monitor::MonitorSlipArgs),
+}
+
+/// `glance slip …`.
+#[derive(Subcommand, Debug)]
+pub enum SlipCommand {
+    /// Train a slip model from simulated training actions and write the model file.
+    Train(slip_train::TrainArgs),
+    /// Fit a GP to a CSV table of your own and print hyperparameters and predictions.
+    Fit(slip_fit::FitArgs),
+}
+
+/// `glance experiment …`.
+#[derive(Subcommand, Debug)]
+pub enum ExperimentWhat {
+    /// Paper B, Section V: GPs of f_slip and τ_slip, test points, Fig. 10–12.
+    Slip(experiment_slip::ExperimentSlipArgs),
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Demo(a) => demo::run(&cli.prefix, &a),
+        Command::Monitor { what: MonitorWhat::Slip(a) } => monitor::run(&cli.prefix, &a),
+        Command::Slip { command: SlipCommand::Train(a) } => slip_train::run(&a),
+        Command::Slip { command: SlipCommand::Fit(a) } => slip_fit::run(&a),
+        Command::Experiment { what: ExperimentWhat::Slip(a) } => experiment_slip::run(&a),
+    }
+}

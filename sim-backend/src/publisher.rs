@@ -1,0 +1,171 @@
+//! The `glance-sim` process loop: samples the scenario at 650 Hz, reads it through the
+//! simulated sensor, publishes wrench samples and grasp states over iceoryx2.
+
+use std::io::Write;
+
+use glance::rt::{FixedRate, monotonic_ns};
+use glance::slip::SensorMount;
+use glance_ipc::{GraspState, Header, Pose, ServiceNames, ServicePrefix, WrenchSample, qos};
+use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
+
+use crate::ft_sensor::{FtSensor, FtSensorModel};
+use crate::scenario::Scenario;
+
+/// Object id the simulated box is published with.
+pub const BOX_OBJECT_ID: u32 = 1;
+
+/// Options of one simulator run.
+#[derive(Debug, Clone)]
+pub struct SimOptions {
+    /// Service prefix.
+    pub prefix: ServicePrefix,
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Stop after this long, s; `None` runs until a signal.
+    pub duration_s: Option<f64>,
+    /// Sensor model.
+    pub sensor: FtSensorModel,
+    /// Seed of the sensor noise.
+    pub seed: u64,
+    /// Wrench rate, Hz.
+    pub rate_hz: f64,
+    /// Grasp-state rate, Hz.
+    pub grasp_rate_hz: f64,
+    /// Sensor mount.
+    pub mount: SensorMount,
+    /// Make every n-th wrench sample NaN (fault injection for tests); 0 disables.
+    pub nan_every: u64,
+}
+
+/// Errors of the simulator process.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// iceoryx2 failed.
+    #[error("{what}: {message}")]
+    Ipc {
+        /// What was being done.
+        what: String,
+        /// The iceoryx2 error.
+        message: String,
+    },
+}
+
+fn ipc_err(what: impl Into<String>) -> impl FnOnce(String) -> SimError {
+    let what = what.into();
+    move |message| SimError::Ipc { what, message }
+}
+
+/// Totals of a run.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SimSummary {
+    /// Wrench samples published.
+    pub wrenches: u64,
+    /// Grasp states published.
+    pub grasps: u64,
+}
+
+/// Runs the simulator until `stop()` returns true or the duration has passed. Ground-truth
+/// events (slip of the object) are printed to stdout as JSON lines, for evaluation only.
+pub fn run(options: &SimOptions, stop: impl Fn() -> bool) -> Result<SimSummary, SimError> {
+    glance::node::daemon::quiet_iceoryx2_log();
+    let node = NodeBuilder::new()
+        .name(&NodeName::new("glance-sim").map_err(|e| ipc_err("node name")(format!("{e:?}")))?)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| ipc_err("creating node")(format!("{e:?}")))?;
+    // A previous simulator may have been killed: remove what its dead node left behind, so
+    // the services accept this one's publishers.
+    let cleanup = node.try_cleanup_dead_nodes();
+    if cleanup.cleanups > 0 {
+        tracing::info!(cleaned = cleanup.cleanups, "removed resources of dead nodes");
+    }
+    let names = ServiceNames::new(options.prefix.clone());
+    let (wn, gn) = (names.wrench(), names.grasp());
+    let wrench_pub = qos::open_data::<ipc::Service, WrenchSample>(&node, &wn)
+        .map_err(|e| ipc_err(format!("service {wn}"))(format!("{e:?}")))?
+        .publisher_builder()
+        .create()
+        .map_err(|e| ipc_err(format!("publisher {wn}"))(format!("{e:?}")))?;
+    let wrench_event = qos::open_event(&node, &wn)
+        .map_err(|e| ipc_err(format!("event {wn}"))(format!("{e:?}")))?
+        .notifier_builder()
+        .create()
+        .map_err(|e| ipc_err(format!("notifier {wn}"))(format!("{e:?}")))?;
+    let grasp_pub = qos::open_data::<ipc::Service, GraspState>(&node, &gn)
+        .map_err(|e| ipc_err(format!("service {gn}"))(format!("{e:?}")))?
+        .publisher_builder()
+        .create()
+        .map_err(|e| ipc_err(format!("publisher {gn}"))(format!("{e:?}")))?;
+    let grasp_event = qos::open_event(&node, &gn)
+        .map_err(|e| ipc_err(format!("event {gn}"))(format!("{e:?}")))?
+        .notifier_builder()
+        .create()
+        .map_err(|e| ipc_err(format!("notifier {gn}"))(format!("{e:?}")))?;
+
+    let mut scenario = options.scenario.clone();
+    let mut sensor = FtSensor::new(options.sensor, options.seed);
+    let period_ns = (1e9 / options.rate_hz).round() as u64;
+    let grasp_every = (options.rate_hz / options.grasp_rate_hz).round().max(1.0) as u64;
+    let mut timer = FixedRate::new(period_ns);
+    let t0 = monotonic_ns();
+    let mut summary = SimSummary::default();
+    let mut last_grasp: Option<(f64, f64)> = None;
+    let mut slipped = false;
+    let mut phase = "";
+    let dt = period_ns as f64 * 1e-9;
+    tracing::info!(prefix = %options.prefix, rate_hz = options.rate_hz, "simulator publishing");
+    while !stop() {
+        let Some(tick) = timer.wait() else { continue };
+        let t = (tick.deadline_ns - t0) as f64 * 1e-9;
+        if options.duration_s.is_some_and(|d| t >= d) {
+            break;
+        }
+        let frame = scenario.frame(t);
+        if frame.phase != phase {
+            phase = frame.phase;
+            tracing::info!(t = format!("{t:.3}"), phase, "scenario phase");
+        }
+        if frame.slipped && !slipped {
+            println!("{{\"event\":\"slip\",\"t\":{t:.6},\"stamp_ns\":{}}}", tick.deadline_ns);
+            let _ = std::io::stdout().flush();
+        }
+        slipped = frame.slipped;
+        let (fs, ts) = options.mount.to_sensor(&frame.force, &frame.torque);
+        let (mut force, torque) = sensor.read(fs, ts, dt);
+        if options.nan_every > 0 && summary.wrenches % options.nan_every == options.nan_every - 1 {
+            force[0] = f64::NAN;
+        }
+        let sample = WrenchSample { header: Header::new(summary.wrenches, monotonic_ns(), tick.deadline_ns), force, torque };
+        wrench_pub
+            .loan_uninit()
+            .map_err(|e| ipc_err("loaning a wrench sample")(format!("{e:?}")))?
+            .write_payload(sample)
+            .send()
+            .map_err(|e| ipc_err("sending a wrench sample")(format!("{e:?}")))?;
+        let _ = wrench_event.notify();
+        summary.wrenches += 1;
+        if frame.grasp != last_grasp || summary.wrenches % grasp_every == 1 {
+            last_grasp = frame.grasp;
+            let (x, f_n) = frame.grasp.unwrap_or((0.0, 0.0));
+            let g = GraspState {
+                header: Header::new(summary.grasps, monotonic_ns(), tick.deadline_ns),
+                object_id: if frame.grasp.is_some() { BOX_OBJECT_ID } else { 0 },
+                grasped: frame.grasp.is_some() as u32,
+                hand_in_object: Pose { position: [x, 0.0, 0.0], orientation: [0.0, 0.0, 0.0, 1.0] },
+                grip_force: f_n,
+                ..Default::default()
+            };
+            grasp_pub
+                .loan_uninit()
+                .map_err(|e| ipc_err("loaning a grasp state")(format!("{e:?}")))?
+                .write_payload(g)
+                .send()
+                .map_err(|e| ipc_err("sending a grasp state")(format!("{e:?}")))?;
+            let _ = grasp_event.notify();
+            summary.grasps += 1;
+        }
+    }
+    tracing::info!(wrenches = summary.wrenches, grasps = summary.grasps, "simulator stopped");
+    Ok(summary)
+}

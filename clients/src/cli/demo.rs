@@ -72,6 +72,7 @@ fn bar(margin: f64) -> String {
 
 /// Services whose name starts with `prefix/`.
 pub fn services_with_prefix(prefix: &str) -> anyhow::Result<Vec<String>> {
+    glance::node::daemon::quiet_iceoryx2_log();
     let mut found = Vec::new();
     let want = format!("{prefix}/");
     ipc::Service::list(Config::global_config(), |s| {

@@ -34,7 +34,7 @@ struct Args {
     #[arg(long)]
     duration: Option<f64>,
     /// Hand-frame wrench for `--scenario hold`: fx,fy,fz,tx,ty,tz in N and N·m.
-    #[arg(long, value_delimiter = ',', num_args = 6, allow_hyphen_values = true, default_value = "0,0,0,0,0,0")]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, default_value = "0,0,0,0,0,0")]
     wrench: Vec<f64>,
     /// Grasp position along the box for `--scenario hold`, m.
     #[arg(long, default_value_t = 0.12)]
@@ -74,6 +74,7 @@ fn real_main() -> anyhow::Result<()> {
     let args = Args::parse();
     let prefix = ServicePrefix::new(&args.prefix).context("--prefix")?;
     anyhow::ensure!(args.rate > 0.0 && args.rate <= 10_000.0, "--rate must be in (0, 10000] Hz");
+    anyhow::ensure!(args.wrench.len() == 6, "--wrench takes 6 values fx,fy,fz,tx,ty,tz, got {}", args.wrench.len());
     anyhow::ensure!(args.wrench.iter().all(|v| v.is_finite()), "--wrench values must be finite");
     let scenario = match args.scenario {
         ScenarioArg::Manipulate => Scenario::Manipulate(Manipulate::new()),

@@ -77,10 +77,22 @@ pub fn hand_wrench(setup: &ActionSetup, l: f64) -> ([f64; 3], [f64; 3]) {
     ([0.0, ft * c, ft * s], [setup.direction.b * l, 0.0, 0.0])
 }
 
-/// Simulates one action on `object`, read through `sensor` mounted at `mount`.
+/// Trial-to-trial variation of the grip force the hand actually applies around the commanded
+/// one (relative σ): grip-force control error and finger placement. It makes repeated
+/// trials at one position differ, as on a real robot.
+pub const GRIP_FORCE_VARIATION: f64 = 0.03;
+
+/// Simulates one action on `object`, read through `sensor` mounted at `mount`. The applied
+/// grip force varies from trial to trial by [`GRIP_FORCE_VARIATION`].
 pub fn simulate(setup: &ActionSetup, object: &FrictionBox, sensor: &mut FtSensor, mount: &SensorMount) -> ActionRun {
-    let f_s = object.f_slip(setup.x, setup.f_n);
-    let tau_s = object.tau_slip(setup.x, setup.f_n);
+    let f_n = setup.f_n * (1.0 + GRIP_FORCE_VARIATION * sensor.gaussian()).max(0.5);
+    simulate_with_grip(setup, f_n, object, sensor, mount)
+}
+
+/// Simulates one action with exactly the grip force `f_n`.
+pub fn simulate_with_grip(setup: &ActionSetup, f_n: f64, object: &FrictionBox, sensor: &mut FtSensor, mount: &SensorMount) -> ActionRun {
+    let f_s = object.f_slip(setup.x, f_n);
+    let tau_s = object.tau_slip(setup.x, f_n);
     let limit = static_limit(setup.direction, f_s, tau_s);
     // Drive compliance: the limit is reached after 1 cm of drive travel.
     let mut contact = StickSlip::new(limit, object.kinetic_ratio, limit / 0.01);
@@ -131,7 +143,7 @@ mod tests {
             let run = simulate(setup, &object, &mut sensor, &mount);
             let ex = example_from_profile(&run.profile, setup.action, vec![setup.x], &mount, &PeakOptions::default()).unwrap();
             let rel = (ex.value - run.true_peak).abs() / run.true_peak;
-            assert!(rel < 0.04, "case {i}: extracted {} true {} ({:.1} %)", ex.value, run.true_peak, rel * 100.0);
+            assert!(rel < 0.03, "case {i}: extracted {} true {} ({:.1} %)", ex.value, run.true_peak, rel * 100.0);
         }
     }
 
@@ -142,8 +154,8 @@ mod tests {
         let object = FrictionBox::default();
         let mount = SensorMount::SIMULATED_HAND;
         let mut sensor = FtSensor::new(FtSensorModel::IDEAL, 1);
-        let push = simulate(&ActionSetup::push(0.15, 12.0, 0.10, 0.8), &object, &mut sensor, &mount);
-        let rot = simulate(&ActionSetup::rotate(0.15, 12.0, 0.02, 0.8), &object, &mut sensor, &mount);
+        let push = simulate_with_grip(&ActionSetup::push(0.15, 12.0, 0.10, 0.8), 12.0, &object, &mut sensor, &mount);
+        let rot = simulate_with_grip(&ActionSetup::rotate(0.15, 12.0, 0.02, 0.8), 12.0, &object, &mut sensor, &mount);
         assert!(rot.true_peak < 0.9 * push.true_peak, "rotate {} push {}", rot.true_peak, push.true_peak);
     }
 }

@@ -92,6 +92,11 @@ impl FtSensor {
         ([out[0], out[1], out[2]], [out[3], out[4], out[5]])
     }
 
+    /// A standard normal draw from the sensor's stream.
+    pub fn gaussian(&mut self) -> f64 {
+        self.unit.sample(&mut self.rng)
+    }
+
     /// A uniform draw in `[lo, hi)` from the sensor's stream (shared so runs are reproducible).
     pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
         self.rng.random_range(lo..hi)

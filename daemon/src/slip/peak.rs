@@ -62,16 +62,20 @@ pub struct Peak {
     pub noise_std: f64,
 }
 
-/// Robust noise level: MAD of first differences, scaled to a Gaussian σ.
+/// Noise level from first differences: `σ = √π/2 · mean|Δ|` for white Gaussian noise, with
+/// the largest 2 % of differences (the slip drop, steps) trimmed. A median (MAD) would be more
+/// robust to outliers but collapses to zero on a quantised signal, where most differences are
+/// exactly zero.
 fn noise_std(signal: &[f64]) -> f64 {
     let mut d: Vec<f64> = signal.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
     if d.is_empty() {
         return 0.0;
     }
-    let mid = d.len() / 2;
-    let (_, median, _) = d.select_nth_unstable_by(mid, f64::total_cmp);
-    // Differences of i.i.d. noise have std √2 σ; MAD → σ by 1.4826 (median of |N(0,1)|·… ).
-    1.4826 * *median / std::f64::consts::SQRT_2
+    d.sort_unstable_by(f64::total_cmp);
+    let keep = (d.len() as f64 * 0.98).ceil() as usize;
+    let mean = d[..keep.max(1)].iter().sum::<f64>() / keep.max(1) as f64;
+    // Differences of i.i.d. noise have std √2 σ and E|N(0, 2σ²)| = 2σ/√π.
+    mean * std::f64::consts::PI.sqrt() / 2.0
 }
 
 /// Least-squares line through `signal[end − window ..= end]`, evaluated at `at`.
@@ -128,21 +132,25 @@ pub fn extract_peak(signal: &[f64], options: &PeakOptions) -> Result<Peak, PeakE
         if is_local_max {
             let need = (options.min_drop_fraction * v).max(options.min_drop_sigmas * smoothed_sigma);
             let end = (i + options.drop_window).min(n - half);
-            let mut dropped = false;
-            for &u in &smooth[i + 1..end] {
+            let mut drop_at = None;
+            for (k, &u) in smooth.iter().enumerate().take(end).skip(i + 1) {
                 if u > v {
                     break; // a higher value comes first: not the peak yet
                 }
                 if v - u >= need {
-                    dropped = true;
+                    drop_at = Some(k);
                     break;
                 }
             }
-            if dropped {
-                // The centred average peaks `half` samples before the drop; the value there is
-                // the end of the rise, estimated by a least-squares line over the rise.
-                let top = (i + half).min(n - 1);
-                let value = rise_fit_end(signal, i.saturating_sub(half), options.fit_window, top).unwrap_or(v);
+            if let Some(j) = drop_at {
+                // The kinetic drop is sharp, so the rise ends just before `j`; `i` itself may be
+                // a noise maximum well before it. The centred average peaks `half` samples
+                // before the drop; the value there is the end of the rise, estimated by a
+                // least-squares line over the rise.
+                let from = j.saturating_sub(2 * w).max(i);
+                let k = (from..j).max_by(|&a, &b| smooth[a].total_cmp(&smooth[b])).unwrap_or(i);
+                let top = (k + half).min(n - 1);
+                let value = rise_fit_end(signal, k.saturating_sub(half), options.fit_window, top).unwrap_or(smooth[k]);
                 return Ok(Peak { index: top, value, noise_std: sigma });
             }
         }

@@ -77,6 +77,7 @@ pub struct SlipLoop<S: Service> {
     receive_errors: u64,
     /// Running mean of the unloaded wrench (sensor bias), `[f; τ]`.
     bias: Option<[f64; 6]>,
+    loans: u64,
 }
 
 fn service_err(service: &impl core::fmt::Display, e: impl core::fmt::Debug) -> SlipLoopError {
@@ -136,12 +137,21 @@ impl<S: Service> SlipLoop<S> {
             was_stale: false,
             receive_errors: 0,
             bias: None,
+            loans: 0,
         })
     }
 
     /// Statistics so far.
     pub fn statistics(&self) -> LoopStatistics {
         self.recorder.statistics()
+    }
+
+    /// Samples loaned from iceoryx2 so far (slip states and statistics). iceoryx2 0.10 heap-
+    /// allocates one small shared-state object per loan (`Rc::new` in
+    /// `port/details/chunk_mut_shared_state.rs`); this count lets the allocation test tell
+    /// those apart from glance's own code, which allocates nothing per tick.
+    pub fn samples_loaned(&self) -> u64 {
+        self.loans
     }
 
     /// Receive errors so far (e.g. a dead publisher's segment that could not be read).
@@ -325,6 +335,7 @@ impl<S: Service> SlipLoop<S> {
             }
             self.was_stale = stale;
         }
+        self.loans += 1;
         let sample = self
             .slip_pub
             .loan_uninit()
@@ -346,6 +357,7 @@ impl<S: Service> SlipLoop<S> {
     }
 
     fn publish_stats(&mut self, now: u64) -> Result<(), SlipLoopError> {
+        self.loans += 1;
         let sample = self
             .stats_pub
             .loan_uninit()

@@ -5,7 +5,8 @@ use std::io::Write;
 
 use glance::rt::{FixedRate, monotonic_ns};
 use glance::slip::SensorMount;
-use glance_ipc::{GraspState, Header, Pose, ServiceNames, ServicePrefix, WrenchSample, qos};
+use glance::node::Publication;
+use glance_ipc::{GraspState, Header, Pose, ServiceNames, ServicePrefix, WrenchSample};
 use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
 
 use crate::ft_sensor::{FtSensor, FtSensorModel};
@@ -82,27 +83,8 @@ pub fn run(options: &SimOptions, stop: impl Fn() -> bool) -> Result<SimSummary, 
     }
     let names = ServiceNames::new(options.prefix.clone());
     let (wn, gn) = (names.wrench(), names.grasp());
-    let wrench_pub = qos::open_data::<ipc::Service, WrenchSample>(&node, &wn)
-        .map_err(|e| ipc_err(format!("service {wn}"))(format!("{e:?}")))?
-        .publisher_builder()
-        .create()
-        .map_err(|e| ipc_err(format!("publisher {wn}"))(format!("{e:?}")))?;
-    let wrench_event = qos::open_event(&node, &wn)
-        .map_err(|e| ipc_err(format!("event {wn}"))(format!("{e:?}")))?
-        .notifier_builder()
-        .create()
-        .map_err(|e| ipc_err(format!("notifier {wn}"))(format!("{e:?}")))?;
-    let grasp_pub = qos::open_data::<ipc::Service, GraspState>(&node, &gn)
-        .map_err(|e| ipc_err(format!("service {gn}"))(format!("{e:?}")))?
-        .publisher_builder()
-        .create()
-        .map_err(|e| ipc_err(format!("publisher {gn}"))(format!("{e:?}")))?;
-    let grasp_event = qos::open_event(&node, &gn)
-        .map_err(|e| ipc_err(format!("event {gn}"))(format!("{e:?}")))?
-        .notifier_builder()
-        .create()
-        .map_err(|e| ipc_err(format!("notifier {gn}"))(format!("{e:?}")))?;
-
+    let wrench_pub = Publication::<ipc::Service, WrenchSample>::open(&node, wn).map_err(|e| ipc_err("wrench service")(e.to_string()))?;
+    let grasp_pub = Publication::<ipc::Service, GraspState>::open(&node, gn).map_err(|e| ipc_err("grasp service")(e.to_string()))?;
     let mut scenario = options.scenario.clone();
     let mut sensor = FtSensor::new(options.sensor, options.seed);
     let period_ns = (1e9 / options.rate_hz).round() as u64;
@@ -137,13 +119,7 @@ pub fn run(options: &SimOptions, stop: impl Fn() -> bool) -> Result<SimSummary, 
             force[0] = f64::NAN;
         }
         let sample = WrenchSample { header: Header::new(summary.wrenches, monotonic_ns(), tick.deadline_ns), force, torque };
-        wrench_pub
-            .loan_uninit()
-            .map_err(|e| ipc_err("loaning a wrench sample")(format!("{e:?}")))?
-            .write_payload(sample)
-            .send()
-            .map_err(|e| ipc_err("sending a wrench sample")(format!("{e:?}")))?;
-        let _ = wrench_event.notify();
+        wrench_pub.publish(sample).map_err(|e| ipc_err("wrench sample")(e.to_string()))?;
         summary.wrenches += 1;
         if frame.grasp != last_grasp || summary.wrenches % grasp_every == 1 {
             last_grasp = frame.grasp;
@@ -156,13 +132,7 @@ pub fn run(options: &SimOptions, stop: impl Fn() -> bool) -> Result<SimSummary, 
                 grip_force: f_n,
                 ..Default::default()
             };
-            grasp_pub
-                .loan_uninit()
-                .map_err(|e| ipc_err("loaning a grasp state")(format!("{e:?}")))?
-                .write_payload(g)
-                .send()
-                .map_err(|e| ipc_err("sending a grasp state")(format!("{e:?}")))?;
-            let _ = grasp_event.notify();
+            grasp_pub.publish(g).map_err(|e| ipc_err("grasp state")(e.to_string()))?;
             summary.grasps += 1;
         }
     }

@@ -3,8 +3,10 @@
 
 pub mod config;
 pub mod daemon;
+pub mod publication;
 pub mod signals;
 pub mod slip_loop;
 
 pub use config::{ConfigError, GlancedConfig};
+pub use publication::{Publication, PublicationError};
 pub use slip_loop::{SlipLoop, SlipLoopError, SlipLoopSettings};

@@ -4,12 +4,11 @@
 use glance_ipc::{
     GraspState, Header, LoopStatistics, ServiceNames, SlipMode, SlipState, SlipStatus, WrenchLimits, WrenchSample, qos,
 };
-use iceoryx2::port::notifier::Notifier;
-use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::Node;
 use iceoryx2::service::Service;
 
+use super::{Publication, PublicationError};
 use crate::rt::{LoopRecorder, Tick, monotonic_ns};
 use crate::slip::SlipMonitor;
 
@@ -25,14 +24,9 @@ pub enum SlipLoopError {
         /// The iceoryx2 error.
         message: String,
     },
-    /// A sample could not be loaned or sent.
-    #[error("publishing on {service}: {message}")]
-    Publish {
-        /// The service name.
-        service: &'static str,
-        /// The iceoryx2 error.
-        message: String,
-    },
+    /// A sample could not be published.
+    #[error(transparent)]
+    Publish(#[from] PublicationError),
 }
 
 /// Settings of a [`SlipLoop`].
@@ -62,10 +56,8 @@ pub struct SlipLoop<S: Service> {
     settings: SlipLoopSettings,
     wrench_sub: Subscriber<S, WrenchSample, ()>,
     grasp_sub: Subscriber<S, GraspState, ()>,
-    slip_pub: Publisher<S, SlipState, ()>,
-    slip_event: Notifier<S>,
-    stats_pub: Publisher<S, LoopStatistics, ()>,
-    stats_event: Notifier<S>,
+    slip_pub: Publication<S, SlipState>,
+    stats_pub: Publication<S, LoopStatistics>,
     monitor: Option<SlipMonitor>,
     wrench: Option<(WrenchSample, u64)>,
     grasp: Option<(GraspState, u64)>,
@@ -99,34 +91,14 @@ impl<S: Service> SlipLoop<S> {
             .subscriber_builder()
             .create()
             .map_err(|e| service_err(&gn, e))?;
-        let slip_pub = qos::open_data::<S, SlipState>(node, &sn)
-            .map_err(|e| service_err(&sn, e))?
-            .publisher_builder()
-            .create()
-            .map_err(|e| service_err(&sn, e))?;
-        let slip_event = qos::open_event(node, &sn)
-            .map_err(|e| service_err(&sn, e))?
-            .notifier_builder()
-            .create()
-            .map_err(|e| service_err(&sn, e))?;
-        let stats_pub = qos::open_data::<S, LoopStatistics>(node, &tn)
-            .map_err(|e| service_err(&tn, e))?
-            .publisher_builder()
-            .create()
-            .map_err(|e| service_err(&tn, e))?;
-        let stats_event = qos::open_event(node, &tn)
-            .map_err(|e| service_err(&tn, e))?
-            .notifier_builder()
-            .create()
-            .map_err(|e| service_err(&tn, e))?;
+        let slip_pub = Publication::open(node, sn)?;
+        let stats_pub = Publication::open(node, tn)?;
         Ok(Self {
             settings,
             wrench_sub,
             grasp_sub,
             slip_pub,
-            slip_event,
             stats_pub,
-            stats_event,
             monitor,
             wrench: None,
             grasp: None,
@@ -336,16 +308,7 @@ impl<S: Service> SlipLoop<S> {
             self.was_stale = stale;
         }
         self.loans += 1;
-        let sample = self
-            .slip_pub
-            .loan_uninit()
-            .map_err(|e| SlipLoopError::Publish { service: "slip/state", message: format!("{e:?}") })?;
-        sample
-            .write_payload(state)
-            .send()
-            .map_err(|e| SlipLoopError::Publish { service: "slip/state", message: format!("{e:?}") })?;
-        // A notification with no listener attached is not an error.
-        let _ = self.slip_event.notify();
+        self.slip_pub.publish(state)?;
         self.seq += 1;
         let end = monotonic_ns();
         self.recorder.compute(end - start);
@@ -357,19 +320,11 @@ impl<S: Service> SlipLoop<S> {
     }
 
     fn publish_stats(&mut self, now: u64) -> Result<(), SlipLoopError> {
-        self.loans += 1;
-        let sample = self
-            .stats_pub
-            .loan_uninit()
-            .map_err(|e| SlipLoopError::Publish { service: "slip/stats", message: format!("{e:?}") })?;
         let mut stats = LoopStatistics::default();
         self.recorder.write_into(&mut stats);
         stats.header = Header::new(self.stats_seq, now, now);
-        sample
-            .write_payload(stats)
-            .send()
-            .map_err(|e| SlipLoopError::Publish { service: "slip/stats", message: format!("{e:?}") })?;
-        let _ = self.stats_event.notify();
+        self.loans += 1;
+        self.stats_pub.publish(stats)?;
         self.stats_seq += 1;
         Ok(())
     }

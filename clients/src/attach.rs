@@ -40,11 +40,14 @@ pub struct Glance {
     names: ServiceNames,
 }
 
-/// A typed subscription with its wake-up listener.
+/// A typed subscription. Its wake-up listener is attached on the first blocking
+/// [`Subscription::next`]: a client that only polls with [`Subscription::latest`] costs the
+/// publisher no notification syscall.
 pub struct Subscription<T: Debug + ZeroCopySend + Copy + 'static> {
     service: ServiceName,
     subscriber: Subscriber<ipc::Service, T, ()>,
-    listener: Listener<ipc::Service>,
+    event: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+    listener: Option<Listener<ipc::Service>>,
 }
 
 impl Glance {
@@ -78,12 +81,8 @@ impl Glance {
             .subscriber_builder()
             .create()
             .map_err(|e| err(format!("{e:?}")))?;
-        let listener = qos::open_event(&self.node, &service)
-            .map_err(|e| err(format!("{e:?}")))?
-            .listener_builder()
-            .create()
-            .map_err(|e| err(format!("{e:?}")))?;
-        Ok(Subscription { service, subscriber, listener })
+        let event = qos::open_event(&self.node, &service).map_err(|e| err(format!("{e:?}")))?;
+        Ok(Subscription { service, subscriber, event, listener: None })
     }
 
     /// Slip states, one per slip-loop tick.
@@ -112,23 +111,34 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Subscription<T> {
         while let Some(s) = self.receive_one()? {
             newest = Some(s);
         }
-        // Clear pending wake-ups so that `next` does not return early for consumed data.
-        let _ = self.listener.try_wait(|_| {});
         Ok(newest)
     }
 
-    /// The next sample in order, waiting up to `timeout` for one to arrive.
+    /// The next sample in order, waiting up to `timeout` for one to arrive. A wake-up for data
+    /// already taken by [`Self::latest`] is absorbed by waiting again until the deadline.
     pub fn next(&mut self, timeout: Duration) -> Result<Option<T>, AttachError> {
         if let Some(s) = self.receive_one()? {
             return Ok(Some(s));
         }
+        if self.listener.is_none() {
+            let listener = self.event.listener_builder().create().map_err(|e| AttachError::Service {
+                service: self.service.to_string(),
+                message: format!("{e:?}"),
+            })?;
+            self.listener = Some(listener);
+            // A sample may have arrived before the listener existed.
+            if let Some(s) = self.receive_one()? {
+                return Ok(Some(s));
+            }
+        }
+        let listener = self.listener.as_ref().expect("created above");
         let deadline = std::time::Instant::now() + timeout;
         loop {
             let left = deadline.saturating_duration_since(std::time::Instant::now());
             if left.is_zero() {
                 return self.receive_one();
             }
-            self.listener
+            listener
                 .timed_wait(|_| {}, left)
                 .map_err(|e| AttachError::Receive { service: self.service.to_string(), message: format!("{e:?}") })?;
             if let Some(s) = self.receive_one()? {

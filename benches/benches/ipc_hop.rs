@@ -30,7 +30,8 @@ enum Wait {
 fn glance_echo(prefix: String, wait: Wait, stop: Arc<AtomicBool>, ready: Arc<AtomicBool>) {
     let g = Glance::attach(&prefix).unwrap();
     let mut sub = g.subscribe::<SlipState>(name(&prefix, "ping")).unwrap();
-    let pubn = Publication::<ipc::Service, SlipState>::open(g.node(), name(&prefix, "pong")).unwrap();
+    let pubn =
+        Publication::<ipc::Service, SlipState>::open(g.node(), name(&prefix, "pong")).unwrap();
     ready.store(true, Ordering::SeqCst);
     while !stop.load(Ordering::Relaxed) {
         let got = match wait {
@@ -45,16 +46,37 @@ fn glance_echo(prefix: String, wait: Wait, stop: Arc<AtomicBool>, ready: Arc<Ato
 
 /// Echo with bare iceoryx2: the same services and QoS, no glance code.
 fn bare_echo(prefix: String, wait: Wait, stop: Arc<AtomicBool>, ready: Arc<AtomicBool>) {
-    let node = NodeBuilder::new().signal_handling_mode(SignalHandlingMode::Disabled).create::<ipc::Service>().unwrap();
+    let node = NodeBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .unwrap();
     let (ping, pong) = (name(&prefix, "ping"), name(&prefix, "pong"));
-    let sub = qos::open_data::<ipc::Service, SlipState>(&node, &ping).unwrap().subscriber_builder().create().unwrap();
-    let listener = qos::open_event(&node, &ping).unwrap().listener_builder().create().unwrap();
-    let publisher = qos::open_data::<ipc::Service, SlipState>(&node, &pong).unwrap().publisher_builder().create().unwrap();
-    let notifier = qos::open_event(&node, &pong).unwrap().notifier_builder().create().unwrap();
+    let sub = qos::open_data::<ipc::Service, SlipState>(&node, &ping)
+        .unwrap()
+        .subscriber_builder()
+        .create()
+        .unwrap();
+    let listener = qos::open_event(&node, &ping)
+        .unwrap()
+        .listener_builder()
+        .create()
+        .unwrap();
+    let publisher = qos::open_data::<ipc::Service, SlipState>(&node, &pong)
+        .unwrap()
+        .publisher_builder()
+        .create()
+        .unwrap();
+    let notifier = qos::open_event(&node, &pong)
+        .unwrap()
+        .notifier_builder()
+        .create()
+        .unwrap();
     ready.store(true, Ordering::SeqCst);
     while !stop.load(Ordering::Relaxed) {
         if let Wait::Event = wait {
-            listener.timed_wait(|_| {}, Duration::from_millis(50)).unwrap();
+            listener
+                .timed_wait(|_| {}, Duration::from_millis(50))
+                .unwrap();
         }
         while let Some(s) = sub.receive().unwrap() {
             publisher.send_copy(*s).unwrap();
@@ -81,7 +103,8 @@ fn bench(c: &mut Criterion) {
         }
         let g = Glance::attach(&prefix).unwrap();
         let mut sub = g.subscribe::<SlipState>(name(&prefix, "pong")).unwrap();
-        let pubn = Publication::<ipc::Service, SlipState>::open(g.node(), name(&prefix, "ping")).unwrap();
+        let pubn =
+            Publication::<ipc::Service, SlipState>::open(g.node(), name(&prefix, "ping")).unwrap();
         std::thread::sleep(Duration::from_millis(50));
         group.bench_function(format!("glance/{label}"), |b| {
             b.iter_custom(|iters| {
@@ -117,12 +140,31 @@ fn bench(c: &mut Criterion) {
         while !ready.load(Ordering::SeqCst) {
             std::thread::yield_now();
         }
-        let node = NodeBuilder::new().signal_handling_mode(SignalHandlingMode::Disabled).create::<ipc::Service>().unwrap();
+        let node = NodeBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .unwrap();
         let (ping, pong) = (name(&prefix, "ping"), name(&prefix, "pong"));
-        let publisher = qos::open_data::<ipc::Service, SlipState>(&node, &ping).unwrap().publisher_builder().create().unwrap();
-        let notifier = qos::open_event(&node, &ping).unwrap().notifier_builder().create().unwrap();
-        let sub = qos::open_data::<ipc::Service, SlipState>(&node, &pong).unwrap().subscriber_builder().create().unwrap();
-        let listener = qos::open_event(&node, &pong).unwrap().listener_builder().create().unwrap();
+        let publisher = qos::open_data::<ipc::Service, SlipState>(&node, &ping)
+            .unwrap()
+            .publisher_builder()
+            .create()
+            .unwrap();
+        let notifier = qos::open_event(&node, &ping)
+            .unwrap()
+            .notifier_builder()
+            .create()
+            .unwrap();
+        let sub = qos::open_data::<ipc::Service, SlipState>(&node, &pong)
+            .unwrap()
+            .subscriber_builder()
+            .create()
+            .unwrap();
+        let listener = qos::open_event(&node, &pong)
+            .unwrap()
+            .listener_builder()
+            .create()
+            .unwrap();
         std::thread::sleep(Duration::from_millis(50));
         group.bench_function(format!("bare_iceoryx2/{label}"), |b| {
             b.iter_custom(|iters| {

@@ -35,7 +35,10 @@ fn release_bin(name: &str) -> PathBuf {
     let dir = exe.parent().and_then(Path::parent).unwrap();
     let p = dir.join(name);
     if !p.is_file() {
-        eprintln!("{} is missing: run `cargo build --release --workspace` first", p.display());
+        eprintln!(
+            "{} is missing: run `cargo build --release --workspace` first",
+            p.display()
+        );
         std::process::exit(2);
     }
     p
@@ -44,7 +47,15 @@ fn release_bin(name: &str) -> PathBuf {
 /// Runs cyclictest and reads its histogram (1 µs bins).
 fn cyclictest(seconds: u64) -> Option<Row> {
     let out = Command::new("cyclictest")
-        .args(["-t1", &format!("-p{PRIORITY}"), &format!("-i{PERIOD_US}"), &format!("-D{seconds}"), "-m", "-q", "-h2000"])
+        .args([
+            "-t1",
+            &format!("-p{PRIORITY}"),
+            &format!("-i{PERIOD_US}"),
+            &format!("-D{seconds}"),
+            "-m",
+            "-q",
+            "-h2000",
+        ])
         .output();
     let out = match out {
         Ok(o) if o.status.success() => o,
@@ -63,9 +74,17 @@ fn cyclictest(seconds: u64) -> Option<Row> {
     let mut overflows = 0;
     for line in text.lines() {
         if let Some(rest) = line.strip_prefix("# Max Latencies:") {
-            max_us = rest.split_whitespace().next().and_then(|v| v.parse().ok()).unwrap_or(0.0);
+            max_us = rest
+                .split_whitespace()
+                .next()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(0.0);
         } else if let Some(rest) = line.strip_prefix("# Histogram Overflows:") {
-            overflows = rest.split_whitespace().next().and_then(|v| v.parse().ok()).unwrap_or(0);
+            overflows = rest
+                .split_whitespace()
+                .next()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(0);
         } else if !line.starts_with('#') {
             let mut it = line.split_whitespace();
             if let (Some(b), Some(c)) = (it.next(), it.next())
@@ -87,7 +106,14 @@ fn cyclictest(seconds: u64) -> Option<Row> {
         }
         max_us
     };
-    Some(Row { what: format!("cyclictest -p{PRIORITY} -i{PERIOD_US} -m"), samples: total, median_us: quantile(0.5), p99_us: quantile(0.99), max_us, missed: 0 })
+    Some(Row {
+        what: format!("cyclictest -p{PRIORITY} -i{PERIOD_US} -m"),
+        samples: total,
+        median_us: quantile(0.5),
+        p99_us: quantile(0.99),
+        max_us,
+        missed: 0,
+    })
 }
 
 fn main() {
@@ -95,13 +121,29 @@ fn main() {
         println!("loop_lateness: benchmark");
         return;
     }
-    let seconds: u64 = std::env::var("GLANCE_BENCH_SECONDS").ok().and_then(|v| v.parse().ok()).unwrap_or(20);
+    let seconds: u64 = std::env::var("GLANCE_BENCH_SECONDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(20);
     let (glanced, sim) = (release_bin("glanced"), release_bin("glance-sim"));
-    let out_dir = std::env::current_exe().unwrap().parent().and_then(Path::parent).and_then(Path::parent).unwrap().join("glance-bench");
+    let out_dir = std::env::current_exe()
+        .unwrap()
+        .parent()
+        .and_then(Path::parent)
+        .and_then(Path::parent)
+        .unwrap()
+        .join("glance-bench");
     std::fs::create_dir_all(&out_dir).unwrap();
     let model = out_dir.join("slip-model.toml");
-    let runs = Campaign { tests: 0, ..Campaign::default() }.run();
-    train(&runs, TauAction::Push, &FitOptions::default()).unwrap().save(&model).unwrap();
+    let runs = Campaign {
+        tests: 0,
+        ..Campaign::default()
+    }
+    .run();
+    train(&runs, TauAction::Push, &FitOptions::default())
+        .unwrap()
+        .save(&model)
+        .unwrap();
 
     let prefix = format!("bench-lateness-{}", std::process::id());
     let mut simulator = Command::new(&sim)
@@ -116,8 +158,20 @@ fn main() {
     eprintln!("glanced for {seconds} s …");
     let stats = out_dir.join("glanced-stats.json");
     let status = Command::new(&glanced)
-        .args(["--prefix", &prefix, "--model", model.to_str().unwrap(), "--priority", &PRIORITY.to_string()])
-        .args(["--duration", &seconds.to_string(), "--stats-json", stats.to_str().unwrap()])
+        .args([
+            "--prefix",
+            &prefix,
+            "--model",
+            model.to_str().unwrap(),
+            "--priority",
+            &PRIORITY.to_string(),
+        ])
+        .args([
+            "--duration",
+            &seconds.to_string(),
+            "--stats-json",
+            stats.to_str().unwrap(),
+        ])
         .stderr(Stdio::null())
         .status()
         .unwrap();
@@ -134,20 +188,32 @@ fn main() {
         max_us: s.lateness_max_us,
         missed: s.missed_ticks,
     };
-    let mut md = format!("| {seconds} s at 650 Hz | ticks | median µs | p99 µs | max µs | missed |\n|---|---|---|---|---|---|\n");
+    let mut md = format!(
+        "| {seconds} s at 650 Hz | ticks | median µs | p99 µs | max µs | missed |\n|---|---|---|---|---|---|\n"
+    );
     let mut rows = vec![];
     if let Some(b) = &baseline {
         rows.push(b);
     }
     rows.push(&glance_row);
     for r in &rows {
-        md += &format!("| {} | {} | {:.0} | {:.0} | {:.0} | {} |\n", r.what, r.samples, r.median_us, r.p99_us, r.max_us, r.missed);
+        md += &format!(
+            "| {} | {} | {:.0} | {:.0} | {:.0} | {} |\n",
+            r.what, r.samples, r.median_us, r.p99_us, r.max_us, r.missed
+        );
     }
     if let Some(b) = &baseline {
         let ratio = glance_row.p99_us / b.p99_us.max(1.0);
-        md += &format!("\np99 ratio glanced / cyclictest: {ratio:.2} (target ≤ 1.5); glanced compute per tick: mean {:.1} µs, max {:.1} µs\n", s.compute_mean_us, s.compute_max_us);
+        md += &format!(
+            "\np99 ratio glanced / cyclictest: {ratio:.2} (target ≤ 1.5); glanced compute per tick: mean {:.1} µs, max {:.1} µs\n",
+            s.compute_mean_us, s.compute_max_us
+        );
     }
     print!("{md}");
     std::fs::write(out_dir.join("loop_lateness.md"), &md).unwrap();
-    std::fs::write(out_dir.join("loop_lateness.json"), serde_json::to_string_pretty(&(baseline, glance_row)).unwrap()).unwrap();
+    std::fs::write(
+        out_dir.join("loop_lateness.json"),
+        serde_json::to_string_pretty(&(baseline, glance_row)).unwrap(),
+    )
+    .unwrap();
 }

@@ -13,13 +13,19 @@ use glance::node::{SlipLoop, SlipLoopSettings};
 use glance::rt::{LoopRecorder, Tick, monotonic_ns};
 use glance::slip::{SensorMount, SlipMonitor};
 use glance_client::cli::slip_train::{TauAction, train};
-use glance_ipc::{GraspState, Header, Pose, RtGrant, ServiceNames, ServicePrefix, WrenchLimits, WrenchSample, qos};
+use glance_ipc::{
+    GraspState, Header, Pose, RtGrant, ServiceNames, ServicePrefix, WrenchLimits, WrenchSample, qos,
+};
 use glance_sim::campaign::Campaign;
 use iceoryx2::prelude::{NodeBuilder, SignalHandlingMode, ipc};
 
 fn monitor() -> SlipMonitor {
     // The paper's campaign: 14 slides, 10 pushes.
-    let runs = Campaign { tests: 0, ..Campaign::default() }.run();
+    let runs = Campaign {
+        tests: 0,
+        ..Campaign::default()
+    }
+    .run();
     let model = train(&runs, TauAction::Push, &FitOptions::default()).expect("model");
     SlipMonitor::new(model, SensorMount::SIMULATED_HAND)
 }
@@ -32,19 +38,42 @@ fn bench(c: &mut Criterion) {
             // A new grasp position each sample, so nothing is cached.
             x = if x > 0.28 { 0.02 } else { x + 1e-4 };
             let boundary = m.boundary_at(black_box(&[x]));
-            black_box(m.evaluate(black_box(&[0.3, 2.0, -1.0]), black_box(&[0.05, 0.0, 0.01]), &boundary))
+            black_box(m.evaluate(
+                black_box(&[0.3, 2.0, -1.0]),
+                black_box(&[0.05, 0.0, 0.01]),
+                &boundary,
+            ))
         })
     });
     let boundary = m.boundary_at(&[0.12]);
     c.bench_function("slip_monitor/margin_only", |b| {
-        b.iter(|| black_box(m.evaluate(black_box(&[0.3, 2.0, -1.0]), black_box(&[0.05, 0.0, 0.01]), &boundary)))
+        b.iter(|| {
+            black_box(m.evaluate(
+                black_box(&[0.3, 2.0, -1.0]),
+                black_box(&[0.05, 0.0, 0.01]),
+                &boundary,
+            ))
+        })
     });
 
     // A full tick: receive a wrench from shared memory, validate, compute, publish.
-    let names = ServiceNames::new(ServicePrefix::new(&format!("bench-tick-{}", std::process::id())).unwrap());
-    let node = NodeBuilder::new().signal_handling_mode(SignalHandlingMode::Disabled).create::<ipc::Service>().unwrap();
-    let wrench_pub = qos::open_data::<ipc::Service, WrenchSample>(&node, &names.wrench()).unwrap().publisher_builder().create().unwrap();
-    let grasp_pub = qos::open_data::<ipc::Service, GraspState>(&node, &names.grasp()).unwrap().publisher_builder().create().unwrap();
+    let names = ServiceNames::new(
+        ServicePrefix::new(&format!("bench-tick-{}", std::process::id())).unwrap(),
+    );
+    let node = NodeBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .unwrap();
+    let wrench_pub = qos::open_data::<ipc::Service, WrenchSample>(&node, &names.wrench())
+        .unwrap()
+        .publisher_builder()
+        .create()
+        .unwrap();
+    let grasp_pub = qos::open_data::<ipc::Service, GraspState>(&node, &names.grasp())
+        .unwrap()
+        .publisher_builder()
+        .create()
+        .unwrap();
     let period_ns = 1_538_462;
     let settings = SlipLoopSettings {
         names: names.clone(),
@@ -55,14 +84,23 @@ fn bench(c: &mut Criterion) {
         stats_interval_ns: 1_000_000_000,
         tare_on_grasp: true,
     };
-    let mut slip_loop = SlipLoop::new(&node, settings, Some(monitor()), LoopRecorder::new(period_ns, RtGrant(0), -1)).unwrap();
+    let mut slip_loop = SlipLoop::new(
+        &node,
+        settings,
+        Some(monitor()),
+        LoopRecorder::new(period_ns, RtGrant(0), -1),
+    )
+    .unwrap();
     let now = monotonic_ns();
     grasp_pub
         .send_copy(GraspState {
             header: Header::new(0, now, now),
             object_id: 1,
             grasped: 1,
-            hand_in_object: Pose { position: [0.12, 0.0, 0.0], orientation: [0.0, 0.0, 0.0, 1.0] },
+            hand_in_object: Pose {
+                position: [0.12, 0.0, 0.0],
+                orientation: [0.0, 0.0, 0.0, 1.0],
+            },
             grip_force: 12.0,
             ..Default::default()
         })
@@ -71,9 +109,23 @@ fn bench(c: &mut Criterion) {
     c.bench_function("slip_loop/tick_with_ipc", |b| {
         b.iter(|| {
             let now = monotonic_ns();
-            wrench_pub.send_copy(WrenchSample { header: Header::new(seq, now, now), force: [0.3, 2.0, -1.0], torque: [0.05, 0.0, 0.01] }).unwrap();
+            wrench_pub
+                .send_copy(WrenchSample {
+                    header: Header::new(seq, now, now),
+                    force: [0.3, 2.0, -1.0],
+                    torque: [0.05, 0.0, 0.01],
+                })
+                .unwrap();
             seq += 1;
-            black_box(slip_loop.tick(&Tick { deadline_ns: now, woke_ns: now, missed: 0 }).unwrap())
+            black_box(
+                slip_loop
+                    .tick(&Tick {
+                        deadline_ns: now,
+                        woke_ns: now,
+                        missed: 0,
+                    })
+                    .unwrap(),
+            )
         })
     });
 }

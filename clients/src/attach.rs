@@ -60,7 +60,10 @@ impl Glance {
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .map_err(|e| AttachError::Node(format!("{e:?}")))?;
-        Ok(Self { node, names: ServiceNames::new(prefix) })
+        Ok(Self {
+            node,
+            names: ServiceNames::new(prefix),
+        })
     }
 
     /// The service names of this instance.
@@ -74,15 +77,26 @@ impl Glance {
     }
 
     /// Subscribes to `service` carrying `T`.
-    pub fn subscribe<T: Debug + ZeroCopySend + Copy + 'static>(&self, service: ServiceName) -> Result<Subscription<T>, AttachError> {
-        let err = |e: String| AttachError::Service { service: service.to_string(), message: e };
+    pub fn subscribe<T: Debug + ZeroCopySend + Copy + 'static>(
+        &self,
+        service: ServiceName,
+    ) -> Result<Subscription<T>, AttachError> {
+        let err = |e: String| AttachError::Service {
+            service: service.to_string(),
+            message: e,
+        };
         let subscriber = qos::open_data::<ipc::Service, T>(&self.node, &service)
             .map_err(|e| err(format!("{e:?}")))?
             .subscriber_builder()
             .create()
             .map_err(|e| err(format!("{e:?}")))?;
         let event = qos::open_event(&self.node, &service).map_err(|e| err(format!("{e:?}")))?;
-        Ok(Subscription { service, subscriber, event, listener: None })
+        Ok(Subscription {
+            service,
+            subscriber,
+            event,
+            listener: None,
+        })
     }
 
     /// Slip states, one per slip-loop tick.
@@ -101,7 +115,10 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Subscription<T> {
         self.subscriber
             .receive()
             .map(|s| s.map(|s| *s))
-            .map_err(|e| AttachError::Receive { service: self.service.to_string(), message: format!("{e:?}") })
+            .map_err(|e| AttachError::Receive {
+                service: self.service.to_string(),
+                message: format!("{e:?}"),
+            })
     }
 
     /// The newest sample, discarding older queued ones; `None` if nothing new arrived.
@@ -121,10 +138,14 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Subscription<T> {
             return Ok(Some(s));
         }
         if self.listener.is_none() {
-            let listener = self.event.listener_builder().create().map_err(|e| AttachError::Service {
-                service: self.service.to_string(),
-                message: format!("{e:?}"),
-            })?;
+            let listener =
+                self.event
+                    .listener_builder()
+                    .create()
+                    .map_err(|e| AttachError::Service {
+                        service: self.service.to_string(),
+                        message: format!("{e:?}"),
+                    })?;
             self.listener = Some(listener);
             // A sample may have arrived before the listener existed.
             if let Some(s) = self.receive_one()? {
@@ -140,7 +161,10 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Subscription<T> {
             }
             listener
                 .timed_wait(|_| {}, left)
-                .map_err(|e| AttachError::Receive { service: self.service.to_string(), message: format!("{e:?}") })?;
+                .map_err(|e| AttachError::Receive {
+                    service: self.service.to_string(),
+                    message: format!("{e:?}"),
+                })?;
             if let Some(s) = self.receive_one()? {
                 return Ok(Some(s));
             }

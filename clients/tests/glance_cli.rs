@@ -18,8 +18,19 @@ fn slip_fit_fits_a_users_table_and_predicts() {
     std::fs::write(&train, text).unwrap();
     let query = dir.path().join("q.csv");
     std::fs::write(&query, "x\n0.05\n0.13\n5.0\n").unwrap();
-    let out = glance().args(["slip", "fit", "--csv"]).arg(&train).arg("--predict").arg(&query).args(["--format", "json"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = glance()
+        .args(["slip", "fit", "--csv"])
+        .arg(&train)
+        .arg("--predict")
+        .arg(&query)
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let p = v["predictions"].as_array().unwrap();
     assert_eq!(p.len(), 3);
@@ -28,9 +39,16 @@ fn slip_fit_fits_a_users_table_and_predicts() {
     // Far from the data the GP returns its zero prior mean.
     assert!(p[2]["mean"].as_f64().unwrap().abs() < 1e-6);
     assert!(v["log_marginal_likelihood"].is_f64() && v["length_scales"]["x"].is_f64());
-    let csv = glance().args(["slip", "fit", "--csv"]).arg(&train).output().unwrap();
+    let csv = glance()
+        .args(["slip", "fit", "--csv"])
+        .arg(&train)
+        .output()
+        .unwrap();
     let text = String::from_utf8(csv.stdout).unwrap();
-    assert!(text.contains("# noise_std = ") && text.contains("x,mean,std"), "{text}");
+    assert!(
+        text.contains("# noise_std = ") && text.contains("x,mean,std"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -38,24 +56,48 @@ fn slip_fit_bad_csv_names_the_line_and_column() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("bad.csv");
     std::fs::write(&p, "x,f\n0.1,2\n0.2,oops\n").unwrap();
-    let out = glance().args(["slip", "fit", "--csv"]).arg(&p).output().unwrap();
+    let out = glance()
+        .args(["slip", "fit", "--csv"])
+        .arg(&p)
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("bad.csv") && err.contains("line 3") && err.contains("`f`"), "{err}");
+    assert!(
+        err.contains("bad.csv") && err.contains("line 3") && err.contains("`f`"),
+        "{err}"
+    );
     let good = dir.path().join("good.csv");
     std::fs::write(&good, "x,f\n0.1,2\n0.2,3\n").unwrap();
-    let out = glance().args(["slip", "fit", "--csv"]).arg(&good).args(["--target", "zz"]).output().unwrap();
+    let out = glance()
+        .args(["slip", "fit", "--csv"])
+        .arg(&good)
+        .args(["--target", "zz"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("good.csv") && err.contains("no column `zz`"), "{err}");
+    assert!(
+        err.contains("good.csv") && err.contains("no column `zz`"),
+        "{err}"
+    );
 }
 
 #[test]
 fn slip_train_writes_a_model_that_loads() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("m.toml");
-    let out = glance().args(["slip", "train", "--out"]).arg(&p).args(["--restarts", "3"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = glance()
+        .args(["slip", "train", "--out"])
+        .arg(&p)
+        .args(["--restarts", "3"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let m = glance::slip::SlipModel::load(&p).unwrap();
     assert_eq!((m.f_slip.len(), m.tau_slip.len()), (14, 10));
     // The simulated box's f_slip at 12 N lies between 4.8 and 8.4 N.

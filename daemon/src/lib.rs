@@ -6,6 +6,6 @@
 #![warn(missing_docs)]
 
 pub mod gp;
-pub mod slip;
-pub mod rt;
 pub mod node;
+pub mod rt;
+pub mod slip;

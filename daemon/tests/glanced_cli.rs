@@ -34,10 +34,25 @@ fn malformed_model_names_the_file_and_field() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("model.toml");
     std::fs::write(&p, "format = \"glance-slip-model\"\nversion = 1\ndescription = \"\"\nfeatures = [\"hand_x\"]\nconfidence_k = 2.0\n[f_slip]\naction = \"slide\"\nsignal_std = 1.0\nlength_scales = [0.1, 0.2]\nnoise_std = 0.1\nlog_marginal_likelihood = 0.0\ninputs = [[0.1]]\noutputs = [1.0]\n[tau_slip]\naction = \"push\"\nsignal_std = 1.0\nlength_scales = [0.1]\nnoise_std = 0.1\nlog_marginal_likelihood = 0.0\ninputs = [[0.1]]\noutputs = [1.0]\n").unwrap();
-    let out = glanced().arg("--model").arg(&p).arg("--no-rt").arg("--prefix").arg("cli-badmodel").output().unwrap();
+    let out = glanced()
+        .arg("--model")
+        .arg(&p)
+        .arg("--no-rt")
+        .arg("--prefix")
+        .arg("cli-badmodel")
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("model.toml") && err.contains("f_slip.length_scales"), "{err}");
-    let missing = glanced().arg("--model").arg(dir.path().join("nope.toml")).arg("--no-rt").output().unwrap();
+    assert!(
+        err.contains("model.toml") && err.contains("f_slip.length_scales"),
+        "{err}"
+    );
+    let missing = glanced()
+        .arg("--model")
+        .arg(dir.path().join("nope.toml"))
+        .arg("--no-rt")
+        .output()
+        .unwrap();
     assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.toml"));
 }

@@ -17,7 +17,9 @@ mod stats;
 mod validate;
 
 pub use header::{Header, SCHEMA_VERSION};
-pub use service::{ServiceNames, ServicePrefix, ServicePrefixError, DEFAULT_PREFIX};
-pub use slip::{GraspState, Pose, SlipMode, SlipState, SlipStatus, WrenchSample, MAX_GRASP_FEATURES};
-pub use stats::{LatenessHistogram, LoopStatistics, RtGrant, HISTOGRAM_BINS, HISTOGRAM_BIN_NS};
+pub use service::{DEFAULT_PREFIX, ServiceNames, ServicePrefix, ServicePrefixError};
+pub use slip::{
+    GraspState, MAX_GRASP_FEATURES, Pose, SlipMode, SlipState, SlipStatus, WrenchSample,
+};
+pub use stats::{HISTOGRAM_BIN_NS, HISTOGRAM_BINS, LatenessHistogram, LoopStatistics, RtGrant};
 pub use validate::{InvalidSample, WrenchLimits};

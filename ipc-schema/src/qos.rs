@@ -40,7 +40,10 @@ pub fn open_data<S: Service, T: Debug + ZeroCopySend + 'static>(
 
 /// Opens (or creates) the event service paired with the data service `name`; publishers
 /// notify on it after each sample.
-pub fn open_event<S: Service>(node: &Node<S>, name: &ServiceName) -> Result<event::PortFactory<S>, EventOpenOrCreateError> {
+pub fn open_event<S: Service>(
+    node: &Node<S>,
+    name: &ServiceName,
+) -> Result<event::PortFactory<S>, EventOpenOrCreateError> {
     node.service_builder(name)
         .event()
         .max_notifiers(MAX_PUBLISHERS * 2)

@@ -11,7 +11,9 @@ pub enum ServicePrefixError {
     #[error("service prefix is empty")]
     Empty,
     /// The prefix contains a character outside `[A-Za-z0-9_.-/]`, or starts or ends with `/`.
-    #[error("service prefix {prefix:?} may only contain letters, digits, '_', '-', '.' and inner '/'")]
+    #[error(
+        "service prefix {prefix:?} may only contain letters, digits, '_', '-', '.' and inner '/'"
+    )]
     BadCharacter {
         /// The rejected prefix.
         prefix: String,
@@ -36,13 +38,17 @@ impl ServicePrefix {
             return Err(ServicePrefixError::Empty);
         }
         if prefix.len() > 64 {
-            return Err(ServicePrefixError::TooLong { prefix: prefix.into() });
+            return Err(ServicePrefixError::TooLong {
+                prefix: prefix.into(),
+            });
         }
         let ok_chars = prefix
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.' | '/'));
         if !ok_chars || prefix.starts_with('/') || prefix.ends_with('/') || prefix.contains("//") {
-            return Err(ServicePrefixError::BadCharacter { prefix: prefix.into() });
+            return Err(ServicePrefixError::BadCharacter {
+                prefix: prefix.into(),
+            });
         }
         Ok(Self(prefix.into()))
     }
@@ -132,9 +138,18 @@ mod tests {
         assert!(ServicePrefix::new("glance").is_ok());
         assert!(ServicePrefix::new("lab/arm-2").is_ok());
         assert_eq!(ServicePrefix::new(""), Err(ServicePrefixError::Empty));
-        assert!(matches!(ServicePrefix::new("a b"), Err(ServicePrefixError::BadCharacter { .. })));
-        assert!(matches!(ServicePrefix::new("/a"), Err(ServicePrefixError::BadCharacter { .. })));
-        assert!(matches!(ServicePrefix::new(&"x".repeat(65)), Err(ServicePrefixError::TooLong { .. })));
+        assert!(matches!(
+            ServicePrefix::new("a b"),
+            Err(ServicePrefixError::BadCharacter { .. })
+        ));
+        assert!(matches!(
+            ServicePrefix::new("/a"),
+            Err(ServicePrefixError::BadCharacter { .. })
+        ));
+        assert!(matches!(
+            ServicePrefix::new(&"x".repeat(65)),
+            Err(ServicePrefixError::TooLong { .. })
+        ));
     }
 
     #[test]

@@ -63,7 +63,11 @@ impl LatenessHistogram {
 
     /// Mean, ns; 0 when empty.
     pub fn mean_ns(&self) -> f64 {
-        if self.count == 0 { 0.0 } else { self.sum_ns as f64 / self.count as f64 }
+        if self.count == 0 {
+            0.0
+        } else {
+            self.sum_ns as f64 / self.count as f64
+        }
     }
 
     /// Adds the counts of `other`.

@@ -80,7 +80,11 @@ fn check_value(field: &'static str, value: f64, limit: f64) -> Result<(), Invali
         return Err(InvalidSample::NotFinite { field, value });
     }
     if value.abs() > limit {
-        return Err(InvalidSample::OutOfRange { field, value, limit });
+        return Err(InvalidSample::OutOfRange {
+            field,
+            value,
+            limit,
+        });
     }
     Ok(())
 }
@@ -104,7 +108,11 @@ impl GraspState {
     /// (positions within 10 m, grip force within 10 kN).
     pub fn validate(&self) -> Result<(), InvalidSample> {
         check_header(&self.header)?;
-        const P: [&str; 3] = ["hand_in_object.position.x", "hand_in_object.position.y", "hand_in_object.position.z"];
+        const P: [&str; 3] = [
+            "hand_in_object.position.x",
+            "hand_in_object.position.y",
+            "hand_in_object.position.z",
+        ];
         for (i, name) in P.iter().enumerate() {
             check_value(name, self.hand_in_object.position[i], 10.0)?;
         }
@@ -157,21 +165,45 @@ mod tests {
         let l = WrenchLimits::default();
         let mut s = sample();
         s.force[1] = f64::NAN;
-        assert!(matches!(s.validate(&l), Err(InvalidSample::NotFinite { field: "force.y", .. })));
+        assert!(matches!(
+            s.validate(&l),
+            Err(InvalidSample::NotFinite {
+                field: "force.y",
+                ..
+            })
+        ));
         let mut s = sample();
         s.torque[2] = f64::INFINITY;
-        assert!(matches!(s.validate(&l), Err(InvalidSample::NotFinite { field: "torque.z", .. })));
+        assert!(matches!(
+            s.validate(&l),
+            Err(InvalidSample::NotFinite {
+                field: "torque.z",
+                ..
+            })
+        ));
         let mut s = sample();
         s.force[0] = 600.0;
-        assert!(matches!(s.validate(&l), Err(InvalidSample::OutOfRange { field: "force.x", .. })));
+        assert!(matches!(
+            s.validate(&l),
+            Err(InvalidSample::OutOfRange {
+                field: "force.x",
+                ..
+            })
+        ));
         let mut s = sample();
         s.header.schema_version = 99;
-        assert!(matches!(s.validate(&l), Err(InvalidSample::SchemaVersion { found: 99, .. })));
+        assert!(matches!(
+            s.validate(&l),
+            Err(InvalidSample::SchemaVersion { found: 99, .. })
+        ));
     }
 
     #[test]
     fn grasp_checks_quaternion_and_counts() {
-        let mut g = GraspState { header: Header::new(0, 0, 0), ..Default::default() };
+        let mut g = GraspState {
+            header: Header::new(0, 0, 0),
+            ..Default::default()
+        };
         assert_eq!(g.validate(), Ok(()));
         g.hand_in_object.orientation = [0.0, 0.0, 0.0, 2.0];
         assert!(g.validate().is_err());

@@ -47,13 +47,27 @@ pub struct ActionRun {
 impl ActionSetup {
     /// Sliding along y_H by the other arm: pure tangential force (Fig. 7).
     pub fn slide(x: f64, f_n: f64, ramp_s: f64) -> Self {
-        Self { action: TrainingAction::Slide, x, f_n, direction: LoadDirection { a: 1.0, b: 0.0 }, in_plane_angle: 0.0, ramp_s }
+        Self {
+            action: TrainingAction::Slide,
+            x,
+            f_n,
+            direction: LoadDirection { a: 1.0, b: 0.0 },
+            in_plane_angle: 0.0,
+            ramp_s,
+        }
     }
 
     /// Pushing on a corner at `lever` m from the grasp axis: force F with torque `lever·F`
     /// about x_H (Fig. 8).
     pub fn push(x: f64, f_n: f64, lever: f64, ramp_s: f64) -> Self {
-        Self { action: TrainingAction::Push, x, f_n, direction: LoadDirection { a: 1.0, b: lever }, in_plane_angle: 0.0, ramp_s }
+        Self {
+            action: TrainingAction::Push,
+            x,
+            f_n,
+            direction: LoadDirection { a: 1.0, b: lever },
+            in_plane_angle: 0.0,
+            ramp_s,
+        }
     }
 
     /// Rotating the hand about the fixed object: torque τ about x_H, with the rotation axis
@@ -63,7 +77,10 @@ impl ActionSetup {
             action: TrainingAction::Rotate,
             x,
             f_n,
-            direction: LoadDirection { a: 1.0 / offset, b: 1.0 },
+            direction: LoadDirection {
+                a: 1.0 / offset,
+                b: 1.0,
+            },
             in_plane_angle: std::f64::consts::FRAC_PI_2,
             ramp_s,
         }
@@ -84,13 +101,24 @@ pub const GRIP_FORCE_VARIATION: f64 = 0.03;
 
 /// Simulates one action on `object`, read through `sensor` mounted at `mount`. The applied
 /// grip force varies from trial to trial by [`GRIP_FORCE_VARIATION`].
-pub fn simulate(setup: &ActionSetup, object: &FrictionBox, sensor: &mut FtSensor, mount: &SensorMount) -> ActionRun {
+pub fn simulate(
+    setup: &ActionSetup,
+    object: &FrictionBox,
+    sensor: &mut FtSensor,
+    mount: &SensorMount,
+) -> ActionRun {
     let f_n = setup.f_n * (1.0 + GRIP_FORCE_VARIATION * sensor.gaussian()).max(0.5);
     simulate_with_grip(setup, f_n, object, sensor, mount)
 }
 
 /// Simulates one action with exactly the grip force `f_n`.
-pub fn simulate_with_grip(setup: &ActionSetup, f_n: f64, object: &FrictionBox, sensor: &mut FtSensor, mount: &SensorMount) -> ActionRun {
+pub fn simulate_with_grip(
+    setup: &ActionSetup,
+    f_n: f64,
+    object: &FrictionBox,
+    sensor: &mut FtSensor,
+    mount: &SensorMount,
+) -> ActionRun {
     let f_s = object.f_slip(setup.x, f_n);
     let tau_s = object.tau_slip(setup.x, f_n);
     let limit = static_limit(setup.direction, f_s, tau_s);
@@ -115,8 +143,16 @@ pub fn simulate_with_grip(setup: &ActionSetup, f_n: f64, object: &FrictionBox, s
             break;
         }
     }
-    let true_peak = if setup.action.is_torsional() { setup.direction.b * limit } else { setup.direction.a * limit };
-    ActionRun { setup: *setup, profile, true_peak }
+    let true_peak = if setup.action.is_torsional() {
+        setup.direction.b * limit
+    } else {
+        setup.direction.a * limit
+    };
+    ActionRun {
+        setup: *setup,
+        profile,
+        true_peak,
+    }
 }
 
 #[cfg(test)]
@@ -141,9 +177,22 @@ mod tests {
         .enumerate()
         {
             let run = simulate(setup, &object, &mut sensor, &mount);
-            let ex = example_from_profile(&run.profile, setup.action, vec![setup.x], &mount, &PeakOptions::default()).unwrap();
+            let ex = example_from_profile(
+                &run.profile,
+                setup.action,
+                vec![setup.x],
+                &mount,
+                &PeakOptions::default(),
+            )
+            .unwrap();
             let rel = (ex.value - run.true_peak).abs() / run.true_peak;
-            assert!(rel < 0.03, "case {i}: extracted {} true {} ({:.1} %)", ex.value, run.true_peak, rel * 100.0);
+            assert!(
+                rel < 0.03,
+                "case {i}: extracted {} true {} ({:.1} %)",
+                ex.value,
+                run.true_peak,
+                rel * 100.0
+            );
         }
     }
 
@@ -154,8 +203,25 @@ mod tests {
         let object = FrictionBox::default();
         let mount = SensorMount::SIMULATED_HAND;
         let mut sensor = FtSensor::new(FtSensorModel::IDEAL, 1);
-        let push = simulate_with_grip(&ActionSetup::push(0.15, 12.0, 0.10, 0.8), 12.0, &object, &mut sensor, &mount);
-        let rot = simulate_with_grip(&ActionSetup::rotate(0.15, 12.0, 0.02, 0.8), 12.0, &object, &mut sensor, &mount);
-        assert!(rot.true_peak < 0.9 * push.true_peak, "rotate {} push {}", rot.true_peak, push.true_peak);
+        let push = simulate_with_grip(
+            &ActionSetup::push(0.15, 12.0, 0.10, 0.8),
+            12.0,
+            &object,
+            &mut sensor,
+            &mount,
+        );
+        let rot = simulate_with_grip(
+            &ActionSetup::rotate(0.15, 12.0, 0.02, 0.8),
+            12.0,
+            &object,
+            &mut sensor,
+            &mount,
+        );
+        assert!(
+            rot.true_peak < 0.9 * push.true_peak,
+            "rotate {} push {}",
+            rot.true_peak,
+            push.true_peak
+        );
     }
 }

@@ -32,7 +32,16 @@ pub struct Campaign {
 
 impl Default for Campaign {
     fn default() -> Self {
-        Self { object: FrictionBox::default(), f_n: 12.0, slides: 14, pushes: 10, rotations: 10, tests: 8, sensor: FtSensorModel::ATI_MINI45, seed: 1 }
+        Self {
+            object: FrictionBox::default(),
+            f_n: 12.0,
+            slides: 14,
+            pushes: 10,
+            rotations: 10,
+            tests: 8,
+            sensor: FtSensorModel::ATI_MINI45,
+            seed: 1,
+        }
     }
 }
 
@@ -56,7 +65,11 @@ fn positions(n: usize, object: &FrictionBox, rng: &mut SmallRng, jitter: f64) ->
     let (lo, hi) = (0.02, object.length - 0.02);
     (0..n)
         .map(|i| {
-            let u = if n > 1 { i as f64 / (n - 1) as f64 } else { 0.5 };
+            let u = if n > 1 {
+                i as f64 / (n - 1) as f64
+            } else {
+                0.5
+            };
             (lo + u * (hi - lo) + rng.random_range(-jitter..=jitter)).clamp(lo, hi)
         })
         .collect()
@@ -81,14 +94,24 @@ impl Campaign {
             .into_iter()
             .map(|x| {
                 let (r, lever) = (ramp(&mut rng), rng.random_range(0.09..0.11));
-                simulate(&ActionSetup::push(x, self.f_n, lever, r), o, &mut sensor, &mount)
+                simulate(
+                    &ActionSetup::push(x, self.f_n, lever, r),
+                    o,
+                    &mut sensor,
+                    &mount,
+                )
             })
             .collect();
         let rotations = positions(self.rotations, o, &mut rng, 0.003)
             .into_iter()
             .map(|x| {
                 let (r, offset) = (ramp(&mut rng), rng.random_range(0.018..0.024));
-                simulate(&ActionSetup::rotate(x, self.f_n, offset, r), o, &mut sensor, &mount)
+                simulate(
+                    &ActionSetup::rotate(x, self.f_n, offset, r),
+                    o,
+                    &mut sensor,
+                    &mount,
+                )
             })
             .collect();
         // Tests sit between the training positions, with other directions and lever arms.
@@ -105,9 +128,20 @@ impl Campaign {
             .map(|_| {
                 let x = rng.random_range(0.03..o.length - 0.03);
                 let (r, lever) = (ramp(&mut rng), rng.random_range(0.08..0.14));
-                simulate(&ActionSetup::push(x, self.f_n, lever, r), o, &mut sensor, &mount)
+                simulate(
+                    &ActionSetup::push(x, self.f_n, lever, r),
+                    o,
+                    &mut sensor,
+                    &mount,
+                )
             })
             .collect();
-        CampaignRuns { slides, pushes, rotations, test_slides, test_pushes }
+        CampaignRuns {
+            slides,
+            pushes,
+            rotations,
+            test_slides,
+            test_pushes,
+        }
     }
 }

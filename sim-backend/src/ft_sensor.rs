@@ -67,10 +67,19 @@ impl FtSensor {
         let unit = Normal::new(0.0, 1.0).expect("unit normal");
         let mut bias = [0.0; 6];
         for (i, b) in bias.iter_mut().enumerate() {
-            let s = if i < 3 { model.force_bias } else { model.torque_bias };
+            let s = if i < 3 {
+                model.force_bias
+            } else {
+                model.torque_bias
+            };
             *b = s * unit.sample(&mut rng);
         }
-        Self { model, bias, rng, unit }
+        Self {
+            model,
+            bias,
+            rng,
+            unit,
+        }
     }
 
     /// What the sensor reads for the true sensor-frame wrench, after `dt` seconds since the
@@ -87,7 +96,11 @@ impl FtSensor {
             self.bias[i] += drift * dt.sqrt() * self.unit.sample(&mut self.rng);
             let truth = if i < 3 { force[i] } else { torque[i - 3] };
             let v = truth + self.bias[i] + noise * self.unit.sample(&mut self.rng);
-            out[i] = if step > 0.0 { (v / step).round() * step } else { v };
+            out[i] = if step > 0.0 {
+                (v / step).round() * step
+            } else {
+                v
+            };
         }
         ([out[0], out[1], out[2]], [out[3], out[4], out[5]])
     }

@@ -3,9 +3,9 @@
 
 use std::io::Write;
 
+use glance::node::Publication;
 use glance::rt::{FixedRate, monotonic_ns};
 use glance::slip::SensorMount;
-use glance::node::Publication;
 use glance_ipc::{GraspState, Header, Pose, ServiceNames, ServicePrefix, WrenchSample};
 use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
 
@@ -79,12 +79,17 @@ pub fn run(options: &SimOptions, stop: impl Fn() -> bool) -> Result<SimSummary, 
     // the services accept this one's publishers.
     let cleanup = node.try_cleanup_dead_nodes();
     if cleanup.cleanups > 0 {
-        tracing::info!(cleaned = cleanup.cleanups, "removed resources of dead nodes");
+        tracing::info!(
+            cleaned = cleanup.cleanups,
+            "removed resources of dead nodes"
+        );
     }
     let names = ServiceNames::new(options.prefix.clone());
     let (wn, gn) = (names.wrench(), names.grasp());
-    let wrench_pub = Publication::<ipc::Service, WrenchSample>::open(&node, wn).map_err(|e| ipc_err("wrench service")(e.to_string()))?;
-    let grasp_pub = Publication::<ipc::Service, GraspState>::open(&node, gn).map_err(|e| ipc_err("grasp service")(e.to_string()))?;
+    let wrench_pub = Publication::<ipc::Service, WrenchSample>::open(&node, wn)
+        .map_err(|e| ipc_err("wrench service")(e.to_string()))?;
+    let grasp_pub = Publication::<ipc::Service, GraspState>::open(&node, gn)
+        .map_err(|e| ipc_err("grasp service")(e.to_string()))?;
     let mut scenario = options.scenario.clone();
     let mut sensor = FtSensor::new(options.sensor, options.seed);
     let period_ns = (1e9 / options.rate_hz).round() as u64;
@@ -109,7 +114,10 @@ pub fn run(options: &SimOptions, stop: impl Fn() -> bool) -> Result<SimSummary, 
             tracing::info!(t = format!("{t:.3}"), phase, "scenario phase");
         }
         if frame.slipped && !slipped {
-            println!("{{\"event\":\"slip\",\"t\":{t:.6},\"stamp_ns\":{}}}", tick.deadline_ns);
+            println!(
+                "{{\"event\":\"slip\",\"t\":{t:.6},\"stamp_ns\":{}}}",
+                tick.deadline_ns
+            );
             let _ = std::io::stdout().flush();
         }
         slipped = frame.slipped;
@@ -118,24 +126,43 @@ pub fn run(options: &SimOptions, stop: impl Fn() -> bool) -> Result<SimSummary, 
         if options.nan_every > 0 && summary.wrenches % options.nan_every == options.nan_every - 1 {
             force[0] = f64::NAN;
         }
-        let sample = WrenchSample { header: Header::new(summary.wrenches, monotonic_ns(), tick.deadline_ns), force, torque };
-        wrench_pub.publish(sample).map_err(|e| ipc_err("wrench sample")(e.to_string()))?;
+        let sample = WrenchSample {
+            header: Header::new(summary.wrenches, monotonic_ns(), tick.deadline_ns),
+            force,
+            torque,
+        };
+        wrench_pub
+            .publish(sample)
+            .map_err(|e| ipc_err("wrench sample")(e.to_string()))?;
         summary.wrenches += 1;
         if frame.grasp != last_grasp || summary.wrenches % grasp_every == 1 {
             last_grasp = frame.grasp;
             let (x, f_n) = frame.grasp.unwrap_or((0.0, 0.0));
             let g = GraspState {
                 header: Header::new(summary.grasps, monotonic_ns(), tick.deadline_ns),
-                object_id: if frame.grasp.is_some() { BOX_OBJECT_ID } else { 0 },
+                object_id: if frame.grasp.is_some() {
+                    BOX_OBJECT_ID
+                } else {
+                    0
+                },
                 grasped: frame.grasp.is_some() as u32,
-                hand_in_object: Pose { position: [x, 0.0, 0.0], orientation: [0.0, 0.0, 0.0, 1.0] },
+                hand_in_object: Pose {
+                    position: [x, 0.0, 0.0],
+                    orientation: [0.0, 0.0, 0.0, 1.0],
+                },
                 grip_force: f_n,
                 ..Default::default()
             };
-            grasp_pub.publish(g).map_err(|e| ipc_err("grasp state")(e.to_string()))?;
+            grasp_pub
+                .publish(g)
+                .map_err(|e| ipc_err("grasp state")(e.to_string()))?;
             summary.grasps += 1;
         }
     }
-    tracing::info!(wrenches = summary.wrenches, grasps = summary.grasps, "simulator stopped");
+    tracing::info!(
+        wrenches = summary.wrenches,
+        grasps = summary.grasps,
+        "simulator stopped"
+    );
     Ok(summary)
 }

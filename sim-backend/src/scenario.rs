@@ -56,15 +56,26 @@ pub struct Manipulate {
 }
 
 /// Phase boundaries of [`Scenario::Manipulate`], s.
-pub const MANIPULATE_PHASES: [(&str, f64); 5] =
-    [("approach", 0.0), ("lift", 0.4), ("transport", 1.4), ("pour", 2.6), ("release", 5.6)];
+pub const MANIPULATE_PHASES: [(&str, f64); 5] = [
+    ("approach", 0.0),
+    ("lift", 0.4),
+    ("transport", 1.4),
+    ("pour", 2.6),
+    ("release", 5.6),
+];
 /// Duration of one run of [`Scenario::Manipulate`], s.
 pub const MANIPULATE_DURATION_S: f64 = 6.2;
 
 impl Manipulate {
     /// The default run: the box held at 12 cm with 12 N.
     pub fn new() -> Self {
-        Self { object: FrictionBox::default(), x: 0.12, f_n: 12.0, slipped_at: None, torque_at_slip: 0.0 }
+        Self {
+            object: FrictionBox::default(),
+            x: 0.12,
+            f_n: 12.0,
+            slipped_at: None,
+            torque_at_slip: 0.0,
+        }
     }
 
     fn frame(&mut self, t: f64) -> Frame {
@@ -72,27 +83,53 @@ impl Manipulate {
         if t < 0.05 {
             self.slipped_at = None;
         }
-        let phase = MANIPULATE_PHASES.iter().rev().find(|(_, s)| t >= *s).map(|(n, _)| *n).unwrap_or("approach");
+        let phase = MANIPULATE_PHASES
+            .iter()
+            .rev()
+            .find(|(_, s)| t >= *s)
+            .map(|(n, _)| *n)
+            .unwrap_or("approach");
         let m = self.object.mass;
         let grasp = Some((self.x, self.f_n));
-        let (f_s, tau_s) = (self.object.f_slip(self.x, self.f_n), self.object.tau_slip(self.x, self.f_n));
+        let (f_s, tau_s) = (
+            self.object.f_slip(self.x, self.f_n),
+            self.object.tau_slip(self.x, self.f_n),
+        );
         let weight = m * G;
         // Centre of mass 5 mm off the grasp axis: the weight adds a small torque about x_H.
         let tau_weight = weight * 0.005;
         match phase {
-            "approach" => Frame { force: [0.0; 3], torque: [0.0; 3], grasp: None, phase, slipped: false },
+            "approach" => Frame {
+                force: [0.0; 3],
+                torque: [0.0; 3],
+                grasp: None,
+                phase,
+                slipped: false,
+            },
             "lift" => {
                 // Weight taken up smoothly with an upward acceleration bump.
                 let u = ((t - 0.4) / 1.0).clamp(0.0, 1.0);
                 let s = 0.5 - 0.5 * (std::f64::consts::PI * u).cos();
                 let acc = 2.5 * (std::f64::consts::PI * u).sin();
                 let fz = s * weight + m * acc;
-                Frame { force: [0.0, 0.0, fz], torque: [s * tau_weight, 0.0, 0.0], grasp, phase, slipped: false }
+                Frame {
+                    force: [0.0, 0.0, fz],
+                    torque: [s * tau_weight, 0.0, 0.0],
+                    grasp,
+                    phase,
+                    slipped: false,
+                }
             }
             "transport" => {
                 let u = (t - 1.4) / 1.2;
                 let ay = 4.0 * (std::f64::consts::TAU * u).sin();
-                Frame { force: [0.0, m * ay, weight], torque: [tau_weight, 0.0, 0.0], grasp, phase, slipped: false }
+                Frame {
+                    force: [0.0, m * ay, weight],
+                    torque: [tau_weight, 0.0, 0.0],
+                    grasp,
+                    phase,
+                    slipped: false,
+                }
             }
             "pour" => {
                 // The box rests on the bowl's edge; the arm moves up, so the edge's reaction
@@ -110,9 +147,21 @@ impl Manipulate {
                     Some(_) => self.object.kinetic_ratio * self.torque_at_slip,
                     None => tau,
                 };
-                Frame { force: f, torque: [torque, 0.0, 0.0], grasp, phase, slipped: self.slipped_at.is_some() }
+                Frame {
+                    force: f,
+                    torque: [torque, 0.0, 0.0],
+                    grasp,
+                    phase,
+                    slipped: self.slipped_at.is_some(),
+                }
             }
-            _ => Frame { force: [0.0; 3], torque: [0.0; 3], grasp: None, phase, slipped: self.slipped_at.is_some() },
+            _ => Frame {
+                force: [0.0; 3],
+                torque: [0.0; 3],
+                grasp: None,
+                phase,
+                slipped: self.slipped_at.is_some(),
+            },
         }
     }
 }
@@ -128,9 +177,18 @@ impl Scenario {
     pub fn frame(&mut self, t: f64) -> Frame {
         match self {
             Self::Manipulate(m) => m.frame(t),
-            Self::Hold { x, f_n, force, torque } => {
-                Frame { force: *force, torque: *torque, grasp: Some((*x, *f_n)), phase: "hold", slipped: false }
-            }
+            Self::Hold {
+                x,
+                f_n,
+                force,
+                torque,
+            } => Frame {
+                force: *force,
+                torque: *torque,
+                grasp: Some((*x, *f_n)),
+                phase: "hold",
+                slipped: false,
+            },
         }
     }
 }

@@ -101,7 +101,11 @@ mod tests {
             max = max.max(c.load());
         }
         assert!((max - 6.0).abs() < 0.02, "peak {max}");
-        assert!(c.sliding && (c.load() - 4.2).abs() < 0.2, "plateau {}", c.load());
+        assert!(
+            c.sliding && (c.load() - 4.2).abs() < 0.2,
+            "plateau {}",
+            c.load()
+        );
         let first = c.first_slip_s.unwrap();
         assert!((first - 1.0).abs() < 0.01, "first slip {first}");
     }

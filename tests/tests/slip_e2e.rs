@@ -23,7 +23,16 @@ fn start_daemon(prefix: &str, model: &std::path::Path, rt: bool) -> Proc {
 
 fn start_hold_sim(prefix: &str, extra: &[&str]) -> Proc {
     let w = HOLD_WRENCH.map(|v| v.to_string()).join(",");
-    let mut args = vec!["--prefix", prefix, "--scenario", "hold", "--no-noise", "--grasp-x", "0.15", "--wrench"];
+    let mut args = vec![
+        "--prefix",
+        prefix,
+        "--scenario",
+        "hold",
+        "--no-noise",
+        "--grasp-x",
+        "0.15",
+        "--wrench",
+    ];
     args.push(&w);
     args.extend_from_slice(extra);
     Proc::spawn("glance-sim", &args)
@@ -40,7 +49,9 @@ fn slip_states_stream_at_650_hz_with_consecutive_sequence_numbers_and_the_right_
     let mut slip = glance.slip().unwrap();
     // Wait until fresh states flow.
     let first = common::wait_for(Duration::from_secs(10), || {
-        slip.next(Duration::from_millis(50)).unwrap().filter(|s| s.status.is_fresh())
+        slip.next(Duration::from_millis(50))
+            .unwrap()
+            .filter(|s| s.status.is_fresh())
     })
     .expect("fresh slip states within 10 s");
 
@@ -57,11 +68,19 @@ fn slip_states_stream_at_650_hz_with_consecutive_sequence_numbers_and_the_right_
     let start = Instant::now();
     let mut n = 0u64;
     while start.elapsed() < Duration::from_secs(2) {
-        let s = slip.next(Duration::from_millis(100)).unwrap().expect("a state every tick");
+        let s = slip
+            .next(Duration::from_millis(100))
+            .unwrap()
+            .expect("a state every tick");
         assert_eq!(s.header.seq, last + 1, "consecutive sequence numbers");
         last = s.header.seq;
         assert!(s.status.is_fresh(), "status {:?}", s.status.names());
-        assert!((s.margin - expected.margin).abs() < 1e-9, "margin {} expected {}", s.margin, expected.margin);
+        assert!(
+            (s.margin - expected.margin).abs() < 1e-9,
+            "margin {} expected {}",
+            s.margin,
+            expected.margin
+        );
         assert!((s.f_t - expected.f_t).abs() < 1e-9 && (s.tau_n - expected.tau_n).abs() < 1e-9);
         assert!((s.f_slip_lower - boundary.f_lower).abs() < 1e-9);
         assert_eq!(s.mode, expected.mode as u32);
@@ -80,28 +99,43 @@ fn a_killed_simulator_is_stale_within_10_ms_and_a_restarted_one_is_picked_up() {
     let mut sim = start_hold_sim(&prefix, &[]);
     let glance = Glance::attach(&prefix).unwrap();
     let mut slip = glance.slip().unwrap();
-    common::wait_for(Duration::from_secs(10), || slip.next(Duration::from_millis(50)).unwrap().filter(|s| s.status.is_fresh()))
-        .expect("fresh states");
+    common::wait_for(Duration::from_secs(10), || {
+        slip.next(Duration::from_millis(50))
+            .unwrap()
+            .filter(|s| s.status.is_fresh())
+    })
+    .expect("fresh states");
     // Let the stream settle, then crash the sensor driver.
     std::thread::sleep(Duration::from_millis(300));
     let _ = slip.latest().unwrap();
     let killed_at = monotonic_ns();
     sim.kill9();
     let stale = common::wait_for(Duration::from_secs(2), || {
-        slip.next(Duration::from_millis(50)).unwrap().filter(|s| s.status.has(SlipStatus::STALE_WRENCH))
+        slip.next(Duration::from_millis(50))
+            .unwrap()
+            .filter(|s| s.status.has(SlipStatus::STALE_WRENCH))
     })
     .expect("a STALE state after the kill");
     let delay_ms = (stale.header.stamp_ns as f64 - killed_at as f64) * 1e-6;
     assert!(delay_ms <= 10.0, "STALE {delay_ms:.2} ms after the kill");
-    assert!(stale.margin.is_nan(), "a stale state must not carry a fresh-looking margin");
+    assert!(
+        stale.margin.is_nan(),
+        "a stale state must not carry a fresh-looking margin"
+    );
 
     let _sim2 = start_hold_sim(&prefix, &[]);
     let fresh = common::wait_for(Duration::from_secs(10), || {
-        slip.next(Duration::from_millis(50)).unwrap().filter(|s| s.status.is_fresh())
+        slip.next(Duration::from_millis(50))
+            .unwrap()
+            .filter(|s| s.status.is_fresh())
     });
     assert!(fresh.is_some(), "fresh again after the simulator restarted");
     assert!(daemon.is_running(), "glanced was not restarted");
-    assert_eq!(daemon.terminate(), Some(0), "glanced exits cleanly on SIGTERM");
+    assert_eq!(
+        daemon.terminate(),
+        Some(0),
+        "glanced exits cleanly on SIGTERM"
+    );
 }
 
 #[test]
@@ -114,12 +148,19 @@ fn nan_samples_are_rejected_counted_and_the_loop_goes_on() {
     let glance = Glance::attach(&prefix).unwrap();
     let mut slip = glance.slip().unwrap();
     let mut stats = glance.slip_stats().unwrap();
-    common::wait_for(Duration::from_secs(10), || slip.next(Duration::from_millis(50)).unwrap().filter(|s| s.status.is_fresh()))
-        .expect("fresh states");
+    common::wait_for(Duration::from_secs(10), || {
+        slip.next(Duration::from_millis(50))
+            .unwrap()
+            .filter(|s| s.status.is_fresh())
+    })
+    .expect("fresh states");
     let mut flagged = 0;
     let mut last = None;
     for _ in 0..1300 {
-        let s = slip.next(Duration::from_millis(100)).unwrap().expect("states keep coming");
+        let s = slip
+            .next(Duration::from_millis(100))
+            .unwrap()
+            .expect("states keep coming");
         if let Some(p) = last {
             assert_eq!(s.header.seq, p + 1);
         }
@@ -127,12 +168,24 @@ fn nan_samples_are_rejected_counted_and_the_loop_goes_on() {
         if s.status.has(SlipStatus::REJECTED_INPUT) {
             flagged += 1;
         }
-        assert!(!s.status.is_fresh() || s.margin.is_finite(), "a NaN never reaches the margin");
+        assert!(
+            !s.status.is_fresh() || s.margin.is_finite(),
+            "a NaN never reaches the margin"
+        );
     }
     assert!(flagged > 50, "{flagged} states flagged REJECTED_INPUT");
-    let st = common::wait_for(Duration::from_secs(3), || stats.next(Duration::from_millis(200)).unwrap().filter(|s| s.rejected_samples > 0))
-        .expect("statistics count rejected samples");
-    assert!(st.rejected_samples >= 50, "{} rejected", st.rejected_samples);
+    let st = common::wait_for(Duration::from_secs(3), || {
+        stats
+            .next(Duration::from_millis(200))
+            .unwrap()
+            .filter(|s| s.rejected_samples > 0)
+    })
+    .expect("statistics count rejected samples");
+    assert!(
+        st.rejected_samples >= 50,
+        "{} rejected",
+        st.rejected_samples
+    );
 }
 
 #[test]
@@ -145,13 +198,23 @@ fn monitor_prints_one_json_object_per_line() {
     // Wait until the daemon publishes, then run the real CLI.
     let glance = Glance::attach(&prefix).unwrap();
     let mut slip = glance.slip().unwrap();
-    common::wait_for(Duration::from_secs(10), || slip.next(Duration::from_millis(50)).unwrap().filter(|s| s.status.is_fresh()))
-        .expect("fresh states");
+    common::wait_for(Duration::from_secs(10), || {
+        slip.next(Duration::from_millis(50))
+            .unwrap()
+            .filter(|s| s.status.is_fresh())
+    })
+    .expect("fresh states");
     let out = std::process::Command::new(common::bin("glance"))
-        .args(["monitor", "slip", "--count", "20", "--json", "--prefix", &prefix])
+        .args([
+            "monitor", "slip", "--count", "20", "--json", "--prefix", &prefix,
+        ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<_> = text.lines().collect();
     assert_eq!(lines.len(), 20);
@@ -166,10 +229,22 @@ fn monitor_prints_one_json_object_per_line() {
 fn monitor_without_a_daemon_says_what_is_missing() {
     let prefix = unique_prefix("nodaemon");
     let out = std::process::Command::new(common::bin("glance"))
-        .args(["monitor", "slip", "--count", "1", "--timeout", "0.3", "--prefix", &prefix])
+        .args([
+            "monitor",
+            "slip",
+            "--count",
+            "1",
+            "--timeout",
+            "0.3",
+            "--prefix",
+            &prefix,
+        ])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains(&format!("{prefix}/slip/state")) && err.contains("glanced"), "{err}");
+    assert!(
+        err.contains(&format!("{prefix}/slip/state")) && err.contains("glanced"),
+        "{err}"
+    );
 }

@@ -89,14 +89,19 @@ pub fn services_with_prefix(prefix: &str) -> anyhow::Result<Vec<String>> {
 /// Runs `glance demo`.
 pub fn run(_prefix: &str, args: &DemoArgs) -> anyhow::Result<()> {
     anyhow::ensure!(args.duration > 0.5, "--duration must be more than 0.5 s");
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     // A private prefix, so the demo never meets another glance instance on this machine.
     let prefix = format!("glance-demo-{}", std::process::id());
     let model = match &args.model {
         Some(m) => m.clone(),
         None => {
             eprintln!("training a slip model from simulated slides and pushes …");
-            let runs = Campaign { tests: 0, ..Campaign::default() }.run();
+            let runs = Campaign {
+                tests: 0,
+                ..Campaign::default()
+            }
+            .run();
             let model = train(&runs, TauAction::Push, &FitOptions::default())?;
             let path = args.out.join("slip-model.toml");
             model.save(&path)?;
@@ -108,7 +113,12 @@ pub fn run(_prefix: &str, args: &DemoArgs) -> anyhow::Result<()> {
     let mut daemon = ChildGuard::spawn(
         "glanced",
         &glanced,
-        &["--prefix".into(), prefix.clone(), "--model".into(), model.display().to_string()],
+        &[
+            "--prefix".into(),
+            prefix.clone(),
+            "--model".into(),
+            model.display().to_string(),
+        ],
         false,
     )?;
     let glance = Glance::attach(&prefix)?;
@@ -120,15 +130,29 @@ pub fn run(_prefix: &str, args: &DemoArgs) -> anyhow::Result<()> {
             bail!("glanced did not start (see its messages above)");
         }
     }
-    eprintln!("glanced is up; starting the simulator ({:.1} s scenario)", args.duration);
+    eprintln!(
+        "glanced is up; starting the simulator ({:.1} s scenario)",
+        args.duration
+    );
     let mut simulator = ChildGuard::spawn(
         "glance-sim",
         &sim,
-        &["--prefix".into(), prefix.clone(), "--scenario".into(), "manipulate".into(), "--duration".into(), format!("{}", args.duration)],
+        &[
+            "--prefix".into(),
+            prefix.clone(),
+            "--scenario".into(),
+            "manipulate".into(),
+            "--duration".into(),
+            format!("{}", args.duration),
+        ],
         true,
     )?;
     let (tx, rx) = mpsc::channel();
-    let stdout = simulator.child_mut().stdout.take().context("simulator stdout")?;
+    let stdout = simulator
+        .child_mut()
+        .stdout
+        .take()
+        .context("simulator stdout")?;
     std::thread::spawn(move || {
         for line in BufReader::new(stdout).lines().map_while(Result::ok) {
             if let Ok(v) = serde_json::from_str::<serde_json::Value>(&line) {
@@ -138,7 +162,11 @@ pub fn run(_prefix: &str, args: &DemoArgs) -> anyhow::Result<()> {
     });
     let t0 = glance::rt::monotonic_ns();
     let live = std::io::stderr().is_terminal() && !args.plain;
-    let mut summary = DemoSummary { prefix: prefix.clone(), min_margin: f64::INFINITY, ..Default::default() };
+    let mut summary = DemoSummary {
+        prefix: prefix.clone(),
+        min_margin: f64::INFINITY,
+        ..Default::default()
+    };
     let mut last_seq: Option<u64> = None;
     let mut last_draw = Instant::now();
     let mut true_slip_ns = None;
@@ -150,7 +178,9 @@ pub fn run(_prefix: &str, args: &DemoArgs) -> anyhow::Result<()> {
                 true_slip_ns = ev["stamp_ns"].as_u64();
             }
         }
-        let Some(s) = slip.next(Duration::from_millis(100))? else { continue };
+        let Some(s) = slip.next(Duration::from_millis(100))? else {
+            continue;
+        };
         summary.states += 1;
         if let Some(p) = last_seq
             && s.header.seq != p + 1
@@ -175,7 +205,11 @@ pub fn run(_prefix: &str, args: &DemoArgs) -> anyhow::Result<()> {
                 bar(s.margin),
                 s.f_t,
                 s.tau_n,
-                if s.slip_mode() == SlipMode::Unknown { "-" } else { s.slip_mode().as_str() },
+                if s.slip_mode() == SlipMode::Unknown {
+                    "-"
+                } else {
+                    s.slip_mode().as_str()
+                },
                 s.status.names().join(",")
             );
             if live {
@@ -210,9 +244,18 @@ pub fn run(_prefix: &str, args: &DemoArgs) -> anyhow::Result<()> {
     if !summary.min_margin.is_finite() {
         summary.min_margin = f64::NAN;
     }
-    std::fs::write(args.out.join("summary.json"), serde_json::to_string_pretty(&summary)? + "\n")?;
-    println!("glance demo summary ({})", args.out.join("summary.json").display());
-    println!("  slip states     {} at {:.0} Hz, {} sequence gaps, {} fresh", summary.states, summary.rate_hz, summary.sequence_gaps, summary.fresh_states);
+    std::fs::write(
+        args.out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)? + "\n",
+    )?;
+    println!(
+        "glance demo summary ({})",
+        args.out.join("summary.json").display()
+    );
+    println!(
+        "  slip states     {} at {:.0} Hz, {} sequence gaps, {} fresh",
+        summary.states, summary.rate_hz, summary.sequence_gaps, summary.fresh_states
+    );
     println!("  smallest margin {:.3}", summary.min_margin);
     match (summary.first_beyond_s, summary.true_slip_s) {
         (Some(b), Some(t)) => println!(
@@ -226,7 +269,11 @@ pub fn run(_prefix: &str, args: &DemoArgs) -> anyhow::Result<()> {
     }
     println!(
         "  clean-up        {}",
-        if summary.leftover_services == 0 { "all processes stopped, no services left".to_string() } else { format!("{} services left behind!", summary.leftover_services) }
+        if summary.leftover_services == 0 {
+            "all processes stopped, no services left".to_string()
+        } else {
+            format!("{} services left behind!", summary.leftover_services)
+        }
     );
     if summary.leftover_services > 0 {
         bail!("shared-memory services of {prefix} were left behind");

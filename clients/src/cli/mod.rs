@@ -14,7 +14,7 @@ use clap::{Parser, Subcommand};
 /// glance: real-time perception for robot manipulation (slip boundary, robot pose, touch
 /// planning, task gating) over iceoryx2 shared memory.
 #[derive(Parser, Debug)]
-#[command(name = "glance", version, about, propagate_version = true)]
+#[command(name = "glance", version, propagate_version = true)]
 pub struct Cli {
     /// Service prefix of the glance instance to talk to.
     #[arg(long, global = true, default_value = glance_ipc::DEFAULT_PREFIX)]
@@ -77,9 +77,17 @@ pub enum ExperimentWhat {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Demo(a) => demo::run(&cli.prefix, &a),
-        Command::Monitor { what: MonitorWhat::Slip(a) } => monitor::run(&cli.prefix, &a),
-        Command::Slip { command: SlipCommand::Train(a) } => slip_train::run(&a),
-        Command::Slip { command: SlipCommand::Fit(a) } => slip_fit::run(&a),
-        Command::Experiment { what: ExperimentWhat::Slip(a) } => experiment_slip::run(&a),
+        Command::Monitor {
+            what: MonitorWhat::Slip(a),
+        } => monitor::run(&cli.prefix, &a),
+        Command::Slip {
+            command: SlipCommand::Train(a),
+        } => slip_train::run(&a),
+        Command::Slip {
+            command: SlipCommand::Fit(a),
+        } => slip_fit::run(&a),
+        Command::Experiment {
+            what: ExperimentWhat::Slip(a),
+        } => experiment_slip::run(&a),
     }
 }

@@ -23,7 +23,11 @@ pub struct MonitorSlipArgs {
 }
 
 fn num(v: f64) -> serde_json::Value {
-    if v.is_finite() { serde_json::json!(v) } else { serde_json::Value::Null }
+    if v.is_finite() {
+        serde_json::json!(v)
+    } else {
+        serde_json::Value::Null
+    }
 }
 
 /// One slip state as a JSON object (NaN fields, e.g. the margin of a stale state, are null).
@@ -53,12 +57,20 @@ pub fn run(prefix: &str, args: &MonitorSlipArgs) -> anyhow::Result<()> {
     let timeout = Duration::from_secs_f64(args.timeout.max(0.001));
     let mut out = std::io::stdout().lock();
     if !args.json {
-        writeln!(out, "{:>9} {:>8} {:>8} {:>8} {:>8} {:>8} {:>11}  status", "seq", "margin", "f_t N", "f_lb N", "τ_n Nm", "τ_lb Nm", "mode")?;
+        writeln!(
+            out,
+            "{:>9} {:>8} {:>8} {:>8} {:>8} {:>8} {:>11}  status",
+            "seq", "margin", "f_t N", "f_lb N", "τ_n Nm", "τ_lb Nm", "mode"
+        )?;
     }
     let mut n = 0;
     while args.count.is_none_or(|c| n < c) {
         let s = sub.next(timeout)?.with_context(|| {
-            format!("no slip state on {} within {:.1} s: is glanced running with --prefix {prefix}?", sub.service(), args.timeout)
+            format!(
+                "no slip state on {} within {:.1} s: is glanced running with --prefix {prefix}?",
+                sub.service(),
+                args.timeout
+            )
         })?;
         if args.json {
             writeln!(out, "{}", slip_json(&s))?;

@@ -16,7 +16,12 @@ pub fn sibling(name: &str) -> anyhow::Result<PathBuf> {
         .iter()
         .find(|p| p.is_file())
         .cloned()
-        .with_context(|| format!("{name} not found next to {} (build the whole workspace: cargo build --release)", me.display()))
+        .with_context(|| {
+            format!(
+                "{name} not found next to {} (build the whole workspace: cargo build --release)",
+                me.display()
+            )
+        })
 }
 
 /// A child process stopped on drop.
@@ -27,12 +32,26 @@ pub struct ChildGuard {
 
 impl ChildGuard {
     /// Spawns `program` with `args`; stdout piped when `capture_stdout`.
-    pub fn spawn(name: &str, program: &PathBuf, args: &[String], capture_stdout: bool) -> anyhow::Result<Self> {
+    pub fn spawn(
+        name: &str,
+        program: &PathBuf,
+        args: &[String],
+        capture_stdout: bool,
+    ) -> anyhow::Result<Self> {
         let mut cmd = Command::new(program);
         cmd.args(args).stdin(Stdio::null()).stderr(Stdio::inherit());
-        cmd.stdout(if capture_stdout { Stdio::piped() } else { Stdio::null() });
-        let child = cmd.spawn().with_context(|| format!("starting {}", program.display()))?;
-        Ok(Self { name: name.into(), child: Some(child) })
+        cmd.stdout(if capture_stdout {
+            Stdio::piped()
+        } else {
+            Stdio::null()
+        });
+        let child = cmd
+            .spawn()
+            .with_context(|| format!("starting {}", program.display()))?;
+        Ok(Self {
+            name: name.into(),
+            child: Some(child),
+        })
     }
 
     /// The child, for its pipes.
@@ -42,7 +61,9 @@ impl ChildGuard {
 
     /// Whether the child has exited.
     pub fn has_exited(&mut self) -> bool {
-        self.child.as_mut().is_none_or(|c| c.try_wait().ok().flatten().is_some())
+        self.child
+            .as_mut()
+            .is_none_or(|c| c.try_wait().ok().flatten().is_some())
     }
 
     /// SIGTERM, then wait up to `grace`, then SIGKILL. Returns the exit status code if any.

@@ -53,8 +53,12 @@ pub struct Table {
 
 /// Reads a numeric CSV table; errors name the file, the line and the column.
 pub fn read_table(path: &Path) -> anyhow::Result<Table> {
-    let file = std::fs::File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
-    let mut reader = csv::ReaderBuilder::new().comment(Some(b'#')).trim(csv::Trim::All).from_reader(file);
+    let file =
+        std::fs::File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
+    let mut reader = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .from_reader(file);
     let columns: Vec<String> = reader
         .headers()
         .with_context(|| format!("{}: reading the header row", path.display()))?
@@ -62,7 +66,10 @@ pub fn read_table(path: &Path) -> anyhow::Result<Table> {
         .map(str::to_string)
         .collect();
     if columns.is_empty() || columns.iter().any(String::is_empty) {
-        bail!("{}: line 1: the header row must name every column", path.display());
+        bail!(
+            "{}: line 1: the header row must name every column",
+            path.display()
+        );
     }
     let mut rows = Vec::new();
     for record in reader.records() {
@@ -73,11 +80,17 @@ pub fn read_table(path: &Path) -> anyhow::Result<Table> {
         let line = record.position().map(|p| p.line()).unwrap_or(0);
         let mut row = Vec::with_capacity(columns.len());
         for (field, name) in record.iter().zip(&columns) {
-            let v: f64 = field
-                .parse()
-                .map_err(|_| anyhow::anyhow!("{}: line {line}, column `{name}`: {field:?} is not a number", path.display()))?;
+            let v: f64 = field.parse().map_err(|_| {
+                anyhow::anyhow!(
+                    "{}: line {line}, column `{name}`: {field:?} is not a number",
+                    path.display()
+                )
+            })?;
             if !v.is_finite() {
-                bail!("{}: line {line}, column `{name}`: {field:?} is not finite", path.display());
+                bail!(
+                    "{}: line {line}, column `{name}`: {field:?} is not finite",
+                    path.display()
+                );
             }
             row.push(v);
         }
@@ -94,7 +107,13 @@ impl Table {
         self.columns
             .iter()
             .position(|c| c == name)
-            .with_context(|| format!("{}: no column `{name}` (columns: {})", path.display(), self.columns.join(", ")))
+            .with_context(|| {
+                format!(
+                    "{}: no column `{name}` (columns: {})",
+                    path.display(),
+                    self.columns.join(", ")
+                )
+            })
     }
 }
 
@@ -106,28 +125,61 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
         None => table.columns.len() - 1,
     };
     if table.columns.len() < 2 {
-        bail!("{}: need at least one feature column besides the target", args.csv.display());
+        bail!(
+            "{}: need at least one feature column besides the target",
+            args.csv.display()
+        );
     }
     let features: Vec<usize> = (0..table.columns.len()).filter(|&c| c != target).collect();
-    let x: Vec<Vec<f64>> = table.rows.iter().map(|r| features.iter().map(|&c| r[c]).collect()).collect();
+    let x: Vec<Vec<f64>> = table
+        .rows
+        .iter()
+        .map(|r| features.iter().map(|&c| r[c]).collect())
+        .collect();
     let y: Vec<f64> = table.rows.iter().map(|r| r[target]).collect();
-    let gp = fit_hyperparameters(&x, &y, &FitOptions { restarts: args.restarts, seed: args.seed, ..FitOptions::default() })
-        .with_context(|| format!("fitting a GP to {}", args.csv.display()))?;
-    let names: Vec<&str> = features.iter().map(|&c| table.columns[c].as_str()).collect();
+    let gp = fit_hyperparameters(
+        &x,
+        &y,
+        &FitOptions {
+            restarts: args.restarts,
+            seed: args.seed,
+            ..FitOptions::default()
+        },
+    )
+    .with_context(|| format!("fitting a GP to {}", args.csv.display()))?;
+    let names: Vec<&str> = features
+        .iter()
+        .map(|&c| table.columns[c].as_str())
+        .collect();
     let queries = match &args.predict {
         Some(p) => {
             let t = read_table(p)?;
-            let cols = names.iter().map(|n| t.column(n, p)).collect::<anyhow::Result<Vec<_>>>()?;
-            t.rows.iter().map(|r| cols.iter().map(|&c| r[c]).collect()).collect()
+            let cols = names
+                .iter()
+                .map(|n| t.column(n, p))
+                .collect::<anyhow::Result<Vec<_>>>()?;
+            t.rows
+                .iter()
+                .map(|r| cols.iter().map(|&c| r[c]).collect())
+                .collect()
         }
         None => x.clone(),
     };
-    print!("{}", report(&gp, &names, &table.columns[target], &queries, args.format));
+    print!(
+        "{}",
+        report(&gp, &names, &table.columns[target], &queries, args.format)
+    );
     Ok(())
 }
 
 /// The fit and its predictions in `format`.
-pub fn report(gp: &GpRegression, features: &[&str], target: &str, queries: &[Vec<f64>], format: Format) -> String {
+pub fn report(
+    gp: &GpRegression,
+    features: &[&str],
+    target: &str,
+    queries: &[Vec<f64>],
+    format: Format,
+) -> String {
     let k = gp.kernel();
     let preds: Vec<_> = queries.iter().map(|q| gp.predict(q)).collect();
     match format {
@@ -137,8 +189,11 @@ pub fn report(gp: &GpRegression, features: &[&str], target: &str, queries: &[Vec
                 .zip(&preds)
                 .map(|(q, p)| serde_json::json!({"x": q, "mean": p.mean, "std": p.std_observed(), "std_latent": p.var_latent.sqrt()}))
                 .collect();
-            let ls: serde_json::Map<_, _> =
-                features.iter().zip(&k.length_scales).map(|(n, l)| (n.to_string(), serde_json::json!(l))).collect();
+            let ls: serde_json::Map<_, _> = features
+                .iter()
+                .zip(&k.length_scales)
+                .map(|(n, l)| (n.to_string(), serde_json::json!(l)))
+                .collect();
             let doc = serde_json::json!({
                 "target": target,
                 "n": gp.len(),
@@ -152,12 +207,19 @@ pub fn report(gp: &GpRegression, features: &[&str], target: &str, queries: &[Vec
             serde_json::to_string_pretty(&doc).expect("json") + "\n"
         }
         Format::Csv => {
-            let mut s = format!("# GP fit of `{target}` on {} rows: squared exponential + noise (paper B, Eq. 6)\n", gp.len());
+            let mut s = format!(
+                "# GP fit of `{target}` on {} rows: squared exponential + noise (paper B, Eq. 6)\n",
+                gp.len()
+            );
             s += &format!("# signal_std = {}\n", k.signal_std);
             for (n, l) in features.iter().zip(&k.length_scales) {
                 s += &format!("# length_scale[{n}] = {l}\n");
             }
-            s += &format!("# noise_std = {}\n# log_marginal_likelihood = {}\n", k.noise_std, gp.log_marginal_likelihood());
+            s += &format!(
+                "# noise_std = {}\n# log_marginal_likelihood = {}\n",
+                k.noise_std,
+                gp.log_marginal_likelihood()
+            );
             s += &format!("{},mean,std\n", features.join(","));
             for (q, p) in queries.iter().zip(&preds) {
                 let xs: Vec<String> = q.iter().map(|v| v.to_string()).collect();
@@ -183,7 +245,10 @@ mod tests {
         let d = tempfile::tempdir().unwrap();
         let p = write(d.path(), "t.csv", "x,y\n0.1,2\n0.2,abc\n");
         let e = read_table(&p).unwrap_err().to_string();
-        assert!(e.contains("t.csv") && e.contains("line 3") && e.contains("`y`"), "{e}");
+        assert!(
+            e.contains("t.csv") && e.contains("line 3") && e.contains("`y`"),
+            "{e}"
+        );
         let p = write(d.path(), "r.csv", "x,y\n0.1,2\n0.2\n");
         let e = read_table(&p).unwrap_err().to_string();
         assert!(e.contains("r.csv") && e.contains("line 3"), "{e}");
@@ -191,7 +256,12 @@ mod tests {
         let e = read_table(&p).unwrap_err().to_string();
         assert!(e.contains("line 2") && e.contains("not finite"), "{e}");
         let p = write(d.path(), "e.csv", "x,y\n");
-        assert!(read_table(&p).unwrap_err().to_string().contains("no data rows"));
+        assert!(
+            read_table(&p)
+                .unwrap_err()
+                .to_string()
+                .contains("no data rows")
+        );
     }
 
     #[test]

@@ -51,14 +51,30 @@ pub fn examples(runs: &[ActionRun]) -> anyhow::Result<Vec<TrainingExample>> {
     runs.iter()
         .enumerate()
         .map(|(i, r)| {
-            example_from_profile(&r.profile, r.setup.action, vec![r.setup.x], &mount, &PeakOptions::default())
-                .with_context(|| format!("{} action {i} at x = {:.3} m", r.setup.action.as_str(), r.setup.x))
+            example_from_profile(
+                &r.profile,
+                r.setup.action,
+                vec![r.setup.x],
+                &mount,
+                &PeakOptions::default(),
+            )
+            .with_context(|| {
+                format!(
+                    "{} action {i} at x = {:.3} m",
+                    r.setup.action.as_str(),
+                    r.setup.x
+                )
+            })
         })
         .collect()
 }
 
 /// Trains a model from a campaign, τ_slip from `tau_action`.
-pub fn train(runs: &CampaignRuns, tau_action: TauAction, options: &FitOptions) -> anyhow::Result<SlipModel> {
+pub fn train(
+    runs: &CampaignRuns,
+    tau_action: TauAction,
+    options: &FitOptions,
+) -> anyhow::Result<SlipModel> {
     let mut ex = examples(&runs.slides)?;
     ex.extend(examples(match tau_action {
         TauAction::Push => &runs.pushes,
@@ -80,7 +96,10 @@ pub fn train(runs: &CampaignRuns, tau_action: TauAction, options: &FitOptions) -
 
 /// Runs `glance slip train`.
 pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
-    anyhow::ensure!(args.slides >= 2 && args.pushes >= 2, "need at least 2 slides and 2 pushes");
+    anyhow::ensure!(
+        args.slides >= 2 && args.pushes >= 2,
+        "need at least 2 slides and 2 pushes"
+    );
     let campaign = Campaign {
         slides: args.slides,
         pushes: args.pushes,
@@ -90,12 +109,22 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
         seed: args.seed,
         ..Campaign::default()
     };
-    eprintln!("simulating {} slides and {} {:?} actions …", args.slides, args.pushes, args.tau_action);
+    eprintln!(
+        "simulating {} slides and {} {:?} actions …",
+        args.slides, args.pushes, args.tau_action
+    );
     let runs = campaign.run();
-    let options = FitOptions { restarts: args.restarts, seed: args.seed, ..FitOptions::default() };
+    let options = FitOptions {
+        restarts: args.restarts,
+        seed: args.seed,
+        ..FitOptions::default()
+    };
     let model = train(&runs, args.tau_action, &options)?;
     model.save(&args.out)?;
-    for (name, gp, unit) in [("f_slip", &model.f_slip, "N"), ("tau_slip", &model.tau_slip, "N·m")] {
+    for (name, gp, unit) in [
+        ("f_slip", &model.f_slip, "N"),
+        ("tau_slip", &model.tau_slip, "N·m"),
+    ] {
         let k = gp.kernel();
         println!(
             "{name}: {} examples, σ_f = {:.4} {unit}, l = {:.4} m, σ_n = {:.4} {unit}, log marginal likelihood = {:.3}",

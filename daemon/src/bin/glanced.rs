@@ -12,7 +12,7 @@ use glance::rt::LoopSummary;
 /// The glance perception daemon: computes the slip boundary of the held object and the margin
 /// of the measured wrench to it at 650 Hz, and publishes both over iceoryx2.
 #[derive(Parser, Debug)]
-#[command(version, about, long_about = None)]
+#[command(version)]
 struct Args {
     /// Configuration file (TOML); every key is optional. `--print-config` shows the defaults.
     #[arg(long, short)]
@@ -48,7 +48,9 @@ struct Args {
 
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()))
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
+        )
         .with_writer(std::io::stderr)
         .init();
     match real_main() {
@@ -83,14 +85,23 @@ fn real_main() -> anyhow::Result<()> {
         config.rt.priority = Some(p);
     }
     config
-        .validate(args.config.as_deref().unwrap_or(std::path::Path::new("<command line>")))
+        .validate(
+            args.config
+                .as_deref()
+                .unwrap_or(std::path::Path::new("<command line>")),
+        )
         .context("invalid configuration")?;
-    let options = RunOptions { duration_s: args.duration, no_rt: args.no_rt, model: args.model };
+    let options = RunOptions {
+        duration_s: args.duration,
+        no_rt: args.no_rt,
+        model: args.model,
+    };
     let stats = run(&config, &options)?;
     let summary = LoopSummary::of(&stats);
     eprintln!("glanced: {summary}");
     if let Some(p) = args.stats_json {
-        std::fs::write(&p, serde_json::to_string_pretty(&summary)? + "\n").with_context(|| format!("writing {}", p.display()))?;
+        std::fs::write(&p, serde_json::to_string_pretty(&summary)? + "\n")
+            .with_context(|| format!("writing {}", p.display()))?;
     }
     Ok(())
 }

@@ -19,14 +19,23 @@ pub struct FitOptions {
 
 impl Default for FitOptions {
     fn default() -> Self {
-        Self { restarts: 8, max_iterations: 200, seed: 7, min_relative_noise: 1e-3 }
+        Self {
+            restarts: 8,
+            max_iterations: 200,
+            seed: 7,
+            min_relative_noise: 1e-3,
+        }
     }
 }
 
 /// Maximises the log marginal likelihood over σ_f, the length-scales and σ_n (paper B,
 /// Section V-B: "hyperparameters … calculated by maximizing a Gaussian likelihood") with the
 /// analytic gradient, from `options.restarts` starts, and returns the GP of the best start.
-pub fn fit_hyperparameters(x: &[Vec<f64>], y: &[f64], options: &FitOptions) -> Result<GpRegression, GpError> {
+pub fn fit_hyperparameters(
+    x: &[Vec<f64>],
+    y: &[f64],
+    options: &FitOptions,
+) -> Result<GpRegression, GpError> {
     if x.is_empty() {
         return Err(GpError::Empty);
     }
@@ -34,10 +43,16 @@ pub fn fit_hyperparameters(x: &[Vec<f64>], y: &[f64], options: &FitOptions) -> R
     if d == 0 {
         return Err(GpError::Shape("inputs have no features".into()));
     }
-    let rms = (y.iter().map(|v| v * v).sum::<f64>() / y.len() as f64).sqrt().max(1e-12);
+    let rms = (y.iter().map(|v| v * v).sum::<f64>() / y.len() as f64)
+        .sqrt()
+        .max(1e-12);
     let spans: Vec<f64> = (0..d)
         .map(|k| {
-            let (lo, hi) = x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v[k]), hi.max(v[k])));
+            let (lo, hi) = x
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                    (lo.min(v[k]), hi.max(v[k]))
+                });
             if hi > lo { hi - lo } else { 1.0 }
         })
         .collect();
@@ -70,7 +85,11 @@ pub fn fit_hyperparameters(x: &[Vec<f64>], y: &[f64], options: &FitOptions) -> R
         let x0: Vec<f64> = if start == 0 {
             guess.clone()
         } else {
-            lower.iter().zip(&upper).map(|(lo, hi)| rng.random_range(*lo..*hi)).collect()
+            lower
+                .iter()
+                .zip(&upper)
+                .map(|(lo, hi)| rng.random_range(*lo..*hi))
+                .collect()
         };
         if let Some(r) = minimizer.minimize(&x0, objective)
             && best.as_ref().is_none_or(|(v, _)| r.value < *v)
@@ -90,13 +109,28 @@ mod tests {
     fn recovers_a_sensible_fit_and_beats_the_start() {
         let mut rng = SmallRng::seed_from_u64(3);
         let x: Vec<Vec<f64>> = (0..30).map(|i| vec![i as f64 / 29.0]).collect();
-        let y: Vec<f64> = x.iter().map(|v| 5.0 + 2.0 * (6.0 * v[0]).sin() + 0.1 * (rng.random::<f64>() - 0.5) * 3.46).collect();
+        let y: Vec<f64> = x
+            .iter()
+            .map(|v| 5.0 + 2.0 * (6.0 * v[0]).sin() + 0.1 * (rng.random::<f64>() - 0.5) * 3.46)
+            .collect();
         let gp = fit_hyperparameters(&x, &y, &FitOptions::default()).unwrap();
         let k = gp.kernel();
-        assert!(k.noise_std > 0.02 && k.noise_std < 0.3, "noise {}", k.noise_std);
-        assert!(k.length_scales[0] > 0.05 && k.length_scales[0] < 1.0, "l {}", k.length_scales[0]);
+        assert!(
+            k.noise_std > 0.02 && k.noise_std < 0.3,
+            "noise {}",
+            k.noise_std
+        );
+        assert!(
+            k.length_scales[0] > 0.05 && k.length_scales[0] < 1.0,
+            "l {}",
+            k.length_scales[0]
+        );
         let start = GpRegression::fit(
-            SquaredExponential { signal_std: 5.0, length_scales: vec![1.0 / 3.0], noise_std: 0.5 },
+            SquaredExponential {
+                signal_std: 5.0,
+                length_scales: vec![1.0 / 3.0],
+                noise_std: 0.5,
+            },
             &x,
             &y,
         )
@@ -104,6 +138,9 @@ mod tests {
         assert!(gp.log_marginal_likelihood() > start.log_marginal_likelihood());
         // The optimum has zero gradient (interior point).
         let (_, g) = log_marginal_likelihood_with_gradient(k, &x, &y).unwrap();
-        assert!(g.iter().all(|v| v.abs() < 1e-3), "gradient at optimum {g:?}");
+        assert!(
+            g.iter().all(|v| v.abs() < 1e-3),
+            "gradient at optimum {g:?}"
+        );
     }
 }

@@ -73,7 +73,9 @@ impl Minimizer {
                 converged = true;
                 break;
             }
-            let mut dir: Vec<f64> = (0..n).map(|i| -(0..n).map(|j| h[i][j] * pg[j]).sum::<f64>()).collect();
+            let mut dir: Vec<f64> = (0..n)
+                .map(|i| -(0..n).map(|j| h[i][j] * pg[j]).sum::<f64>())
+                .collect();
             let mut slope: f64 = dir.iter().zip(&pg).map(|(d, gi)| d * gi).sum();
             if slope >= 0.0 {
                 h = identity(n);
@@ -95,7 +97,9 @@ impl Minimizer {
                 }
                 step *= 0.5;
             }
-            let Some((xn, fnew, gnew)) = accepted else { break };
+            let Some((xn, fnew, gnew)) = accepted else {
+                break;
+            };
             let s: Vec<f64> = xn.iter().zip(&x).map(|(a, b)| a - b).collect();
             let yv: Vec<f64> = gnew.iter().zip(&g).map(|(a, b)| a - b).collect();
             let sy: f64 = s.iter().zip(&yv).map(|(a, b)| a * b).sum();
@@ -114,19 +118,28 @@ impl Minimizer {
                 h = identity(n);
             }
         }
-        Some(MinimizerReport { x, value: fx, iterations, converged })
+        Some(MinimizerReport {
+            x,
+            value: fx,
+            iterations,
+            converged,
+        })
     }
 }
 
 fn identity(n: usize) -> Vec<Vec<f64>> {
-    (0..n).map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect()).collect()
+    (0..n)
+        .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
+        .collect()
 }
 
 /// Inverse-Hessian BFGS update (Nocedal & Wright, Eq. 6.17).
 fn bfgs_update(h: &mut [Vec<f64>], s: &[f64], y: &[f64], sy: f64) {
     let n = s.len();
     let rho = 1.0 / sy;
-    let hy: Vec<f64> = (0..n).map(|i| (0..n).map(|j| h[i][j] * y[j]).sum()).collect();
+    let hy: Vec<f64> = (0..n)
+        .map(|i| (0..n).map(|j| h[i][j] * y[j]).sum())
+        .collect();
     let yhy: f64 = y.iter().zip(&hy).map(|(a, b)| a * b).sum();
     for i in 0..n {
         for j in 0..n {
@@ -141,22 +154,41 @@ mod tests {
 
     #[test]
     fn minimizes_rosenbrock() {
-        let m = Minimizer { lower: vec![-5.0; 2], upper: vec![5.0; 2], max_iterations: 500, gradient_tolerance: 1e-8 };
+        let m = Minimizer {
+            lower: vec![-5.0; 2],
+            upper: vec![5.0; 2],
+            max_iterations: 500,
+            gradient_tolerance: 1e-8,
+        };
         let r = m
             .minimize(&[-1.2, 1.0], |x| {
                 let (a, b) = (x[0], x[1]);
                 let f = (1.0 - a).powi(2) + 100.0 * (b - a * a).powi(2);
-                let g = vec![-2.0 * (1.0 - a) - 400.0 * a * (b - a * a), 200.0 * (b - a * a)];
+                let g = vec![
+                    -2.0 * (1.0 - a) - 400.0 * a * (b - a * a),
+                    200.0 * (b - a * a),
+                ];
                 Some((f, g))
             })
             .unwrap();
-        assert!((r.x[0] - 1.0).abs() < 1e-4 && (r.x[1] - 1.0).abs() < 1e-4, "{:?}", r);
+        assert!(
+            (r.x[0] - 1.0).abs() < 1e-4 && (r.x[1] - 1.0).abs() < 1e-4,
+            "{:?}",
+            r
+        );
     }
 
     #[test]
     fn respects_bounds() {
-        let m = Minimizer { lower: vec![1.0], upper: vec![3.0], max_iterations: 100, gradient_tolerance: 1e-10 };
-        let r = m.minimize(&[2.0], |x| Some((x[0] * x[0], vec![2.0 * x[0]]))).unwrap();
+        let m = Minimizer {
+            lower: vec![1.0],
+            upper: vec![3.0],
+            max_iterations: 100,
+            gradient_tolerance: 1e-10,
+        };
+        let r = m
+            .minimize(&[2.0], |x| Some((x[0] * x[0], vec![2.0 * x[0]])))
+            .unwrap();
         assert_eq!(r.x, vec![1.0]);
     }
 }

@@ -51,7 +51,11 @@ fn check_data(x: &[Vec<f64>], y: &[f64], dim: usize) -> Result<(), GpError> {
         return Err(GpError::Empty);
     }
     if x.len() != y.len() {
-        return Err(GpError::Shape(format!("{} inputs but {} outputs", x.len(), y.len())));
+        return Err(GpError::Shape(format!(
+            "{} inputs but {} outputs",
+            x.len(),
+            y.len()
+        )));
     }
     for (i, (xi, yi)) in x.iter().zip(y).enumerate() {
         if xi.len() != dim {
@@ -70,7 +74,9 @@ fn check_data(x: &[Vec<f64>], y: &[f64], dim: usize) -> Result<(), GpError> {
 fn covariance(kernel: &SquaredExponential, x: &[Vec<f64>]) -> Mat<f64> {
     let n = x.len();
     let s2 = kernel.noise_std * kernel.noise_std;
-    Mat::from_fn(n, n, |i, j| kernel.k(&x[i], &x[j]) + if i == j { s2 } else { 0.0 })
+    Mat::from_fn(n, n, |i, j| {
+        kernel.k(&x[i], &x[j]) + if i == j { s2 } else { 0.0 }
+    })
 }
 
 /// Log marginal likelihood of `y` under `kernel` and its gradient with respect to the log
@@ -87,11 +93,11 @@ pub fn log_marginal_likelihood_with_gradient(
     check_data(x, y, kernel.dim())?;
     let n = x.len();
     let k = covariance(kernel, x);
-    let llt = k
-        .llt(Side::Lower)
-        .map_err(|faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }| {
+    let llt = k.llt(Side::Lower).map_err(
+        |faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }| {
             GpError::NotPositiveDefinite { index }
-        })?;
+        },
+    )?;
     let yv = Mat::from_fn(n, 1, |i, _| y[i]);
     let alpha = llt.solve(&yv);
     let kinv = llt.inverse();
@@ -131,11 +137,11 @@ impl GpRegression {
         check_data(x, y, kernel.dim())?;
         let n = x.len();
         let k = covariance(&kernel, x);
-        let llt = k
-            .llt(Side::Lower)
-            .map_err(|faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }| {
+        let llt = k.llt(Side::Lower).map_err(
+            |faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }| {
                 GpError::NotPositiveDefinite { index }
-            })?;
+            },
+        )?;
         let lm = llt.L();
         let mut l = vec![0.0; n * n];
         for i in 0..n {
@@ -172,13 +178,18 @@ impl GpRegression {
     pub fn append(&mut self, x: &[f64], y: f64) -> Result<(), GpError> {
         let d = self.kernel.dim();
         if x.len() != d {
-            return Err(GpError::Shape(format!("input has {} features, expected {d}", x.len())));
+            return Err(GpError::Shape(format!(
+                "input has {} features, expected {d}",
+                x.len()
+            )));
         }
         if !y.is_finite() || x.iter().any(|v| !v.is_finite()) {
             return Err(GpError::NotFinite { index: self.len() });
         }
         let n = self.len();
-        let mut row: Vec<f64> = (0..n).map(|i| self.kernel.k(&self.x[i * d..(i + 1) * d], x)).collect();
+        let mut row: Vec<f64> = (0..n)
+            .map(|i| self.kernel.k(&self.x[i * d..(i + 1) * d], x))
+            .collect();
         forward_substitute(&self.l, n, &mut row);
         let kxx = self.kernel.k(x, x) + self.kernel.noise_std * self.kernel.noise_std;
         let pivot = kxx - row.iter().map(|v| v * v).sum::<f64>();
@@ -221,7 +232,10 @@ impl GpRegression {
 
     /// Training inputs, one vector per point.
     pub fn inputs(&self) -> Vec<Vec<f64>> {
-        self.x.chunks(self.kernel.dim()).map(<[f64]>::to_vec).collect()
+        self.x
+            .chunks(self.kernel.dim())
+            .map(<[f64]>::to_vec)
+            .collect()
     }
 
     /// Training outputs.
@@ -243,9 +257,9 @@ impl GpRegression {
         assert_eq!(x.len(), d, "input dimension");
         let ks = &mut scratch[..n];
         let mut mean = 0.0;
-        for i in 0..n {
-            ks[i] = self.kernel.k(&self.x[i * d..(i + 1) * d], x);
-            mean += ks[i] * self.alpha[i];
+        for (i, (k, a)) in ks.iter_mut().zip(&self.alpha).enumerate() {
+            *k = self.kernel.k(&self.x[i * d..(i + 1) * d], x);
+            mean += *k * a;
         }
         forward_substitute(&self.l, n, ks);
         let explained: f64 = ks.iter().map(|v| v * v).sum();
@@ -290,7 +304,11 @@ mod tests {
     use super::*;
 
     fn kernel(sf: f64, l: f64, sn: f64) -> SquaredExponential {
-        SquaredExponential { signal_std: sf, length_scales: vec![l], noise_std: sn }
+        SquaredExponential {
+            signal_std: sf,
+            length_scales: vec![l],
+            noise_std: sn,
+        }
     }
 
     fn data() -> (Vec<Vec<f64>>, Vec<f64>) {
@@ -339,20 +357,42 @@ mod tests {
 
     #[test]
     fn gradient_matches_central_differences() {
-        let x: Vec<Vec<f64>> = (0..7).map(|i| vec![i as f64 * 0.3, (i * i) as f64 * 0.05]).collect();
+        let x: Vec<Vec<f64>> = (0..7)
+            .map(|i| vec![i as f64 * 0.3, (i * i) as f64 * 0.05])
+            .collect();
         let y: Vec<f64> = x.iter().map(|v| v[0].cos() + 0.3 * v[1]).collect();
-        let k = SquaredExponential { signal_std: 1.2, length_scales: vec![0.6, 0.9], noise_std: 0.2 };
+        let k = SquaredExponential {
+            signal_std: 1.2,
+            length_scales: vec![0.6, 0.9],
+            noise_std: 0.2,
+        };
         let (_, grad) = log_marginal_likelihood_with_gradient(&k, &x, &y).unwrap();
         let p = k.to_log_params();
         for j in 0..p.len() {
             let h = 1e-6;
             let mut pp = p.clone();
             pp[j] += h;
-            let up = log_marginal_likelihood_with_gradient(&SquaredExponential::from_log_params(&pp), &x, &y).unwrap().0;
+            let up = log_marginal_likelihood_with_gradient(
+                &SquaredExponential::from_log_params(&pp),
+                &x,
+                &y,
+            )
+            .unwrap()
+            .0;
             pp[j] -= 2.0 * h;
-            let dn = log_marginal_likelihood_with_gradient(&SquaredExponential::from_log_params(&pp), &x, &y).unwrap().0;
+            let dn = log_marginal_likelihood_with_gradient(
+                &SquaredExponential::from_log_params(&pp),
+                &x,
+                &y,
+            )
+            .unwrap()
+            .0;
             let fd = (up - dn) / (2.0 * h);
-            assert!((fd - grad[j]).abs() < 1e-6 * (1.0 + fd.abs()), "param {j}: fd {fd} vs {}", grad[j]);
+            assert!(
+                (fd - grad[j]).abs() < 1e-6 * (1.0 + fd.abs()),
+                "param {j}: fd {fd} vs {}",
+                grad[j]
+            );
         }
     }
 
@@ -375,10 +415,22 @@ mod tests {
     #[test]
     fn rejects_bad_input() {
         let k = kernel(1.0, 1.0, 0.1);
-        assert_eq!(GpRegression::fit(k.clone(), &[], &[]).unwrap_err(), GpError::Empty);
-        assert!(matches!(GpRegression::fit(k.clone(), &[vec![f64::NAN]], &[1.0]), Err(GpError::NotFinite { index: 0 })));
-        assert!(matches!(GpRegression::fit(k.clone(), &[vec![1.0, 2.0]], &[1.0]), Err(GpError::Shape(_))));
+        assert_eq!(
+            GpRegression::fit(k.clone(), &[], &[]).unwrap_err(),
+            GpError::Empty
+        );
+        assert!(matches!(
+            GpRegression::fit(k.clone(), &[vec![f64::NAN]], &[1.0]),
+            Err(GpError::NotFinite { index: 0 })
+        ));
+        assert!(matches!(
+            GpRegression::fit(k.clone(), &[vec![1.0, 2.0]], &[1.0]),
+            Err(GpError::Shape(_))
+        ));
         let bad = kernel(-1.0, 1.0, 0.1);
-        assert!(matches!(GpRegression::fit(bad, &[vec![1.0]], &[1.0]), Err(GpError::BadHyperparameter { .. })));
+        assert!(matches!(
+            GpRegression::fit(bad, &[vec![1.0]], &[1.0]),
+            Err(GpError::BadHyperparameter { .. })
+        ));
     }
 }

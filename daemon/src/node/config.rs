@@ -51,7 +51,9 @@ pub struct IpcSection {
 
 impl Default for IpcSection {
     fn default() -> Self {
-        Self { prefix: glance_ipc::DEFAULT_PREFIX.into() }
+        Self {
+            prefix: glance_ipc::DEFAULT_PREFIX.into(),
+        }
     }
 }
 
@@ -102,7 +104,14 @@ pub struct SlipSection {
 
 impl Default for SlipSection {
     fn default() -> Self {
-        Self { rate_hz: 650.0, model: None, stale_periods: 2.0, grasp_timeout_ms: 1000.0, tare_on_grasp: true, sensor: SensorSection::default() }
+        Self {
+            rate_hz: 650.0,
+            model: None,
+            stale_periods: 2.0,
+            grasp_timeout_ms: 1000.0,
+            tare_on_grasp: true,
+            sensor: SensorSection::default(),
+        }
     }
 }
 
@@ -121,7 +130,10 @@ pub struct GlancedConfig {
 impl GlancedConfig {
     /// Reads and validates a config file.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io { path: path.into(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            path: path.into(),
+            source,
+        })?;
         let mut cfg = Self::parse(&text, path)?;
         if let Some(m) = &cfg.slip.model
             && m.is_relative()
@@ -144,21 +156,39 @@ impl GlancedConfig {
 
     /// Checks every value; the error names the key.
     pub fn validate(&self, path: &Path) -> Result<(), ConfigError> {
-        let bad = |field: &str, message: String| Err(ConfigError::Invalid { path: path.into(), field: field.into(), message });
+        let bad = |field: &str, message: String| {
+            Err(ConfigError::Invalid {
+                path: path.into(),
+                field: field.into(),
+                message,
+            })
+        };
         if let Err(e) = ServicePrefix::new(&self.ipc.prefix) {
             return bad("ipc.prefix", e.to_string());
         }
         let s = &self.slip;
         if !(s.rate_hz.is_finite() && (1.0..=10_000.0).contains(&s.rate_hz)) {
-            return bad("slip.rate_hz", format!("must be in 1..=10000 Hz, found {}", s.rate_hz));
+            return bad(
+                "slip.rate_hz",
+                format!("must be in 1..=10000 Hz, found {}", s.rate_hz),
+            );
         }
         if !(s.stale_periods.is_finite() && s.stale_periods >= 1.0) {
-            return bad("slip.stale_periods", format!("must be ≥ 1, found {}", s.stale_periods));
+            return bad(
+                "slip.stale_periods",
+                format!("must be ≥ 1, found {}", s.stale_periods),
+            );
         }
         if !(s.grasp_timeout_ms.is_finite() && s.grasp_timeout_ms > 0.0) {
-            return bad("slip.grasp_timeout_ms", format!("must be > 0, found {}", s.grasp_timeout_ms));
+            return bad(
+                "slip.grasp_timeout_ms",
+                format!("must be > 0, found {}", s.grasp_timeout_ms),
+            );
         }
-        for (name, v) in [("slip.sensor.force_limit", s.sensor.force_limit), ("slip.sensor.torque_limit", s.sensor.torque_limit)] {
+        for (name, v) in [
+            ("slip.sensor.force_limit", s.sensor.force_limit),
+            ("slip.sensor.torque_limit", s.sensor.torque_limit),
+        ] {
             if v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
                 return bad(name, format!("every limit must be positive, found {v:?}"));
             }
@@ -169,7 +199,10 @@ impl GlancedConfig {
                 let dot: f64 = (0..3).map(|k| r[i][k] * r[j][k]).sum();
                 let want = if i == j { 1.0 } else { 0.0 };
                 if !dot.is_finite() || (dot - want).abs() > 1e-6 {
-                    return bad("slip.sensor.hand_from_sensor", "must be a rotation matrix (orthonormal rows)".into());
+                    return bad(
+                        "slip.sensor.hand_from_sensor",
+                        "must be a rotation matrix (orthonormal rows)".into(),
+                    );
                 }
             }
         }
@@ -179,7 +212,10 @@ impl GlancedConfig {
         if let Some(p) = self.rt.priority
             && !(1..=99).contains(&p)
         {
-            return bad("rt.priority", format!("SCHED_FIFO priority must be 1..=99, found {p}"));
+            return bad(
+                "rt.priority",
+                format!("SCHED_FIFO priority must be 1..=99, found {p}"),
+            );
         }
         Ok(())
     }
@@ -191,18 +227,26 @@ impl GlancedConfig {
 
     /// The sensor's accepted range.
     pub fn wrench_limits(&self) -> WrenchLimits {
-        WrenchLimits { force: self.slip.sensor.force_limit, torque: self.slip.sensor.torque_limit }
+        WrenchLimits {
+            force: self.slip.sensor.force_limit,
+            torque: self.slip.sensor.torque_limit,
+        }
     }
 
     /// The sensor mount.
     pub fn mount(&self) -> SensorMount {
-        SensorMount { hand_from_sensor: self.slip.sensor.hand_from_sensor, sensor_in_hand: self.slip.sensor.sensor_in_hand }
+        SensorMount {
+            hand_from_sensor: self.slip.sensor.hand_from_sensor,
+            sensor_in_hand: self.slip.sensor.sensor_in_hand,
+        }
     }
 
     /// The default configuration as commented TOML, for `glanced --print-config`.
     pub fn default_toml() -> String {
-        let body = toml::to_string_pretty(&Self::default()).expect("config serialises");
-        format!("# glanced configuration; every key is optional and shown with its default.\n{body}")
+        let body = toml::to_string(&Self::default()).expect("config serialises");
+        format!(
+            "# glanced configuration; every key is optional and shown with its default.\n{body}"
+        )
     }
 }
 
@@ -221,17 +265,32 @@ mod tests {
     #[test]
     fn errors_name_the_file_and_the_line_or_key() {
         let p = Path::new("glance.toml");
-        let e = GlancedConfig::parse("[slip]\nrate_hz = \"fast\"\n", p).unwrap_err().to_string();
+        let e = GlancedConfig::parse("[slip]\nrate_hz = \"fast\"\n", p)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("glance.toml") && e.contains("line 2"), "{e}");
-        let e = GlancedConfig::parse("[slip]\nrat_hz = 650.0\n", p).unwrap_err().to_string();
+        let e = GlancedConfig::parse("[slip]\nrat_hz = 650.0\n", p)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("rat_hz") && e.contains("line 2"), "{e}");
-        let e = GlancedConfig::parse("[slip]\nrate_hz = 0.0\n", p).unwrap_err().to_string();
+        let e = GlancedConfig::parse("[slip]\nrate_hz = 0.0\n", p)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("`slip.rate_hz`"), "{e}");
-        let e = GlancedConfig::parse("[ipc]\nprefix = \"a b\"\n", p).unwrap_err().to_string();
+        let e = GlancedConfig::parse("[ipc]\nprefix = \"a b\"\n", p)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("`ipc.prefix`"), "{e}");
-        let e = GlancedConfig::parse("[rt]\npriority = 120\nlock_memory = true\n", p).unwrap_err().to_string();
+        let e = GlancedConfig::parse("[rt]\npriority = 120\nlock_memory = true\n", p)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("`rt.priority`"), "{e}");
-        let e = GlancedConfig::parse("[slip.sensor]\nhand_from_sensor = [[2.0,0,0],[0,1,0],[0,0,1]]\n", p).unwrap_err().to_string();
+        let e = GlancedConfig::parse(
+            "[slip.sensor]\nhand_from_sensor = [[2.0,0,0],[0,1,0],[0,0,1]]\n",
+            p,
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("hand_from_sensor"), "{e}");
     }
 }

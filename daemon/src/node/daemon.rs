@@ -78,7 +78,11 @@ pub fn run(config: &GlancedConfig, options: &RunOptions) -> Result<LoopStatistic
         tare_on_grasp: config.slip.tare_on_grasp,
     };
     let rt = if options.no_rt {
-        apply_rt(&RtRequest { priority: None, cpu: None, lock_memory: false })
+        apply_rt(&RtRequest {
+            priority: None,
+            cpu: None,
+            lock_memory: false,
+        })
     } else {
         apply_rt(&config.rt)
     };
@@ -86,7 +90,9 @@ pub fn run(config: &GlancedConfig, options: &RunOptions) -> Result<LoopStatistic
     let recorder = LoopRecorder::new(period_ns, rt.grant, rt.cpu);
     let mut slip_loop = SlipLoop::new(&node, settings, monitor, recorder)?;
     let mut timer = FixedRate::new(period_ns);
-    let stop_at = options.duration_s.map(|s| monotonic_ns() + (s * 1e9) as u64);
+    let stop_at = options
+        .duration_s
+        .map(|s| monotonic_ns() + (s * 1e9) as u64);
     tracing::info!("slip loop running");
     while !signals::stop_requested() {
         let Some(tick) = timer.wait() else { continue };

@@ -41,7 +41,10 @@ pub struct Publication<S: Service, T: Debug + ZeroCopySend + 'static> {
 impl<S: Service, T: Debug + ZeroCopySend + 'static> Publication<S, T> {
     /// Opens (or creates) `service` and its event service with glance's QoS.
     pub fn open(node: &Node<S>, service: ServiceName) -> Result<Self, PublicationError> {
-        let err = |e: String| PublicationError::Open { service: service.to_string(), message: e };
+        let err = |e: String| PublicationError::Open {
+            service: service.to_string(),
+            message: e,
+        };
         let publisher = qos::open_data::<S, T>(node, &service)
             .map_err(|e| err(format!("{e:?}")))?
             .publisher_builder()
@@ -52,13 +55,20 @@ impl<S: Service, T: Debug + ZeroCopySend + 'static> Publication<S, T> {
             .notifier_builder()
             .create()
             .map_err(|e| err(format!("{e:?}")))?;
-        Ok(Self { service, publisher, notifier })
+        Ok(Self {
+            service,
+            publisher,
+            notifier,
+        })
     }
 
     /// Sends `value` zero-copy and wakes sleeping subscribers. A notification without any
     /// listener is not an error.
     pub fn publish(&self, value: T) -> Result<(), PublicationError> {
-        let send_err = |e: String| PublicationError::Send { service: self.service.to_string(), message: e };
+        let send_err = |e: String| PublicationError::Send {
+            service: self.service.to_string(),
+            message: e,
+        };
         self.publisher
             .loan_uninit()
             .map_err(|e| send_err(format!("{e:?}")))?

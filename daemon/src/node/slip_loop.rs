@@ -2,7 +2,8 @@
 //! statistics at 1 Hz. Allocation-free after [`SlipLoop::new`] in the steady state.
 
 use glance_ipc::{
-    GraspState, Header, LoopStatistics, ServiceNames, SlipMode, SlipState, SlipStatus, WrenchLimits, WrenchSample, qos,
+    GraspState, Header, LoopStatistics, ServiceNames, SlipMode, SlipState, SlipStatus,
+    WrenchLimits, WrenchSample, qos,
 };
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::Node;
@@ -73,12 +74,20 @@ pub struct SlipLoop<S: Service> {
 }
 
 fn service_err(service: &impl core::fmt::Display, e: impl core::fmt::Debug) -> SlipLoopError {
-    SlipLoopError::Service { service: service.to_string(), message: format!("{e:?}") }
+    SlipLoopError::Service {
+        service: service.to_string(),
+        message: format!("{e:?}"),
+    }
 }
 
 impl<S: Service> SlipLoop<S> {
     /// Opens every service of the loop on `node`.
-    pub fn new(node: &Node<S>, settings: SlipLoopSettings, monitor: Option<SlipMonitor>, recorder: LoopRecorder) -> Result<Self, SlipLoopError> {
+    pub fn new(
+        node: &Node<S>,
+        settings: SlipLoopSettings,
+        monitor: Option<SlipMonitor>,
+        recorder: LoopRecorder,
+    ) -> Result<Self, SlipLoopError> {
         let n = &settings.names;
         let (wn, gn, sn, tn) = (n.wrench(), n.grasp(), n.slip(), n.slip_stats());
         let wrench_sub = qos::open_data::<S, WrenchSample>(node, &wn)
@@ -186,7 +195,14 @@ impl<S: Service> SlipLoop<S> {
         if !self.settings.tare_on_grasp || !empty_hand {
             return;
         }
-        let v = [w.force[0], w.force[1], w.force[2], w.torque[0], w.torque[1], w.torque[2]];
+        let v = [
+            w.force[0],
+            w.force[1],
+            w.force[2],
+            w.torque[0],
+            w.torque[1],
+            w.torque[2],
+        ];
         let alpha = (self.settings.period_ns as f64 * 1e-9 / TARE_TIME_CONSTANT_S).min(1.0);
         match &mut self.bias {
             None => self.bias = Some(v),
@@ -209,7 +225,10 @@ impl<S: Service> SlipLoop<S> {
         if rejected {
             status |= SlipStatus::REJECTED_INPUT;
         }
-        let mut state = SlipState { header: Header::new(self.seq, now, 0), ..Default::default() };
+        let mut state = SlipState {
+            header: Header::new(self.seq, now, 0),
+            ..Default::default()
+        };
         let wrench = match self.wrench {
             Some((w, at)) if now.saturating_sub(at) <= self.settings.stale_after_ns => Some(w),
             Some((w, _)) => {

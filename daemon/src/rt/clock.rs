@@ -1,6 +1,9 @@
 /// Nanoseconds of `CLOCK_MONOTONIC`.
 pub fn monotonic_ns() -> u64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
     // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
     unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
@@ -16,7 +19,12 @@ pub fn sleep_until_ns(deadline_ns: u64) {
     };
     // SAFETY: `ts` is a valid timespec; the remaining-time pointer may be null with TIMER_ABSTIME.
     unsafe {
-        libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, std::ptr::null_mut());
+        libc::clock_nanosleep(
+            libc::CLOCK_MONOTONIC,
+            libc::TIMER_ABSTIME,
+            &ts,
+            std::ptr::null_mut(),
+        );
     }
 }
 
@@ -50,7 +58,10 @@ impl FixedRate {
     /// A timer whose first deadline is one period from now.
     pub fn new(period_ns: u64) -> Self {
         assert!(period_ns > 0, "period must be positive");
-        Self { period_ns, next_ns: monotonic_ns() + period_ns }
+        Self {
+            period_ns,
+            next_ns: monotonic_ns() + period_ns,
+        }
     }
 
     /// The period, ns.
@@ -69,7 +80,11 @@ impl FixedRate {
         }
         let late_periods = (woke - deadline) / self.period_ns;
         self.next_ns = deadline + (late_periods + 1) * self.period_ns;
-        Some(Tick { deadline_ns: deadline, woke_ns: woke, missed: late_periods })
+        Some(Tick {
+            deadline_ns: deadline,
+            woke_ns: woke,
+            missed: late_periods,
+        })
     }
 }
 

@@ -14,7 +14,11 @@ pub struct RtRequest {
 
 impl Default for RtRequest {
     fn default() -> Self {
-        Self { priority: Some(80), cpu: None, lock_memory: true }
+        Self {
+            priority: Some(80),
+            cpu: None,
+            lock_memory: true,
+        }
     }
 }
 
@@ -79,10 +83,17 @@ pub fn apply_rt(request: &RtRequest) -> RtOutcome {
             grant |= RtGrant::FIFO;
             notes.push(format!("SCHED_FIFO priority {p}"));
         } else {
-            notes.push(format!("SCHED_FIFO {p} refused ({}), default scheduler", errno_text()));
+            notes.push(format!(
+                "SCHED_FIFO {p} refused ({}), default scheduler",
+                errno_text()
+            ));
         }
     } else {
         notes.push("default scheduler (no priority requested)".into());
     }
-    RtOutcome { grant: RtGrant(grant), cpu, notes }
+    RtOutcome {
+        grant: RtGrant(grant),
+        cpu,
+        notes,
+    }
 }

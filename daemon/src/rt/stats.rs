@@ -67,13 +67,19 @@ impl LoopRecorder {
     /// Copies the statistics so far into `out` with the mean compute time, allocation-free.
     pub fn write_into(&self, out: &mut LoopStatistics) {
         *out = self.stats;
-        out.compute_mean_ns = self.compute_sum_ns.checked_div(self.stats.ticks).unwrap_or(0);
+        out.compute_mean_ns = self
+            .compute_sum_ns
+            .checked_div(self.stats.ticks)
+            .unwrap_or(0);
     }
 
     /// The statistics so far, by value.
     pub fn statistics(&self) -> LoopStatistics {
         let mut s = self.stats;
-        s.compute_mean_ns = self.compute_sum_ns.checked_div(self.stats.ticks).unwrap_or(0);
+        s.compute_mean_ns = self
+            .compute_sum_ns
+            .checked_div(self.stats.ticks)
+            .unwrap_or(0);
         s
     }
 }
@@ -112,7 +118,11 @@ impl LoopSummary {
     pub fn of(s: &LoopStatistics) -> Self {
         let us = |ns: u64| ns as f64 / 1e3;
         let mut rt = Vec::new();
-        for (flag, name) in [(RtGrant::FIFO, "fifo"), (RtGrant::LOCKED_MEMORY, "mlock"), (RtGrant::PINNED, "pinned")] {
+        for (flag, name) in [
+            (RtGrant::FIFO, "fifo"),
+            (RtGrant::LOCKED_MEMORY, "mlock"),
+            (RtGrant::PINNED, "pinned"),
+        ] {
             if s.rt.0 & flag != 0 {
                 rt.push(name.to_string());
             }

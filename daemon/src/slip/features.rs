@@ -30,7 +30,10 @@ impl Feature {
             "hand_y" => Self::HandY,
             "hand_z" => Self::HandZ,
             "grip_force" => Self::GripForce,
-            other => match other.strip_prefix("extra").and_then(|i| i.parse::<usize>().ok()) {
+            other => match other
+                .strip_prefix("extra")
+                .and_then(|i| i.parse::<usize>().ok())
+            {
                 Some(i) if i < MAX_GRASP_FEATURES => Self::Extra(i),
                 _ => return Err(FeatureError(name.into())),
             },

@@ -161,7 +161,10 @@ impl SlipModel {
         let d = features.len();
         for e in examples {
             if e.features.len() != d {
-                return Err(ModelError::FeatureCount { got: e.features.len(), expected: d });
+                return Err(ModelError::FeatureCount {
+                    got: e.features.len(),
+                    expected: d,
+                });
             }
         }
         let split = |torsional: bool| -> (Vec<Vec<f64>>, Vec<f64>) {
@@ -174,18 +177,30 @@ impl SlipModel {
         let (fx, fy) = split(false);
         let (tx, ty) = split(true);
         if fy.len() < 2 {
-            return Err(ModelError::TooFewExamples { what: "f_slip (slide)", got: fy.len() });
+            return Err(ModelError::TooFewExamples {
+                what: "f_slip (slide)",
+                got: fy.len(),
+            });
         }
         if ty.len() < 2 {
-            return Err(ModelError::TooFewExamples { what: "tau_slip (push/rotate)", got: ty.len() });
+            return Err(ModelError::TooFewExamples {
+                what: "tau_slip (push/rotate)",
+                got: ty.len(),
+            });
         }
         let tau_action = examples
             .iter()
             .find(|e| e.action.is_torsional())
             .map(|e| e.action)
             .unwrap_or(TrainingAction::Push);
-        let f_slip = fit_hyperparameters(&fx, &fy, options).map_err(|source| ModelError::Gp { what: "f_slip", source })?;
-        let tau_slip = fit_hyperparameters(&tx, &ty, options).map_err(|source| ModelError::Gp { what: "tau_slip", source })?;
+        let f_slip = fit_hyperparameters(&fx, &fy, options).map_err(|source| ModelError::Gp {
+            what: "f_slip",
+            source,
+        })?;
+        let tau_slip = fit_hyperparameters(&tx, &ty, options).map_err(|source| ModelError::Gp {
+            what: "tau_slip",
+            source,
+        })?;
         Ok(Self {
             features,
             confidence_k: 2.0,
@@ -199,20 +214,29 @@ impl SlipModel {
 
     /// Adds one example online. The Cholesky factor is extended in O(n²); with `refit` the
     /// hyperparameters are then optimised again over all examples.
-    pub fn add_example(&mut self, example: &TrainingExample, refit: bool) -> Result<(), ModelError> {
+    pub fn add_example(
+        &mut self,
+        example: &TrainingExample,
+        refit: bool,
+    ) -> Result<(), ModelError> {
         if example.features.len() != self.features.len() {
-            return Err(ModelError::FeatureCount { got: example.features.len(), expected: self.features.len() });
+            return Err(ModelError::FeatureCount {
+                got: example.features.len(),
+                expected: self.features.len(),
+            });
         }
         let (gp, what) = if example.action.is_torsional() {
             (&mut self.tau_slip, "tau_slip")
         } else {
             (&mut self.f_slip, "f_slip")
         };
-        gp.append(&example.features, example.value).map_err(|source| ModelError::Gp { what, source })?;
+        gp.append(&example.features, example.value)
+            .map_err(|source| ModelError::Gp { what, source })?;
         if refit {
             let x = gp.inputs();
             let y = gp.outputs().to_vec();
-            *gp = fit_hyperparameters(&x, &y, &self.fit_options).map_err(|source| ModelError::Gp { what, source })?;
+            *gp = fit_hyperparameters(&x, &y, &self.fit_options)
+                .map_err(|source| ModelError::Gp { what, source })?;
         }
         Ok(())
     }
@@ -240,7 +264,7 @@ impl SlipModel {
             f_slip: gp_file(&self.f_slip, TrainingAction::Slide),
             tau_slip: gp_file(&self.tau_slip, self.tau_action),
         };
-        let body = toml::to_string_pretty(&file).expect("model serialises");
+        let body = toml::to_string(&file).expect("model serialises");
         format!(
             "# glance slip model (paper B: GP bounds on f_slip and tau_slip).\n\
              # Units: features as named (hand_* in m, grip_force in N); f_slip in N; tau_slip in N*m.\n{body}"
@@ -249,12 +273,18 @@ impl SlipModel {
 
     /// Writes the model file.
     pub fn save(&self, path: &Path) -> Result<(), ModelError> {
-        std::fs::write(path, self.to_toml()).map_err(|source| ModelError::Io { path: path.into(), source })
+        std::fs::write(path, self.to_toml()).map_err(|source| ModelError::Io {
+            path: path.into(),
+            source,
+        })
     }
 
     /// Reads a model file.
     pub fn load(path: &Path) -> Result<Self, ModelError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io { path: path.into(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+            path: path.into(),
+            source,
+        })?;
         Self::from_toml(&text, path)
     }
 
@@ -264,50 +294,78 @@ impl SlipModel {
             path: path.into(),
             message: e.to_string().trim_end().replace('\n', "\n  "),
         })?;
-        let invalid = |field: &str, message: String| ModelError::Invalid { path: path.into(), field: field.into(), message };
+        let invalid = |field: &str, message: String| ModelError::Invalid {
+            path: path.into(),
+            field: field.into(),
+            message,
+        };
         if file.format != MODEL_FORMAT {
-            return Err(invalid("format", format!("expected {MODEL_FORMAT:?}, found {:?}", file.format)));
+            return Err(invalid(
+                "format",
+                format!("expected {MODEL_FORMAT:?}, found {:?}", file.format),
+            ));
         }
         if file.version != MODEL_VERSION {
-            return Err(invalid("version", format!("this glance reads version {MODEL_VERSION}, found {}", file.version)));
+            return Err(invalid(
+                "version",
+                format!(
+                    "this glance reads version {MODEL_VERSION}, found {}",
+                    file.version
+                ),
+            ));
         }
         let features = file
             .features
             .iter()
             .enumerate()
-            .map(|(i, name)| Feature::parse(name).map_err(|e| invalid(&format!("features[{i}]"), e.to_string())))
+            .map(|(i, name)| {
+                Feature::parse(name).map_err(|e| invalid(&format!("features[{i}]"), e.to_string()))
+            })
             .collect::<Result<Vec<_>, _>>()?;
         if features.is_empty() {
             return Err(invalid("features", "at least one feature is needed".into()));
         }
         if !(file.confidence_k.is_finite() && file.confidence_k >= 0.0) {
-            return Err(invalid("confidence_k", format!("must be finite and ≥ 0, found {}", file.confidence_k)));
+            return Err(invalid(
+                "confidence_k",
+                format!("must be finite and ≥ 0, found {}", file.confidence_k),
+            ));
         }
-        let gp = |name: &'static str, g: GpFile| -> Result<(GpRegression, TrainingAction), ModelError> {
-            if g.length_scales.len() != features.len() {
-                return Err(invalid(
-                    &format!("{name}.length_scales"),
-                    format!("{} values for {} features", g.length_scales.len(), features.len()),
-                ));
-            }
-            if g.inputs.len() != g.outputs.len() {
-                return Err(invalid(
-                    &format!("{name}.outputs"),
-                    format!("{} outputs for {} inputs", g.outputs.len(), g.inputs.len()),
-                ));
-            }
-            for (i, x) in g.inputs.iter().enumerate() {
-                if x.len() != features.len() {
+        let gp =
+            |name: &'static str, g: GpFile| -> Result<(GpRegression, TrainingAction), ModelError> {
+                if g.length_scales.len() != features.len() {
                     return Err(invalid(
-                        &format!("{name}.inputs[{i}]"),
-                        format!("{} values for {} features", x.len(), features.len()),
+                        &format!("{name}.length_scales"),
+                        format!(
+                            "{} values for {} features",
+                            g.length_scales.len(),
+                            features.len()
+                        ),
                     ));
                 }
-            }
-            let kernel = SquaredExponential { signal_std: g.signal_std, length_scales: g.length_scales, noise_std: g.noise_std };
-            let fitted = GpRegression::fit(kernel, &g.inputs, &g.outputs).map_err(|e| invalid(name, e.to_string()))?;
-            Ok((fitted, g.action))
-        };
+                if g.inputs.len() != g.outputs.len() {
+                    return Err(invalid(
+                        &format!("{name}.outputs"),
+                        format!("{} outputs for {} inputs", g.outputs.len(), g.inputs.len()),
+                    ));
+                }
+                for (i, x) in g.inputs.iter().enumerate() {
+                    if x.len() != features.len() {
+                        return Err(invalid(
+                            &format!("{name}.inputs[{i}]"),
+                            format!("{} values for {} features", x.len(), features.len()),
+                        ));
+                    }
+                }
+                let kernel = SquaredExponential {
+                    signal_std: g.signal_std,
+                    length_scales: g.length_scales,
+                    noise_std: g.noise_std,
+                };
+                let fitted = GpRegression::fit(kernel, &g.inputs, &g.outputs)
+                    .map_err(|e| invalid(name, e.to_string()))?;
+                Ok((fitted, g.action))
+            };
         let (f_slip, _) = gp("f_slip", file.f_slip)?;
         let (tau_slip, tau_action) = gp("tau_slip", file.tau_slip)?;
         Ok(Self {
@@ -330,23 +388,34 @@ mod tests {
         let mut v = Vec::new();
         for i in 0..14 {
             let x = 0.02 + 0.26 * i as f64 / 13.0;
-            v.push(TrainingExample { action: TrainingAction::Slide, features: vec![x], value: 8.0 + 2.0 * (10.0 * x).sin() });
+            v.push(TrainingExample {
+                action: TrainingAction::Slide,
+                features: vec![x],
+                value: 8.0 + 2.0 * (10.0 * x).sin(),
+            });
         }
         for i in 0..10 {
             let x = 0.03 + 0.24 * i as f64 / 9.0;
-            v.push(TrainingExample { action: TrainingAction::Push, features: vec![x], value: 0.3 + 0.05 * (8.0 * x).cos() });
+            v.push(TrainingExample {
+                action: TrainingAction::Push,
+                features: vec![x],
+                value: 0.3 + 0.05 * (8.0 * x).cos(),
+            });
         }
         v
     }
 
     #[test]
     fn round_trips_through_the_file() {
-        let m = SlipModel::train(vec![Feature::HandX], &examples(), &FitOptions::default()).unwrap();
+        let m =
+            SlipModel::train(vec![Feature::HandX], &examples(), &FitOptions::default()).unwrap();
         let text = m.to_toml();
         let back = SlipModel::from_toml(&text, Path::new("m.toml")).unwrap();
         for x in [0.05, 0.15, 0.25] {
             let (a, b) = (m.f_slip.predict(&[x]), back.f_slip.predict(&[x]));
-            assert!((a.mean - b.mean).abs() < 1e-9 && (a.var_observed - b.var_observed).abs() < 1e-9);
+            assert!(
+                (a.mean - b.mean).abs() < 1e-9 && (a.var_observed - b.var_observed).abs() < 1e-9
+            );
             let (a, b) = (m.tau_slip.predict(&[x]), back.tau_slip.predict(&[x]));
             assert!((a.mean - b.mean).abs() < 1e-9);
         }
@@ -355,9 +424,14 @@ mod tests {
 
     #[test]
     fn online_example_moves_the_prediction_towards_it() {
-        let mut m = SlipModel::train(vec![Feature::HandX], &examples(), &FitOptions::default()).unwrap();
+        let mut m =
+            SlipModel::train(vec![Feature::HandX], &examples(), &FitOptions::default()).unwrap();
         let before = m.f_slip.predict(&[0.4]);
-        let ex = TrainingExample { action: TrainingAction::Slide, features: vec![0.4], value: 12.0 };
+        let ex = TrainingExample {
+            action: TrainingAction::Slide,
+            features: vec![0.4],
+            value: 12.0,
+        };
         m.add_example(&ex, true).unwrap();
         let after = m.f_slip.predict(&[0.4]);
         assert!((after.mean - 12.0).abs() < (before.mean - 12.0).abs());
@@ -368,20 +442,36 @@ mod tests {
     #[test]
     fn malformed_files_name_the_line_or_field() {
         let p = Path::new("bad.toml");
-        let err = SlipModel::from_toml("format = \"glance-slip-model\"\nversion = [\n", p).unwrap_err().to_string();
+        let err = SlipModel::from_toml("format = \"glance-slip-model\"\nversion = [\n", p)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("bad.toml") && err.contains("line 2"), "{err}");
-        let good = SlipModel::train(vec![Feature::HandX], &examples(), &FitOptions::default()).unwrap().to_toml();
-        let err = SlipModel::from_toml(&good.replace("version = 1", "version = 7"), p).unwrap_err().to_string();
+        let good = SlipModel::train(vec![Feature::HandX], &examples(), &FitOptions::default())
+            .unwrap()
+            .to_toml();
+        let err = SlipModel::from_toml(&good.replace("version = 1", "version = 7"), p)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("`version`"), "{err}");
-        let err = SlipModel::from_toml(&good.replace("\"hand_x\"", "\"elbow\""), p).unwrap_err().to_string();
-        assert!(err.contains("features[0]") && err.contains("elbow"), "{err}");
-        let err = SlipModel::from_toml(&good.replacen("noise_std = ", "noise_std = -", 1), p).unwrap_err().to_string();
+        let err = SlipModel::from_toml(&good.replace("\"hand_x\"", "\"elbow\""), p)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("features[0]") && err.contains("elbow"),
+            "{err}"
+        );
+        let err = SlipModel::from_toml(&good.replacen("noise_std = ", "noise_std = -", 1), p)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("f_slip") && err.contains("noise_std"), "{err}");
     }
 
     #[test]
     fn training_needs_examples_of_both_kinds() {
-        let only_slides: Vec<_> = examples().into_iter().filter(|e| e.action == TrainingAction::Slide).collect();
+        let only_slides: Vec<_> = examples()
+            .into_iter()
+            .filter(|e| e.action == TrainingAction::Slide)
+            .collect();
         assert!(matches!(
             SlipModel::train(vec![Feature::HandX], &only_slides, &FitOptions::default()),
             Err(ModelError::TooFewExamples { .. })

@@ -2,7 +2,7 @@
 //! current grasp (paper B, Eq. 9–10) and the predicted slip mode (Section IV). Allocation-free
 //! after construction.
 
-use glance_ipc::{GraspState, SlipMode, MAX_GRASP_FEATURES};
+use glance_ipc::{GraspState, MAX_GRASP_FEATURES, SlipMode};
 
 use super::SlipModel;
 use super::friction::linear_load;
@@ -39,7 +39,11 @@ impl SensorMount {
         let f = rot(force);
         let t = rot(torque);
         let p = &self.sensor_in_hand;
-        let pxf = [p[1] * f[2] - p[2] * f[1], p[2] * f[0] - p[0] * f[2], p[0] * f[1] - p[1] * f[0]];
+        let pxf = [
+            p[1] * f[2] - p[2] * f[1],
+            p[2] * f[0] - p[0] * f[2],
+            p[0] * f[1] - p[1] * f[0],
+        ];
         (f, [t[0] + pxf[0], t[1] + pxf[1], t[2] + pxf[2]])
     }
 
@@ -48,7 +52,11 @@ impl SensorMount {
         let r = &self.hand_from_sensor;
         let p = &self.sensor_in_hand;
         let f = force;
-        let pxf = [p[1] * f[2] - p[2] * f[1], p[2] * f[0] - p[0] * f[2], p[0] * f[1] - p[1] * f[0]];
+        let pxf = [
+            p[1] * f[2] - p[2] * f[1],
+            p[2] * f[0] - p[0] * f[2],
+            p[0] * f[1] - p[1] * f[0],
+        ];
         let t = [torque[0] - pxf[0], torque[1] - pxf[1], torque[2] - pxf[2]];
         let rot_t = |v: &[f64; 3]| {
             [
@@ -114,7 +122,12 @@ impl SlipMonitor {
     /// A monitor for `model` with the sensor at `mount`. Allocates its scratch once.
     pub fn new(model: SlipModel, mount: SensorMount) -> Self {
         let n = model.f_slip.scratch_len().max(model.tau_slip.scratch_len());
-        Self { model, mount, scratch: vec![0.0; n], x: [0.0; MAX_GRASP_FEATURES + 4] }
+        Self {
+            model,
+            mount,
+            scratch: vec![0.0; n],
+            x: [0.0; MAX_GRASP_FEATURES + 4],
+        }
     }
 
     /// The model.
@@ -131,7 +144,10 @@ impl SlipMonitor {
     pub fn boundary_at(&mut self, features: &[f64]) -> Boundary {
         let k = self.model.confidence_k;
         let f = self.model.f_slip.predict_into(features, &mut self.scratch);
-        let t = self.model.tau_slip.predict_into(features, &mut self.scratch);
+        let t = self
+            .model
+            .tau_slip
+            .predict_into(features, &mut self.scratch);
         let (f_lower, tau_lower) = (f.lower(k), t.lower(k));
         Boundary {
             f_mean: f.mean,
@@ -154,7 +170,12 @@ impl SlipMonitor {
 
     /// Margin and slip mode of a sensor-frame wrench against `boundary` (paper B, Eq. 10 with
     /// the lower bounds as the stability boundary).
-    pub fn evaluate(&self, force: &[f64; 3], torque: &[f64; 3], boundary: &Boundary) -> SlipEvaluation {
+    pub fn evaluate(
+        &self,
+        force: &[f64; 3],
+        torque: &[f64; 3],
+        boundary: &Boundary,
+    ) -> SlipEvaluation {
         let (f, t) = self.mount.to_hand(force, torque);
         let f_t = f[1].hypot(f[2]);
         let tau_n = t[0].abs();
@@ -170,7 +191,13 @@ impl SlipMonitor {
         } else {
             SlipMode::Translation
         };
-        SlipEvaluation { f_t, tau_n, margin, mode, beyond: margin < 0.0 }
+        SlipEvaluation {
+            f_t,
+            tau_n,
+            margin,
+            mode,
+            beyond: margin < 0.0,
+        }
     }
 }
 
@@ -182,13 +209,17 @@ mod tests {
     use crate::slip::{Feature, TrainingAction};
 
     fn flat_model(f: f64, tau: f64) -> SlipModel {
-        let k = |s| SquaredExponential { signal_std: s, length_scales: vec![0.1], noise_std: 1e-3 * s };
+        let k = |s| SquaredExponential {
+            signal_std: s,
+            length_scales: vec![0.1],
+            noise_std: 1e-3 * s,
+        };
         let x: Vec<Vec<f64>> = (0..10).map(|i| vec![i as f64 * 0.03]).collect();
         SlipModel {
             features: vec![Feature::HandX],
             confidence_k: 2.0,
-            f_slip: GpRegression::fit(k(f), &x, &vec![f; 10]).unwrap(),
-            tau_slip: GpRegression::fit(k(tau), &x, &vec![tau; 10]).unwrap(),
+            f_slip: GpRegression::fit(k(f), &x, &[f; 10]).unwrap(),
+            tau_slip: GpRegression::fit(k(tau), &x, &[tau; 10]).unwrap(),
             tau_action: TrainingAction::Push,
             description: String::new(),
             fit_options: Default::default(),
@@ -196,7 +227,10 @@ mod tests {
     }
 
     fn identity_mount() -> SensorMount {
-        SensorMount { hand_from_sensor: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], sensor_in_hand: [0.0; 3] }
+        SensorMount {
+            hand_from_sensor: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            sensor_in_hand: [0.0; 3],
+        }
     }
 
     #[test]
@@ -205,12 +239,23 @@ mod tests {
         let b = m.boundary_at(&[0.12]);
         assert!((b.f_mean - 10.0).abs() < 0.05 && b.f_lower < b.f_mean && !b.uncertain);
         let e = m.evaluate(&[5.0, 0.0, 0.0], &[0.0; 3], &b);
-        assert!((e.margin - 1.0).abs() < 1e-12, "normal force alone does not load the boundary");
+        assert!(
+            (e.margin - 1.0).abs() < 1e-12,
+            "normal force alone does not load the boundary"
+        );
         assert_eq!(e.mode, SlipMode::Unknown);
         // Half of f_lower plus half of τ_lower: exactly on the linear boundary.
-        let e = m.evaluate(&[0.0, 0.3 * b.f_lower, 0.4 * b.f_lower], &[0.5 * b.tau_lower, 0.0, 0.0], &b);
+        let e = m.evaluate(
+            &[0.0, 0.3 * b.f_lower, 0.4 * b.f_lower],
+            &[0.5 * b.tau_lower, 0.0, 0.0],
+            &b,
+        );
         assert!(e.margin.abs() < 1e-12, "margin {}", e.margin);
-        let e = m.evaluate(&[0.0, 0.0, 0.9 * b.f_lower], &[-0.3 * b.tau_lower, 0.0, 0.0], &b);
+        let e = m.evaluate(
+            &[0.0, 0.0, 0.9 * b.f_lower],
+            &[-0.3 * b.tau_lower, 0.0, 0.0],
+            &b,
+        );
         assert!(e.beyond && (e.margin + 0.2).abs() < 1e-12);
         assert_eq!(e.mode, SlipMode::Translation);
         let e = m.evaluate(&[0.0, 0.1, 0.0], &[0.8 * b.tau_lower, 0.0, 0.0], &b);
@@ -226,7 +271,11 @@ mod tests {
         assert!(t.iter().all(|v| v.abs() < 1e-12), "{t:?}");
         let (fs, ts) = mount.to_sensor(&[0.3, -1.0, 2.0], &[0.05, 0.1, -0.2]);
         let (fh, th) = mount.to_hand(&fs, &ts);
-        for (a, b) in fh.iter().chain(&th).zip([0.3, -1.0, 2.0, 0.05, 0.1, -0.2].iter()) {
+        for (a, b) in fh
+            .iter()
+            .chain(&th)
+            .zip([0.3, -1.0, 2.0, 0.05, 0.1, -0.2].iter())
+        {
             assert!((a - b).abs() < 1e-12);
         }
     }

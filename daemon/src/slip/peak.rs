@@ -21,7 +21,13 @@ impl Default for PeakOptions {
     fn default() -> Self {
         // 7 samples ≈ 11 ms at 650 Hz for detection; a 5 % drop within 0.3 s; the rise fitted
         // over the 0.12 s before the peak.
-        Self { smoothing: 7, min_drop_fraction: 0.05, min_drop_sigmas: 6.0, drop_window: 200, fit_window: 80 }
+        Self {
+            smoothing: 7,
+            min_drop_fraction: 0.05,
+            min_drop_sigmas: 6.0,
+            drop_window: 200,
+            fit_window: 80,
+        }
     }
 }
 
@@ -102,7 +108,10 @@ fn rise_fit_end(signal: &[f64], end: usize, window: usize, at: usize) -> Option<
 pub fn extract_peak(signal: &[f64], options: &PeakOptions) -> Result<Peak, PeakError> {
     let w = options.smoothing.max(1) | 1;
     if signal.len() < 3 * w {
-        return Err(PeakError::TooShort { len: signal.len(), need: 3 * w });
+        return Err(PeakError::TooShort {
+            len: signal.len(),
+            need: 3 * w,
+        });
     }
     if let Some(index) = signal.iter().position(|v| !v.is_finite()) {
         return Err(PeakError::NotFinite { index });
@@ -130,7 +139,8 @@ pub fn extract_peak(signal: &[f64], options: &PeakOptions) -> Result<Peak, PeakE
         max_seen = max_seen.max(v);
         let is_local_max = smooth[i - 1] <= v && v >= smooth[i + 1] && v > 0.0;
         if is_local_max {
-            let need = (options.min_drop_fraction * v).max(options.min_drop_sigmas * smoothed_sigma);
+            let need =
+                (options.min_drop_fraction * v).max(options.min_drop_sigmas * smoothed_sigma);
             let end = (i + options.drop_window).min(n - half);
             let mut drop_at = None;
             for (k, &u) in smooth.iter().enumerate().take(end).skip(i + 1) {
@@ -148,10 +158,17 @@ pub fn extract_peak(signal: &[f64], options: &PeakOptions) -> Result<Peak, PeakE
                 // before the drop; the value there is the end of the rise, estimated by a
                 // least-squares line over the rise.
                 let from = j.saturating_sub(2 * w).max(i);
-                let k = (from..j).max_by(|&a, &b| smooth[a].total_cmp(&smooth[b])).unwrap_or(i);
+                let k = (from..j)
+                    .max_by(|&a, &b| smooth[a].total_cmp(&smooth[b]))
+                    .unwrap_or(i);
                 let top = (k + half).min(n - 1);
-                let value = rise_fit_end(signal, k.saturating_sub(half), options.fit_window, top).unwrap_or(smooth[k]);
-                return Ok(Peak { index: top, value, noise_std: sigma });
+                let value = rise_fit_end(signal, k.saturating_sub(half), options.fit_window, top)
+                    .unwrap_or(smooth[k]);
+                return Ok(Peak {
+                    index: top,
+                    value,
+                    noise_std: sigma,
+                });
             }
         }
         i += 1;
@@ -162,8 +179,8 @@ pub fn extract_peak(signal: &[f64], options: &PeakOptions) -> Result<Peak, PeakE
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::{SeedableRng, rngs::SmallRng};
     use rand::Rng;
+    use rand::{SeedableRng, rngs::SmallRng};
 
     /// Linear rise to `peak`, sudden drop to 0.7 peak, kinetic plateau with ripple.
     fn profile(peak: f64, noise: f64, seed: u64) -> Vec<f64> {
@@ -190,9 +207,18 @@ mod tests {
             let noise = if peak < 1.0 { 0.002 } else { 0.06 };
             let p = extract_peak(&profile(peak, noise, seed), &PeakOptions::default()).unwrap();
             let rel = (p.value - peak).abs() / peak;
-            assert!(rel < 0.01, "peak {peak}: got {} ({:.1} %)", p.value, 100.0 * rel);
+            assert!(
+                rel < 0.01,
+                "peak {peak}: got {} ({:.1} %)",
+                p.value,
+                100.0 * rel
+            );
             assert!((p.index as i64 - 649).abs() < 4, "index {}", p.index);
-            assert!((p.noise_std - noise).abs() < 0.3 * noise, "noise {} vs {noise}", p.noise_std);
+            assert!(
+                (p.noise_std - noise).abs() < 0.3 * noise,
+                "noise {} vs {noise}",
+                p.noise_std
+            );
         }
     }
 
@@ -206,10 +232,19 @@ mod tests {
     #[test]
     fn no_slip_is_an_error() {
         let ramp: Vec<f64> = (0..800).map(|i| i as f64 * 0.01).collect();
-        assert!(matches!(extract_peak(&ramp, &PeakOptions::default()), Err(PeakError::NoSlip { .. })));
-        assert!(matches!(extract_peak(&[1.0; 5], &PeakOptions::default()), Err(PeakError::TooShort { .. })));
+        assert!(matches!(
+            extract_peak(&ramp, &PeakOptions::default()),
+            Err(PeakError::NoSlip { .. })
+        ));
+        assert!(matches!(
+            extract_peak(&[1.0; 5], &PeakOptions::default()),
+            Err(PeakError::TooShort { .. })
+        ));
         let mut p = profile(5.0, 0.05, 4);
         p[17] = f64::NAN;
-        assert_eq!(extract_peak(&p, &PeakOptions::default()), Err(PeakError::NotFinite { index: 17 }));
+        assert_eq!(
+            extract_peak(&p, &PeakOptions::default()),
+            Err(PeakError::NotFinite { index: 17 })
+        );
     }
 }

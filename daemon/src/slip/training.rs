@@ -11,7 +11,12 @@ pub const TARE_SAMPLES: usize = 77;
 /// The load signal of `action` from a sensor-frame profile (`[fx, fy, fz, τx, τy, τz]` per
 /// sample): tared by the mean of the first `tare` samples, then f_t = |(f_y, f_z)| for a slide
 /// or τ_n = |τ_x| for a push or rotation, in the hand frame.
-pub fn load_signal(profile: &[[f64; 6]], action: TrainingAction, mount: &SensorMount, tare: usize) -> Vec<f64> {
+pub fn load_signal(
+    profile: &[[f64; 6]],
+    action: TrainingAction,
+    mount: &SensorMount,
+    tare: usize,
+) -> Vec<f64> {
     let tare = tare.min(profile.len());
     let mut bias = [0.0; 6];
     for s in &profile[..tare] {
@@ -25,7 +30,11 @@ pub fn load_signal(profile: &[[f64; 6]], action: TrainingAction, mount: &SensorM
             let f = [s[0] - bias[0], s[1] - bias[1], s[2] - bias[2]];
             let t = [s[3] - bias[3], s[4] - bias[4], s[5] - bias[5]];
             let (fh, th) = mount.to_hand(&f, &t);
-            if action.is_torsional() { th[0].abs() } else { fh[1].hypot(fh[2]) }
+            if action.is_torsional() {
+                th[0].abs()
+            } else {
+                fh[1].hypot(fh[2])
+            }
         })
         .collect()
 }
@@ -40,5 +49,9 @@ pub fn example_from_profile(
 ) -> Result<TrainingExample, PeakError> {
     let signal = load_signal(profile, action, mount, TARE_SAMPLES);
     let peak = extract_peak(&signal, options)?;
-    Ok(TrainingExample { action, features, value: peak.value })
+    Ok(TrainingExample {
+        action,
+        features,
+        value: peak.value,
+    })
 }

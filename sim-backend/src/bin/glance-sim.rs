@@ -22,7 +22,7 @@ enum ScenarioArg {
 /// Simulated robot hand with a wrist F/T sensor holding a box: publishes wrench samples at
 /// 650 Hz and grasp states over iceoryx2, like a real driver would.
 #[derive(Parser, Debug)]
-#[command(version, about)]
+#[command(version)]
 struct Args {
     /// Service prefix.
     #[arg(long, default_value = glance_ipc::DEFAULT_PREFIX)]
@@ -34,7 +34,12 @@ struct Args {
     #[arg(long)]
     duration: Option<f64>,
     /// Hand-frame wrench for `--scenario hold`: fx,fy,fz,tx,ty,tz in N and N·m.
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, default_value = "0,0,0,0,0,0")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        default_value = "0,0,0,0,0,0"
+    )]
     wrench: Vec<f64>,
     /// Grasp position along the box for `--scenario hold`, m.
     #[arg(long, default_value_t = 0.12)]
@@ -58,7 +63,9 @@ struct Args {
 
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()))
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
+        )
         .with_writer(std::io::stderr)
         .init();
     match real_main() {
@@ -73,9 +80,19 @@ fn main() -> ExitCode {
 fn real_main() -> anyhow::Result<()> {
     let args = Args::parse();
     let prefix = ServicePrefix::new(&args.prefix).context("--prefix")?;
-    anyhow::ensure!(args.rate > 0.0 && args.rate <= 10_000.0, "--rate must be in (0, 10000] Hz");
-    anyhow::ensure!(args.wrench.len() == 6, "--wrench takes 6 values fx,fy,fz,tx,ty,tz, got {}", args.wrench.len());
-    anyhow::ensure!(args.wrench.iter().all(|v| v.is_finite()), "--wrench values must be finite");
+    anyhow::ensure!(
+        args.rate > 0.0 && args.rate <= 10_000.0,
+        "--rate must be in (0, 10000] Hz"
+    );
+    anyhow::ensure!(
+        args.wrench.len() == 6,
+        "--wrench takes 6 values fx,fy,fz,tx,ty,tz, got {}",
+        args.wrench.len()
+    );
+    anyhow::ensure!(
+        args.wrench.iter().all(|v| v.is_finite()),
+        "--wrench values must be finite"
+    );
     let scenario = match args.scenario {
         ScenarioArg::Manipulate => Scenario::Manipulate(Manipulate::new()),
         ScenarioArg::Hold => Scenario::Hold {
@@ -90,7 +107,11 @@ fn real_main() -> anyhow::Result<()> {
         prefix,
         scenario,
         duration_s: args.duration,
-        sensor: if args.no_noise { FtSensorModel::IDEAL } else { FtSensorModel::ATI_MINI45 },
+        sensor: if args.no_noise {
+            FtSensorModel::IDEAL
+        } else {
+            FtSensorModel::ATI_MINI45
+        },
         seed: args.seed,
         rate_hz: args.rate,
         grasp_rate_hz: 50.0,

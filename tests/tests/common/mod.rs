@@ -13,9 +13,16 @@ use glance::slip::{Feature, SlipModel, TrainingAction, TrainingExample};
 /// integration test, which makes Cargo build it).
 pub fn bin(name: &str) -> PathBuf {
     let exe = std::env::current_exe().expect("test executable");
-    let dir = exe.parent().and_then(Path::parent).expect("target/<profile>");
+    let dir = exe
+        .parent()
+        .and_then(Path::parent)
+        .expect("target/<profile>");
     let p = dir.join(name);
-    assert!(p.is_file(), "{} not built: run `cargo test --workspace` (or `cargo build --workspace`) first", p.display());
+    assert!(
+        p.is_file(),
+        "{} not built: run `cargo test --workspace` (or `cargo build --workspace`) first",
+        p.display()
+    );
     p
 }
 
@@ -86,11 +93,19 @@ pub fn write_model(dir: &Path) -> (PathBuf, SlipModel) {
     let mut ex = Vec::new();
     for i in 0..14 {
         let x = 0.02 + 0.26 * i as f64 / 13.0;
-        ex.push(TrainingExample { action: TrainingAction::Slide, features: vec![x], value: 8.0 + 1.0 * (8.0 * x).sin() });
+        ex.push(TrainingExample {
+            action: TrainingAction::Slide,
+            features: vec![x],
+            value: 8.0 + 1.0 * (8.0 * x).sin(),
+        });
     }
     for i in 0..10 {
         let x = 0.03 + 0.24 * i as f64 / 9.0;
-        ex.push(TrainingExample { action: TrainingAction::Push, features: vec![x], value: 0.12 + 0.02 * (6.0 * x).cos() });
+        ex.push(TrainingExample {
+            action: TrainingAction::Push,
+            features: vec![x],
+            value: 0.12 + 0.02 * (6.0 * x).cos(),
+        });
     }
     let model = SlipModel::train(vec![Feature::HandX], &ex, &FitOptions::default()).expect("model");
     let path = dir.join("model.toml");

@@ -104,3 +104,58 @@ fn slip_train_writes_a_model_that_loads() {
     let f = m.f_slip.predict(&[0.15]).mean;
     assert!((4.0..9.0).contains(&f), "{f}");
 }
+
+#[test]
+fn slip_add_updates_a_model_online() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("m.toml");
+    let out = glance()
+        .args(["slip", "train", "--out"])
+        .arg(&p)
+        .args(["--restarts", "2"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let before = glance::slip::SlipModel::load(&p).unwrap();
+    let out = glance()
+        .args(["slip", "add", "--model"])
+        .arg(&p)
+        .args(["--action", "slide", "--features", "0.29", "--value", "9.5"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let after = glance::slip::SlipModel::load(&p).unwrap();
+    assert_eq!(after.f_slip.len(), before.f_slip.len() + 1);
+    assert_eq!(after.tau_slip.len(), before.tau_slip.len());
+    let (b, a) = (
+        before.f_slip.predict(&[0.29]),
+        after.f_slip.predict(&[0.29]),
+    );
+    assert!(
+        (a.mean - 9.5).abs() < (b.mean - 9.5).abs(),
+        "the model moved towards the new example"
+    );
+    let bad = glance()
+        .args(["slip", "add", "--model"])
+        .arg(&p)
+        .args([
+            "--action",
+            "push",
+            "--features",
+            "0.1,0.2",
+            "--value",
+            "0.1",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("features"),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
+}

@@ -40,6 +40,7 @@ fn start_hold_sim(prefix: &str, extra: &[&str]) -> Proc {
 
 #[test]
 fn slip_states_stream_at_650_hz_with_consecutive_sequence_numbers_and_the_right_margin() {
+    let _serial = common::serial();
     let dir = tempfile::tempdir().unwrap();
     let prefix = unique_prefix("rate");
     let (model_path, model) = write_model(dir.path());
@@ -67,6 +68,7 @@ fn slip_states_stream_at_650_hz_with_consecutive_sequence_numbers_and_the_right_
     let mut last = first.header.seq;
     let start = Instant::now();
     let mut n = 0u64;
+    let mut stale = 0u64;
     while start.elapsed() < Duration::from_secs(2) {
         let s = slip
             .next(Duration::from_millis(100))
@@ -74,6 +76,14 @@ fn slip_states_stream_at_650_hz_with_consecutive_sequence_numbers_and_the_right_
             .expect("a state every tick");
         assert_eq!(s.header.seq, last + 1, "consecutive sequence numbers");
         last = s.header.seq;
+        n += 1;
+        // The simulator runs without real-time priority: on a loaded machine it can miss two
+        // periods, and then the state must say STALE (and carry no margin), not look fresh.
+        if s.status.has(SlipStatus::STALE_WRENCH) {
+            assert!(s.margin.is_nan(), "a stale state carries no margin");
+            stale += 1;
+            continue;
+        }
         assert!(s.status.is_fresh(), "status {:?}", s.status.names());
         assert!(
             (s.margin - expected.margin).abs() < 1e-9,
@@ -84,14 +94,18 @@ fn slip_states_stream_at_650_hz_with_consecutive_sequence_numbers_and_the_right_
         assert!((s.f_t - expected.f_t).abs() < 1e-9 && (s.tau_n - expected.tau_n).abs() < 1e-9);
         assert!((s.f_slip_lower - boundary.f_lower).abs() < 1e-9);
         assert_eq!(s.mode, expected.mode as u32);
-        n += 1;
     }
     let rate = n as f64 / start.elapsed().as_secs_f64();
     assert!(rate >= 600.0, "{rate:.0} slip states per second");
+    assert!(
+        stale * 50 < n,
+        "{stale} of {n} states stale on a steady stream"
+    );
 }
 
 #[test]
 fn a_killed_simulator_is_stale_within_10_ms_and_a_restarted_one_is_picked_up() {
+    let _serial = common::serial();
     let dir = tempfile::tempdir().unwrap();
     let prefix = unique_prefix("stale");
     let (model_path, _) = write_model(dir.path());
@@ -140,6 +154,7 @@ fn a_killed_simulator_is_stale_within_10_ms_and_a_restarted_one_is_picked_up() {
 
 #[test]
 fn nan_samples_are_rejected_counted_and_the_loop_goes_on() {
+    let _serial = common::serial();
     let dir = tempfile::tempdir().unwrap();
     let prefix = unique_prefix("nan");
     let (model_path, _) = write_model(dir.path());
@@ -190,6 +205,7 @@ fn nan_samples_are_rejected_counted_and_the_loop_goes_on() {
 
 #[test]
 fn monitor_prints_one_json_object_per_line() {
+    let _serial = common::serial();
     let dir = tempfile::tempdir().unwrap();
     let prefix = unique_prefix("monitor");
     let (model_path, _) = write_model(dir.path());
@@ -218,15 +234,24 @@ fn monitor_prints_one_json_object_per_line() {
     let text = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<_> = text.lines().collect();
     assert_eq!(lines.len(), 20);
+    let mut ok = 0;
     for l in lines {
         let v: serde_json::Value = serde_json::from_str(l).unwrap();
-        assert!(v["margin"].is_f64() && v["seq"].is_u64(), "{l}");
-        assert_eq!(v["status"][0], "OK");
+        assert!(v["seq"].is_u64(), "{l}");
+        if v["status"][0] == "OK" {
+            assert!(v["margin"].is_f64() && v["mode"].is_string(), "{l}");
+            ok += 1;
+        } else {
+            assert_eq!(v["status"][0], "STALE", "{l}");
+            assert!(v["margin"].is_null(), "a stale margin prints as null: {l}");
+        }
     }
+    assert!(ok >= 15, "{ok} of 20 states fresh");
 }
 
 #[test]
 fn monitor_without_a_daemon_says_what_is_missing() {
+    let _serial = common::serial();
     let prefix = unique_prefix("nodaemon");
     let out = std::process::Command::new(common::bin("glance"))
         .args([

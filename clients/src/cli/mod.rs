@@ -6,6 +6,7 @@ pub mod experiment_slip;
 pub mod monitor;
 pub mod plot;
 pub mod procs;
+pub mod slip_add;
 pub mod slip_fit;
 pub mod slip_train;
 
@@ -64,6 +65,8 @@ pub enum SlipCommand {
     Train(slip_train::TrainArgs),
     /// Fit a GP to a CSV table of your own and print hyperparameters and predictions.
     Fit(slip_fit::FitArgs),
+    /// Add one measured example to a model file (online update, optional refit).
+    Add(slip_add::AddArgs),
 }
 
 /// `glance experiment …`.
@@ -86,6 +89,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Slip {
             command: SlipCommand::Fit(a),
         } => slip_fit::run(&a),
+        Command::Slip {
+            command: SlipCommand::Add(a),
+        } => slip_add::run(&a),
         Command::Experiment {
             what: ExperimentWhat::Slip(a),
         } => experiment_slip::run(&a),

@@ -84,12 +84,7 @@ pub fn gp_plot(
         .label("GP mean")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
     for (i, band) in [&curve.lower, &curve.upper].into_iter().enumerate() {
-        let s = chart.draw_series(DashedLineSeries::new(
-            line(band),
-            8,
-            5,
-            RED.stroke_width(2),
-        ))?;
+        let s = chart.draw_series(DashedLineSeries::new(line(band), 8, 5, RED.stroke_width(2)))?;
         if i == 0 {
             s.label("±2σ")
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));

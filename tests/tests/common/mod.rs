@@ -26,6 +26,14 @@ pub fn bin(name: &str) -> PathBuf {
     p
 }
 
+/// Serialises the end-to-end tests of one test binary: each starts a real 650 Hz system, and
+/// several at once on a two-core machine would starve each other's loops.
+pub fn serial() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    LOCK.lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 /// A prefix no other test or instance uses.
 pub fn unique_prefix(test: &str) -> String {
     format!("e2e-{test}-{}", std::process::id())

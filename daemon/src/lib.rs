@@ -6,6 +6,7 @@
 #![warn(missing_docs)]
 
 pub mod gp;
+pub mod model;
 pub mod node;
 pub mod rt;
 pub mod slip;

@@ -1,0 +1,198 @@
+//! Triangle meshes and the OBJ / STL readers.
+
+use std::path::Path;
+
+use glam::{Affine3A, Vec3};
+
+use super::ModelError;
+
+/// An indexed triangle mesh, positions in metres (f32: renderer precision).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TriMesh {
+    /// Vertex positions.
+    pub positions: Vec<Vec3>,
+    /// Triangles as vertex indices, counter-clockwise seen from outside.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl TriMesh {
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// The mesh with every vertex transformed by `m`.
+    pub fn transformed(&self, m: &Affine3A) -> Self {
+        Self {
+            positions: self
+                .positions
+                .iter()
+                .map(|p| m.transform_point3(*p))
+                .collect(),
+            triangles: self.triangles.clone(),
+        }
+    }
+
+    /// Appends `other`.
+    pub fn append(&mut self, other: &TriMesh) {
+        let base = self.positions.len() as u32;
+        self.positions.extend_from_slice(&other.positions);
+        self.triangles.extend(
+            other
+                .triangles
+                .iter()
+                .map(|t| [t[0] + base, t[1] + base, t[2] + base]),
+        );
+    }
+
+    /// Axis-aligned bounds (min, max); `None` for an empty mesh.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        let first = *self.positions.first()?;
+        Some(
+            self.positions
+                .iter()
+                .fold((first, first), |(lo, hi), p| (lo.min(*p), hi.max(*p))),
+        )
+    }
+
+    /// Surface area, m².
+    pub fn area(&self) -> f64 {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| self.positions[i as usize].as_dvec3());
+                0.5 * (b - a).cross(c - a).length()
+            })
+            .sum()
+    }
+
+    /// Enclosed volume of a closed mesh, m³ (divergence theorem).
+    pub fn volume(&self) -> f64 {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| self.positions[i as usize].as_dvec3());
+                a.dot(b.cross(c)) / 6.0
+            })
+            .sum()
+    }
+
+    fn check(self, path: &Path) -> Result<Self, ModelError> {
+        let n = self.positions.len() as u32;
+        if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
+            return Err(ModelError::BadMesh {
+                path: path.into(),
+                message: format!("vertex {i} is not finite"),
+            });
+        }
+        if let Some(i) = self
+            .triangles
+            .iter()
+            .position(|t| t.iter().any(|&v| v >= n))
+        {
+            return Err(ModelError::BadMesh {
+                path: path.into(),
+                message: format!("triangle {i} refers to a vertex beyond {n}"),
+            });
+        }
+        Ok(self)
+    }
+}
+
+/// Reads an OBJ (any polygons, triangulated) or STL (binary or ASCII) file and scales it.
+pub fn load_mesh(path: &Path, scale: Vec3, link: &str) -> Result<TriMesh, ModelError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    let mut mesh = match ext.as_str() {
+        "obj" => load_obj(path)?,
+        "stl" => load_stl(path)?,
+        _ => {
+            return Err(ModelError::UnsupportedMesh {
+                link: link.into(),
+                path: path.into(),
+                extension: ext,
+            });
+        }
+    };
+    if scale != Vec3::ONE {
+        for p in &mut mesh.positions {
+            *p *= scale;
+        }
+        // A mirroring scale flips the winding; restore outward orientation.
+        if scale.x * scale.y * scale.z < 0.0 {
+            for t in &mut mesh.triangles {
+                t.swap(1, 2);
+            }
+        }
+    }
+    mesh.check(path)
+}
+
+fn load_obj(path: &Path) -> Result<TriMesh, ModelError> {
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ignore_points: true,
+        ignore_lines: true,
+        ..Default::default()
+    };
+    // Materials (.mtl) are not needed for geometry; a missing one is not an error.
+    let (models, _materials) = tobj::load_obj(path, &options).map_err(|e| ModelError::BadMesh {
+        path: path.into(),
+        message: e.to_string(),
+    })?;
+    let mut mesh = TriMesh::default();
+    for m in models {
+        let base = mesh.positions.len() as u32;
+        let p = &m.mesh.positions;
+        mesh.positions
+            .extend(p.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
+        mesh.triangles.extend(
+            m.mesh
+                .indices
+                .chunks_exact(3)
+                .map(|c| [c[0] + base, c[1] + base, c[2] + base]),
+        );
+    }
+    if mesh.triangles.is_empty() {
+        return Err(ModelError::BadMesh {
+            path: path.into(),
+            message: "no faces".into(),
+        });
+    }
+    Ok(mesh)
+}
+
+fn load_stl(path: &Path) -> Result<TriMesh, ModelError> {
+    let mut file = std::fs::File::open(path).map_err(|source| ModelError::Io {
+        path: path.into(),
+        source,
+    })?;
+    let stl = stl_io::read_stl(&mut file).map_err(|e| ModelError::BadMesh {
+        path: path.into(),
+        message: e.to_string(),
+    })?;
+    let positions = stl
+        .vertices
+        .iter()
+        .map(|v| Vec3::new(v[0], v[1], v[2]))
+        .collect();
+    let triangles = stl
+        .faces
+        .iter()
+        .map(|f| f.vertices.map(|i| i as u32))
+        .collect::<Vec<_>>();
+    if triangles.is_empty() {
+        return Err(ModelError::BadMesh {
+            path: path.into(),
+            message: "no faces".into(),
+        });
+    }
+    Ok(TriMesh {
+        positions,
+        triangles,
+    })
+}

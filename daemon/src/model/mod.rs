@@ -1,0 +1,19 @@
+//! Robot description: URDF (urdf-rs) with its meshes (OBJ, STL, URDF primitives), the
+//! kinematic tree, forward kinematics for any joint vector and the geometric Jacobian of any
+//! link. Used by the renderer and virtual visual servoing (paper C).
+
+mod embedded;
+mod error;
+mod kinematics;
+mod mesh;
+mod primitive;
+mod resolve;
+mod urdf;
+
+pub use embedded::{EMBEDDED_ROBOT_NAME, embedded_robot, embedded_urdf};
+pub use error::ModelError;
+pub use kinematics::{Joint, JointKind, Link, RobotModel, Visual};
+pub use mesh::{TriMesh, load_mesh};
+pub use primitive::{box_mesh, capsule_mesh, cylinder_mesh, sphere_mesh};
+pub use resolve::MeshResolver;
+pub use urdf::{load_urdf, parse_urdf};

@@ -1,0 +1,195 @@
+//! URDF → [`RobotModel`] through urdf-rs.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use glam::{DAffine3, DQuat, DVec3, EulerRot, Vec3};
+
+use super::primitive::{box_mesh, capsule_mesh, cylinder_mesh, sphere_mesh};
+use super::{
+    Joint, JointKind, Link, MeshResolver, ModelError, RobotModel, TriMesh, Visual, load_mesh,
+};
+
+/// Sides of a tessellated cylinder; rings of a sphere.
+const CYLINDER_SEGMENTS: u32 = 32;
+const SPHERE_RINGS: u32 = 12;
+
+/// URDF `<origin xyz rpy>`: fixed-axis roll, pitch, yaw, i.e. `R = Rz(yaw) Ry(pitch) Rx(roll)`.
+fn pose(p: &urdf_rs::Pose) -> DAffine3 {
+    let [r, pi, y] = *p.rpy;
+    let q = DQuat::from_euler(EulerRot::ZYX, y, pi, r);
+    DAffine3::from_rotation_translation(q, DVec3::from_array(*p.xyz))
+}
+
+/// Reads a URDF file; mesh paths resolve against its folder, `GLANCE_PACKAGE_PATH`,
+/// `ROS_PACKAGE_PATH` and `extra_search_path`.
+pub fn load_urdf(path: &Path, extra_search_path: &[PathBuf]) -> Result<RobotModel, ModelError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+        path: path.into(),
+        source,
+    })?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut resolver = MeshResolver::for_urdf(dir);
+    resolver.search_path.extend_from_slice(extra_search_path);
+    parse_urdf(&text, path, &resolver)
+}
+
+/// Parses URDF text; `path` names the file in errors.
+pub fn parse_urdf(
+    text: &str,
+    path: &Path,
+    resolver: &MeshResolver,
+) -> Result<RobotModel, ModelError> {
+    let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Urdf {
+        path: path.into(),
+        message: e.to_string(),
+    })?;
+    let link_index: HashMap<&str, usize> = robot
+        .links
+        .iter()
+        .enumerate()
+        .map(|(i, l)| (l.name.as_str(), i))
+        .collect();
+    let mut meshes: Vec<TriMesh> = Vec::new();
+    let mut by_file: HashMap<(PathBuf, [u32; 3]), usize> = HashMap::new();
+    let mut links = Vec::with_capacity(robot.links.len());
+    for l in &robot.links {
+        let mut visuals = Vec::new();
+        for v in &l.visual {
+            let bad = |message: String| ModelError::BadGeometry {
+                link: l.name.clone(),
+                message,
+            };
+            let positive = |name: &str, x: f64| {
+                if x.is_finite() && x > 0.0 {
+                    Ok(x as f32)
+                } else {
+                    Err(bad(format!("{name} = {x} must be positive")))
+                }
+            };
+            let mesh = match &v.geometry {
+                urdf_rs::Geometry::Mesh { filename, scale } => {
+                    let scale = scale.as_ref().map_or(Vec3::ONE, |s| {
+                        Vec3::new(s[0] as f32, s[1] as f32, s[2] as f32)
+                    });
+                    if !scale.is_finite() || scale.x * scale.y * scale.z == 0.0 {
+                        return Err(bad(format!(
+                            "mesh scale {scale} must be finite and non-zero"
+                        )));
+                    }
+                    let file = resolver.resolve(filename, &l.name)?;
+                    let key = (file.clone(), scale.to_array().map(f32::to_bits));
+                    if let Some(&i) = by_file.get(&key) {
+                        visuals.push(Visual {
+                            origin: pose(&v.origin),
+                            mesh: i,
+                        });
+                        continue;
+                    }
+                    let m = load_mesh(&file, scale, &l.name)?;
+                    by_file.insert(key, meshes.len());
+                    m
+                }
+                urdf_rs::Geometry::Box { size } => box_mesh(Vec3::new(
+                    positive("box size x", size[0])?,
+                    positive("box size y", size[1])?,
+                    positive("box size z", size[2])?,
+                )),
+                urdf_rs::Geometry::Cylinder { radius, length } => cylinder_mesh(
+                    positive("cylinder radius", *radius)?,
+                    positive("cylinder length", *length)?,
+                    CYLINDER_SEGMENTS,
+                ),
+                urdf_rs::Geometry::Capsule { radius, length } => capsule_mesh(
+                    positive("capsule radius", *radius)?,
+                    positive("capsule length", *length)?,
+                    SPHERE_RINGS / 2,
+                ),
+                urdf_rs::Geometry::Sphere { radius } => {
+                    sphere_mesh(positive("sphere radius", *radius)?, SPHERE_RINGS)
+                }
+            };
+            meshes.push(mesh);
+            visuals.push(Visual {
+                origin: pose(&v.origin),
+                mesh: meshes.len() - 1,
+            });
+        }
+        links.push(Link {
+            name: l.name.clone(),
+            visuals,
+            parent_joint: None,
+        });
+    }
+    let mut joints = Vec::with_capacity(robot.joints.len());
+    for j in &robot.joints {
+        let find = |name: &str| {
+            link_index
+                .get(name)
+                .copied()
+                .ok_or_else(|| ModelError::UnknownLink {
+                    path: path.into(),
+                    joint: j.name.clone(),
+                    link: name.into(),
+                })
+        };
+        let kind = match j.joint_type {
+            urdf_rs::JointType::Revolute => JointKind::Revolute,
+            urdf_rs::JointType::Continuous => JointKind::Continuous,
+            urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+            urdf_rs::JointType::Fixed => JointKind::Fixed,
+            ref other => {
+                return Err(ModelError::UnsupportedJoint {
+                    path: path.into(),
+                    joint: j.name.clone(),
+                    kind: format!("{other:?}").to_lowercase(),
+                });
+            }
+        };
+        let axis = DVec3::from_array(*j.axis.xyz);
+        if kind != JointKind::Fixed && !(axis.is_finite() && axis.length() > 1e-9) {
+            return Err(ModelError::BadJoint {
+                path: path.into(),
+                joint: j.name.clone(),
+                message: format!("axis {axis} must be non-zero"),
+            });
+        }
+        let origin = pose(&j.origin);
+        if !origin.is_finite() {
+            return Err(ModelError::BadJoint {
+                path: path.into(),
+                joint: j.name.clone(),
+                message: "origin is not finite".into(),
+            });
+        }
+        let limits = match kind {
+            JointKind::Revolute | JointKind::Prismatic => {
+                let (lo, hi) = (j.limit.lower, j.limit.upper);
+                if lo.is_finite() && hi.is_finite() && lo > hi {
+                    return Err(ModelError::BadJoint {
+                        path: path.into(),
+                        joint: j.name.clone(),
+                        message: format!("lower limit {lo} above upper limit {hi}"),
+                    });
+                }
+                Some((lo, hi))
+            }
+            _ => None,
+        };
+        joints.push(Joint {
+            name: j.name.clone(),
+            kind,
+            parent: find(&j.parent.link)?,
+            child: find(&j.child.link)?,
+            origin,
+            axis: if kind == JointKind::Fixed {
+                DVec3::Z
+            } else {
+                axis.normalize()
+            },
+            limits,
+            dof: None,
+        });
+    }
+    RobotModel::new(robot.name.clone(), links, joints, meshes, path)
+}

@@ -80,9 +80,9 @@ const FINGERS: [(&str, [f64; 3], f64); 3] = [
 ];
 
 fn visual(out: &mut String, xyz: [f64; 3], geometry: &str) {
-    let _ = write!(
+    let _ = writeln!(
         out,
-        "    <visual><origin xyz=\"{} {} {}\" rpy=\"0 0 0\"/><geometry>{geometry}</geometry></visual>\n",
+        "    <visual><origin xyz=\"{} {} {}\" rpy=\"0 0 0\"/><geometry>{geometry}</geometry></visual>",
         xyz[0], xyz[1], xyz[2]
     );
 }
@@ -100,11 +100,11 @@ pub fn embedded_urdf() -> String {
     let mut parent = "base_link".to_string();
     for (i, seg) in ARM.iter().enumerate() {
         let link = format!("link_{}", i + 1);
-        let _ = write!(
+        let _ = writeln!(
             s,
             "  <joint name=\"joint_{n}\" type=\"revolute\"><parent link=\"{parent}\"/><child link=\"{link}\"/>\
              <origin xyz=\"0 0 {o}\" rpy=\"0 0 0\"/><axis xyz=\"{a}\"/>\
-             <limit lower=\"{lo}\" upper=\"{hi}\" effort=\"100\" velocity=\"1.7\"/></joint>\n",
+             <limit lower=\"{lo}\" upper=\"{hi}\" effort=\"100\" velocity=\"1.7\"/></joint>",
             n = i + 1,
             o = seg.offset,
             a = seg.axis,
@@ -131,29 +131,29 @@ pub fn embedded_urdf() -> String {
         s += "  </link>\n";
         parent = link;
     }
-    let _ = write!(
+    let _ = writeln!(
         s,
-        "  <joint name=\"hand_mount\" type=\"fixed\"><parent link=\"{parent}\"/><child link=\"hand\"/><origin xyz=\"0 0 0.04\" rpy=\"0 0 0\"/></joint>\n"
+        "  <joint name=\"hand_mount\" type=\"fixed\"><parent link=\"{parent}\"/><child link=\"hand\"/><origin xyz=\"0 0 0.04\" rpy=\"0 0 0\"/></joint>"
     );
     s += "  <link name=\"hand\">\n";
     visual(&mut s, [0.0, 0.0, 0.02], "<box size=\"0.09 0.09 0.04\"/>");
     s += "  </link>\n";
     for (name, p, yaw) in FINGERS {
-        let _ = write!(
+        let _ = writeln!(
             s,
             "  <joint name=\"{name}_proximal\" type=\"revolute\"><parent link=\"hand\"/><child link=\"{name}_1\"/>\
              <origin xyz=\"{} {} {}\" rpy=\"0 0 {yaw}\"/><axis xyz=\"0 1 0\"/>\
-             <limit lower=\"-0.2\" upper=\"1.6\" effort=\"5\" velocity=\"2\"/></joint>\n",
+             <limit lower=\"-0.2\" upper=\"1.6\" effort=\"5\" velocity=\"2\"/></joint>",
             p[0], p[1], p[2]
         );
         let _ = writeln!(s, "  <link name=\"{name}_1\">");
         visual(&mut s, [0.0, 0.0, 0.025], "<box size=\"0.02 0.02 0.05\"/>");
         s += "  </link>\n";
-        let _ = write!(
+        let _ = writeln!(
             s,
             "  <joint name=\"{name}_distal\" type=\"revolute\"><parent link=\"{name}_1\"/><child link=\"{name}_2\"/>\
              <origin xyz=\"0 0 0.05\" rpy=\"0 0 0\"/><axis xyz=\"0 1 0\"/>\
-             <limit lower=\"0\" upper=\"1.6\" effort=\"5\" velocity=\"2\"/></joint>\n"
+             <limit lower=\"0\" upper=\"1.6\" effort=\"5\" velocity=\"2\"/></joint>"
         );
         let _ = writeln!(s, "  <link name=\"{name}_2\">");
         visual(&mut s, [0.0, 0.0, 0.02], "<box size=\"0.018 0.018 0.04\"/>");

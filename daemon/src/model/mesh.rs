@@ -137,7 +137,6 @@ fn load_obj(path: &Path) -> Result<TriMesh, ModelError> {
         single_index: true,
         ignore_points: true,
         ignore_lines: true,
-        ..Default::default()
     };
     // Materials (.mtl) are not needed for geometry; a missing one is not an error.
     let (models, _materials) = tobj::load_obj(path, &options).map_err(|e| ModelError::BadMesh {

@@ -60,7 +60,7 @@ fn embedded_robot_is_a_13_dof_arm_with_a_three_finger_hand() {
     assert_eq!(r.dof(), 13);
     assert_eq!(r.links.len(), 15);
     let hand = r.link_index("hand").unwrap();
-    let poses = r.forward_kinematics(&vec![0.0; 13]);
+    let poses = r.forward_kinematics(&[0.0; 13]);
     // Straight up: the sum of the joint offsets.
     assert!(
         close(poses[hand].translation, DVec3::new(0.0, 0.0, 1.28), 1e-12),

@@ -8,5 +8,6 @@
 pub mod gp;
 pub mod model;
 pub mod node;
+pub mod render;
 pub mod rt;
 pub mod slip;

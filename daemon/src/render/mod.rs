@@ -1,0 +1,18 @@
+//! CPU renderer for virtual visual servoing (paper C, Section III-A): the robot's meshes at
+//! their link poses rasterised into a silhouette I_s, metric depth D_s and link index T_s,
+//! plus an edge map from depth and link-index discontinuities.
+//!
+//! A scalar edge-function rasteriser: fixed-point vertices (1/256 px), top-left fill rule so
+//! shared edges are covered exactly once, back faces culled, triangles clipped at the near
+//! plane, a reciprocal-depth buffer interpolated affinely in screen space (exact for
+//! perspective), all buffers allocated once.
+
+mod camera;
+mod raster;
+mod scene;
+mod target;
+
+pub use camera::{CameraError, PinholeCamera};
+pub use raster::Rasterizer;
+pub use scene::RenderScene;
+pub use target::RenderTarget;

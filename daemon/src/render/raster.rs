@@ -1,0 +1,211 @@
+use glam::{Affine3A, DAffine3, Vec3};
+
+use super::{PinholeCamera, RenderScene, RenderTarget};
+
+/// Sub-pixel precision of vertex positions: 8 bits.
+const SUBPIXEL: f32 = 256.0;
+const SUBPIXEL_I: i64 = 256;
+
+/// A screen-space vertex: fixed-point position and reciprocal depth.
+#[derive(Debug, Clone, Copy)]
+struct ScreenVertex {
+    x: i64,
+    y: i64,
+    fx: f32,
+    fy: f32,
+    inv_z: f32,
+}
+
+/// The rasteriser and its scratch buffers (sized once from the scene).
+#[derive(Debug, Clone)]
+pub struct Rasterizer {
+    camera_space: Vec<Vec3>,
+    /// Pixels covered by triangles in the last frame, before the depth test. Equal to the
+    /// number of covered pixels for a single layer of geometry: the check that shared edges
+    /// are drawn once.
+    pub fragments: u64,
+}
+
+fn edge(a: &ScreenVertex, b: &ScreenVertex, px: i64, py: i64) -> i64 {
+    (b.x - a.x) * (py - a.y) - (b.y - a.y) * (px - a.x)
+}
+
+/// Top-left rule: an edge owns the pixel centres lying exactly on it when its direction is in
+/// one half-plane of directions. The rule is antisymmetric, so of two triangles sharing an
+/// edge (traversed in opposite directions) exactly one owns it: no cracks, no double cover.
+fn owns(a: &ScreenVertex, b: &ScreenVertex) -> bool {
+    let (dx, dy) = (b.x - a.x, b.y - a.y);
+    dy < 0 || (dy == 0 && dx > 0)
+}
+
+impl Rasterizer {
+    /// A rasteriser for `scene`.
+    pub fn new(scene: &RenderScene) -> Self {
+        Self {
+            camera_space: vec![Vec3::ZERO; scene.max_vertices()],
+            fragments: 0,
+        }
+    }
+
+    /// Renders `scene` with links at `link_poses` (world frame) seen by `camera` placed at
+    /// `camera_from_world`, into `target` (cleared first). Allocation-free.
+    pub fn render(
+        &mut self,
+        scene: &RenderScene,
+        link_poses: &[DAffine3],
+        camera_from_world: &DAffine3,
+        camera: &PinholeCamera,
+        target: &mut RenderTarget,
+    ) {
+        target.clear();
+        self.fragments = 0;
+        for part in &scene.parts {
+            let mesh = &scene.meshes[part.mesh];
+            let m: Affine3A =
+                Affine3A::from((*camera_from_world * link_poses[part.link]).as_affine3())
+                    * part.origin;
+            let cam = &mut self.camera_space[..mesh.positions.len()];
+            for (c, p) in cam.iter_mut().zip(&mesh.positions) {
+                *c = m.transform_point3(*p);
+            }
+            let id = part.link as u16 + 1;
+            for t in &mesh.triangles {
+                let v = [cam[t[0] as usize], cam[t[1] as usize], cam[t[2] as usize]];
+                let behind = v.iter().filter(|p| p.z < camera.near).count();
+                if behind == 3 || v.iter().all(|p| p.z > camera.far) {
+                    continue;
+                }
+                if behind == 0 {
+                    draw(camera, target, &mut self.fragments, id, v[0], v[1], v[2]);
+                } else {
+                    let (poly, n) = clip_near(&v, camera.near);
+                    for k in 1..n - 1 {
+                        draw(
+                            camera,
+                            target,
+                            &mut self.fragments,
+                            id,
+                            poly[0],
+                            poly[k],
+                            poly[k + 1],
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Sutherland–Hodgman against the plane z = near; at most 4 vertices.
+fn clip_near(v: &[Vec3; 3], near: f32) -> ([Vec3; 4], usize) {
+    let mut out = [Vec3::ZERO; 4];
+    let mut n = 0;
+    for i in 0..3 {
+        let (a, b) = (v[i], v[(i + 1) % 3]);
+        let (ina, inb) = (a.z >= near, b.z >= near);
+        if ina {
+            out[n] = a;
+            n += 1;
+        }
+        if ina != inb {
+            let t = (near - a.z) / (b.z - a.z);
+            out[n] = a + (b - a) * t;
+            n += 1;
+        }
+    }
+    (out, n)
+}
+
+fn to_screen(camera: &PinholeCamera, p: Vec3) -> ScreenVertex {
+    let s = camera.project(p);
+    ScreenVertex {
+        x: (s.x * SUBPIXEL).round() as i64,
+        y: (s.y * SUBPIXEL).round() as i64,
+        fx: s.x,
+        fy: s.y,
+        inv_z: 1.0 / p.z,
+    }
+}
+
+fn draw(
+    camera: &PinholeCamera,
+    target: &mut RenderTarget,
+    fragments: &mut u64,
+    id: u16,
+    a: Vec3,
+    b: Vec3,
+    c: Vec3,
+) {
+    let (v0, v1, v2) = (
+        to_screen(camera, a),
+        to_screen(camera, b),
+        to_screen(camera, c),
+    );
+    // Camera frame: x right, y down. A front face (counter-clockwise seen from outside) has a
+    // negative area in these coordinates; draw it as (v0, v2, v1) so the area is positive.
+    let area = edge(&v0, &v2, v1.x, v1.y);
+    if area <= 0 {
+        return; // back face or degenerate
+    }
+    let (v1, v2) = (v2, v1);
+    let (w, h) = (target.width as i64, target.height as i64);
+    let min_x = (v0.x.min(v1.x).min(v2.x) / SUBPIXEL_I).max(0);
+    let max_x = ((v0.x.max(v1.x).max(v2.x) + SUBPIXEL_I - 1) / SUBPIXEL_I).min(w - 1);
+    let min_y = (v0.y.min(v1.y).min(v2.y) / SUBPIXEL_I).max(0);
+    let max_y = ((v0.y.max(v1.y).max(v2.y) + SUBPIXEL_I - 1) / SUBPIXEL_I).min(h - 1);
+    if min_x > max_x || min_y > max_y {
+        return;
+    }
+    // Reciprocal depth is affine in screen space: a plane through the three vertices.
+    let af = (v1.fx - v0.fx) * (v2.fy - v0.fy) - (v2.fx - v0.fx) * (v1.fy - v0.fy);
+    let (d1, d2) = (v1.inv_z - v0.inv_z, v2.inv_z - v0.inv_z);
+    let didx = (d1 * (v2.fy - v0.fy) - d2 * (v1.fy - v0.fy)) / af;
+    let didy = (d2 * (v1.fx - v0.fx) - d1 * (v2.fx - v0.fx)) / af;
+    let min_inv_z = 1.0 / camera.far;
+    let bias = |a: &ScreenVertex, b: &ScreenVertex| if owns(a, b) { 0 } else { -1 };
+    let (b0, b1, b2) = (bias(&v1, &v2), bias(&v2, &v0), bias(&v0, &v1));
+    // Edge-function steps per pixel in x and y.
+    let (a0, a1, a2) = (
+        -(v2.y - v1.y) * SUBPIXEL_I,
+        -(v0.y - v2.y) * SUBPIXEL_I,
+        -(v1.y - v0.y) * SUBPIXEL_I,
+    );
+    let (c0, c1, c2) = (
+        (v2.x - v1.x) * SUBPIXEL_I,
+        (v0.x - v2.x) * SUBPIXEL_I,
+        (v1.x - v0.x) * SUBPIXEL_I,
+    );
+    let (px0, py0) = (
+        min_x * SUBPIXEL_I + SUBPIXEL_I / 2,
+        min_y * SUBPIXEL_I + SUBPIXEL_I / 2,
+    );
+    let mut r0 = edge(&v1, &v2, px0, py0) + b0;
+    let mut r1 = edge(&v2, &v0, px0, py0) + b1;
+    let mut r2 = edge(&v0, &v1, px0, py0) + b2;
+    let iz_origin =
+        v0.inv_z + didx * (min_x as f32 + 0.5 - v0.fx) + didy * (min_y as f32 + 0.5 - v0.fy);
+    let mut iz_row = iz_origin;
+    for y in min_y..=max_y {
+        let (mut w0, mut w1, mut w2) = (r0, r1, r2);
+        let mut iz = iz_row;
+        let row = (y * w) as usize;
+        for x in min_x..=max_x {
+            if (w0 | w1 | w2) >= 0 {
+                *fragments += 1;
+                let i = row + x as usize;
+                if iz > target.inv_depth[i] && iz >= min_inv_z {
+                    target.inv_depth[i] = iz;
+                    target.link[i] = id;
+                }
+            }
+            w0 += a0;
+            w1 += a1;
+            w2 += a2;
+            iz += didx;
+        }
+        r0 += c0;
+        r1 += c1;
+        r2 += c2;
+        iz_row += didy;
+    }
+}

@@ -1,0 +1,283 @@
+//! Renderer: analytic cases (a cube's outline, a plane's depth), no cracks and no double
+//! coverage, and agreement with ray casting (parry3d) on real robot meshes.
+
+use std::path::Path;
+
+use glam::{DAffine3, DQuat, DVec3, Vec3};
+use glance::model::{TriMesh, box_mesh, cylinder_mesh, embedded_robot, load_urdf, sphere_mesh};
+use glance::render::{PinholeCamera, Rasterizer, RenderScene, RenderTarget};
+
+fn render(
+    scene: &RenderScene,
+    poses: &[DAffine3],
+    cam_from_world: DAffine3,
+    camera: &PinholeCamera,
+) -> (RenderTarget, u64) {
+    let mut r = Rasterizer::new(scene);
+    let mut t = RenderTarget::new(camera);
+    r.render(scene, poses, &cam_from_world, camera, &mut t);
+    (t, r.fragments)
+}
+
+#[test]
+fn a_cube_covers_the_expected_pixels_at_the_expected_depth() {
+    let camera = PinholeCamera::kinect_640x480();
+    let scene = RenderScene::from_mesh(box_mesh(Vec3::splat(0.2)));
+    let pose = [DAffine3::from_translation(DVec3::new(0.05, -0.03, 1.0))];
+    let (t, fragments) = render(&scene, &pose, DAffine3::IDENTITY, &camera);
+    // The front face z = 0.9 projects to an axis-aligned square.
+    let (x0, x1) = (
+        525.0 * (0.05 - 0.1) / 0.9 + 320.0,
+        525.0 * (0.05 + 0.1) / 0.9 + 320.0,
+    );
+    let (y0, y1) = (
+        525.0 * (-0.03 - 0.1) / 0.9 + 240.0,
+        525.0 * (-0.03 + 0.1) / 0.9 + 240.0,
+    );
+    let mut mismatches_inside = 0;
+    for v in 0..480u32 {
+        for u in 0..640u32 {
+            let (cx, cy) = (u as f64 + 0.5, v as f64 + 0.5);
+            let inside = cx > x0 && cx < x1 && cy > y0 && cy < y1;
+            let near_outline = (cx - x0).abs() < 1.0
+                || (cx - x1).abs() < 1.0
+                || (cy - y0).abs() < 1.0
+                || (cy - y1).abs() < 1.0;
+            if inside != t.silhouette(u, v) && !near_outline {
+                mismatches_inside += 1;
+            }
+            if inside && !near_outline {
+                let d = t.depth(u, v).unwrap();
+                assert!((d - 0.9).abs() < 1e-5, "depth {d} at ({u}, {v})");
+                assert_eq!(t.link_at(u, v), Some(0));
+            }
+        }
+    }
+    assert_eq!(
+        mismatches_inside, 0,
+        "pixels wrong by more than 1 px from the outline"
+    );
+    // Only the front faces are drawn, each pixel once.
+    assert_eq!(fragments as usize, t.coverage());
+}
+
+#[test]
+fn depth_of_a_tilted_plane_matches_the_analytic_value() {
+    let camera = PinholeCamera::kinect_640x480();
+    // A thin, wide box tilted 30° about y, centred 1.5 m ahead: its front face is a plane.
+    let scene = RenderScene::from_mesh(box_mesh(Vec3::new(4.0, 4.0, 0.01)));
+    let rot = DQuat::from_rotation_y(30f64.to_radians());
+    let pose = [DAffine3::from_rotation_translation(
+        rot,
+        DVec3::new(0.0, 0.0, 1.5),
+    )];
+    let (t, _) = render(&scene, &pose, DAffine3::IDENTITY, &camera);
+    let n = rot * DVec3::Z; // plane normal
+    let p0 = DVec3::new(0.0, 0.0, 1.5) - n * 0.005; // front face (towards the camera)
+    let mut checked = 0;
+    for v in (20..460).step_by(37) {
+        for u in (20..620).step_by(41) {
+            let ray = DVec3::new((u as f64 - 319.5) / 525.0, (v as f64 - 239.5) / 525.0, 1.0);
+            let z = n.dot(p0) / n.dot(ray);
+            let d = t.depth(u, v).expect("the plane fills the view") as f64;
+            assert!((d - z).abs() < 2e-4 * z, "({u}, {v}): {d} vs {z}");
+            checked += 1;
+        }
+    }
+    assert!(checked > 100);
+}
+
+fn rows_are_contiguous(t: &RenderTarget) -> bool {
+    (0..t.height).all(|v| {
+        let covered: Vec<u32> = (0..t.width).filter(|&u| t.silhouette(u, v)).collect();
+        covered.windows(2).all(|w| w[1] == w[0] + 1)
+    })
+}
+
+#[test]
+fn closed_convex_meshes_render_without_cracks_or_double_coverage() {
+    let camera = PinholeCamera::kinect_640x480();
+    for (mesh, name) in [
+        (sphere_mesh(0.15, 40), "sphere"),
+        (cylinder_mesh(0.1, 0.3, 64), "cylinder"),
+    ] {
+        for k in 0..5 {
+            let rot = DQuat::from_euler(glam::EulerRot::XYZ, 0.3 * k as f64, 0.7 * k as f64, 0.1);
+            let pose = [DAffine3::from_rotation_translation(
+                rot,
+                DVec3::new(0.01 * k as f64, 0.02, 0.8 + 0.1 * k as f64),
+            )];
+            let scene = RenderScene::from_mesh(mesh.clone());
+            let (t, fragments) = render(&scene, &pose, DAffine3::IDENTITY, &camera);
+            assert!(t.coverage() > 1000, "{name} visible");
+            assert!(
+                rows_are_contiguous(&t),
+                "{name}: a background pixel inside the silhouette (crack)"
+            );
+            // A convex closed mesh has one front layer: every covered pixel drawn exactly once.
+            assert_eq!(
+                fragments as usize,
+                t.coverage(),
+                "{name}: shared edges covered twice"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_fan_around_a_pixel_centre_covers_it_once() {
+    // Eight triangles meeting at a vertex that projects exactly onto a pixel centre, and
+    // spokes through pixel centres: each pixel must be drawn once.
+    let camera = PinholeCamera::kinect_640x480();
+    let c = Vec3::new(0.0, 0.0, 1.0); // projects to (320.0, 240.0): the centre of pixel (319.5 + 0.5)
+    let mut m = TriMesh {
+        positions: vec![c],
+        triangles: vec![],
+    };
+    for i in 0..8 {
+        let a = std::f32::consts::TAU * i as f32 / 8.0;
+        m.positions.push(c + 0.2 * Vec3::new(a.cos(), a.sin(), 0.0));
+    }
+    for i in 0..8u32 {
+        // Counter-clockwise seen from the camera (looking along +z): front faces.
+        m.triangles.push([0, 1 + (i + 1) % 8, 1 + i]);
+    }
+    let scene = RenderScene::from_mesh(m);
+    let (t, fragments) = render(&scene, &[DAffine3::IDENTITY], DAffine3::IDENTITY, &camera);
+    assert!(t.silhouette(319, 239), "the centre pixel is covered");
+    assert_eq!(fragments as usize, t.coverage(), "no pixel drawn twice");
+    assert!(rows_are_contiguous(&t));
+}
+
+#[test]
+fn near_plane_clipping_keeps_the_visible_part() {
+    let camera = PinholeCamera::kinect_640x480();
+    // A long box reaching behind the camera.
+    let scene = RenderScene::from_mesh(box_mesh(Vec3::new(0.1, 0.1, 2.0)));
+    let pose = [DAffine3::from_translation(DVec3::new(0.0, 0.1, 0.5))];
+    let (t, _) = render(&scene, &pose, DAffine3::IDENTITY, &camera);
+    let depths: Vec<f32> = (0..480)
+        .flat_map(|v| (0..640).map(move |u| (u, v)))
+        .filter_map(|(u, v)| t.depth(u, v))
+        .collect();
+    assert!(!depths.is_empty());
+    assert!(
+        depths.iter().all(|&d| d >= camera.near - 1e-4),
+        "nothing in front of the near plane"
+    );
+}
+
+/// `../shared/robots`, when present.
+fn shared_robots() -> Option<std::path::PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/robots");
+    p.is_dir().then_some(p)
+}
+
+/// Depth and link index at sampled pixels against parry3d ray casts of the same meshes,
+/// away from silhouette and depth edges.
+fn check_against_ray_casting(
+    robot: &glance::model::RobotModel,
+    q: &[f64],
+    cam_from_world: DAffine3,
+) {
+    use parry3d::math::Vector;
+    use parry3d::query::{Ray, RayCast};
+    let camera = PinholeCamera::kinect_640x480();
+    let scene = RenderScene::from_robot(robot);
+    let poses = robot.forward_kinematics(q);
+    let (mut t, _) = render(&scene, &poses, cam_from_world, &camera);
+    t.compute_edges(0.01);
+    let world_from_cam = cam_from_world.inverse();
+    let meshes: Vec<(usize, parry3d::shape::TriMesh)> = scene
+        .world_mesh(&poses)
+        .into_iter()
+        .filter(|(_, m)| !m.triangles.is_empty())
+        .map(|(l, m)| {
+            let v = m
+                .positions
+                .iter()
+                .map(|p| Vector::new(p.x, p.y, p.z))
+                .collect();
+            (
+                l,
+                parry3d::shape::TriMesh::new(v, m.triangles.clone()).unwrap(),
+            )
+        })
+        .collect();
+    let origin = world_from_cam.translation.as_vec3();
+    let mut checked = 0;
+    for v in (5..475).step_by(4) {
+        for u in (5..635).step_by(4) {
+            let Some(link) = t.link_at(u, v) else {
+                continue;
+            };
+            // Away from edges: the pixel and its neighbours are inside one surface.
+            let flat = (-2i32..=2).all(|dv| {
+                (-2i32..=2).all(|du| t.edges[((v as i32 + dv) * 640 + u as i32 + du) as usize] == 0)
+            });
+            if !flat {
+                continue;
+            }
+            let dir_cam = camera.back_project(u, v, 1.0).as_dvec3();
+            let dir = (world_from_cam.matrix3 * dir_cam).as_vec3();
+            let ray = Ray::new(
+                Vector::new(origin.x, origin.y, origin.z),
+                Vector::new(dir.x, dir.y, dir.z),
+            );
+            let mut best: Option<(f32, usize)> = None;
+            for (l, m) in &meshes {
+                if let Some(toi) = m.cast_local_ray(&ray, 100.0, false)
+                    && best.is_none_or(|(b, _)| toi < b)
+                {
+                    best = Some((toi, *l));
+                }
+            }
+            // dir has z = 1 in the camera frame, so the ray parameter is the depth.
+            let (depth, hit_link) = best.expect("the ray hits what the renderer drew");
+            let d = t.depth(u, v).unwrap();
+            assert!(
+                (d - depth).abs() < 1e-3,
+                "pixel ({u}, {v}): rendered {d} m, ray cast {depth} m"
+            );
+            assert_eq!(link, hit_link, "pixel ({u}, {v})");
+            checked += 1;
+        }
+    }
+    assert!(checked > 200, "only {checked} pixels checked");
+}
+
+fn look_at(eye: DVec3, target: DVec3) -> DAffine3 {
+    // Camera frame: z forward, x right, y down.
+    let z = (target - eye).normalize();
+    let x = z.cross(DVec3::Z).normalize();
+    let y = z.cross(x);
+    DAffine3::from_mat3_translation(glam::DMat3::from_cols(x, y, z), eye).inverse()
+}
+
+#[test]
+fn renders_agree_with_ray_casting() {
+    let robot = embedded_robot();
+    let mut q = robot.home();
+    q[1] = 0.5;
+    q[3] = 1.2;
+    check_against_ray_casting(
+        &robot,
+        &q,
+        look_at(DVec3::new(1.6, 0.8, 1.0), DVec3::new(0.0, 0.0, 0.7)),
+    );
+    if let Some(dir) = shared_robots() {
+        let panda = load_urdf(&dir.join("franka_panda/panda.urdf"), &[]).unwrap();
+        let q = [0.2, -0.4, 0.1, -2.0, 0.1, 1.6, 0.7, 0.03, 0.03];
+        check_against_ray_casting(
+            &panda,
+            &q,
+            look_at(DVec3::new(1.2, 0.6, 0.8), DVec3::new(0.0, 0.0, 0.45)),
+        );
+        let kuka = load_urdf(&dir.join("kuka_iiwa/model.urdf"), &[]).unwrap();
+        check_against_ray_casting(
+            &kuka,
+            &[0.3, 0.5, 0.0, -1.0, 0.2, 0.9, 0.0],
+            look_at(DVec3::new(1.5, -0.7, 0.9), DVec3::new(0.0, 0.0, 0.6)),
+        );
+    }
+}

@@ -20,6 +20,7 @@ struct ScreenVertex {
 #[derive(Debug, Clone)]
 pub struct Rasterizer {
     camera_space: Vec<Vec3>,
+    screen: Vec<ScreenVertex>,
     /// Pixels covered by triangles in the last frame, before the depth test. Equal to the
     /// number of covered pixels for a single layer of geometry: the check that shared edges
     /// are drawn once.
@@ -41,10 +42,9 @@ fn owns(a: &ScreenVertex, b: &ScreenVertex) -> bool {
 impl Rasterizer {
     /// A rasteriser for `scene`.
     pub fn new(scene: &RenderScene) -> Self {
-        Self {
-            camera_space: vec![Vec3::ZERO; scene.max_vertices()],
-            fragments: 0,
-        }
+        let n = scene.max_vertices();
+        let zero = ScreenVertex { x: 0, y: 0, fx: 0.0, fy: 0.0, inv_z: 0.0 };
+        Self { camera_space: vec![Vec3::ZERO; n], screen: vec![zero; n], fragments: 0 }
     }
 
     /// Renders `scene` with links at `link_poses` (world frame) seen by `camera` placed at
@@ -64,19 +64,26 @@ impl Rasterizer {
             let m: Affine3A =
                 Affine3A::from((*camera_from_world * link_poses[part.link]).as_affine3())
                     * part.origin;
-            let cam = &mut self.camera_space[..mesh.positions.len()];
-            for (c, p) in cam.iter_mut().zip(&mesh.positions) {
+            let n = mesh.positions.len();
+            let cam = &mut self.camera_space[..n];
+            let screen = &mut self.screen[..n];
+            // Each vertex is transformed and projected once, not once per triangle using it.
+            for ((c, s), p) in cam.iter_mut().zip(screen.iter_mut()).zip(&mesh.positions) {
                 *c = m.transform_point3(*p);
+                if c.z >= camera.near {
+                    *s = to_screen(camera, *c);
+                }
             }
             let id = part.link as u16 + 1;
             for t in &mesh.triangles {
                 let v = [cam[t[0] as usize], cam[t[1] as usize], cam[t[2] as usize]];
-                let behind = v.iter().filter(|p| p.z < camera.near).count();
-                if behind == 3 || v.iter().all(|p| p.z > camera.far) {
+                let behind = (v[0].z < camera.near) as u32 + (v[1].z < camera.near) as u32 + (v[2].z < camera.near) as u32;
+                if behind == 3 || (v[0].z > camera.far && v[1].z > camera.far && v[2].z > camera.far) {
                     continue;
                 }
                 if behind == 0 {
-                    draw(camera, target, &mut self.fragments, id, v[0], v[1], v[2]);
+                    let s = [screen[t[0] as usize], screen[t[1] as usize], screen[t[2] as usize]];
+                    draw_screen(camera, target, &mut self.fragments, id, s[0], s[1], s[2]);
                 } else {
                     let (poly, n) = clip_near(&v, camera.near);
                     for k in 1..n - 1 {
@@ -116,31 +123,58 @@ fn clip_near(v: &[Vec3; 3], near: f32) -> ([Vec3; 4], usize) {
     (out, n)
 }
 
-fn to_screen(camera: &PinholeCamera, p: Vec3) -> ScreenVertex {
-    let s = camera.project(p);
-    ScreenVertex {
-        x: (s.x * SUBPIXEL).round() as i64,
-        y: (s.y * SUBPIXEL).round() as i64,
-        fx: s.x,
-        fy: s.y,
-        inv_z: 1.0 / p.z,
+/// Smallest k ≥ 0 with `e + k·a ≥ 0`, for e < 0 < a: a floating-point estimate (a multiply
+/// instead of a 64-bit division per row) corrected exactly in integers.
+#[inline]
+fn first_inside(e: i64, a: i64) -> i64 {
+    let mut k = ((-e) as f64 / a as f64) as i64;
+    while e + k * a < 0 {
+        k += 1;
     }
+    while k > 0 && e + (k - 1) * a >= 0 {
+        k -= 1;
+    }
+    k
 }
 
-fn draw(
+/// Largest k with `e + k·a ≥ 0`, for a < 0 ≤ e.
+#[inline]
+fn last_inside(e: i64, a: i64) -> i64 {
+    let mut k = (e as f64 / (-a) as f64) as i64;
+    while e + k * a < 0 {
+        k -= 1;
+    }
+    while e + (k + 1) * a >= 0 {
+        k += 1;
+    }
+    k
+}
+
+/// Rounds to the nearest integer with a single truncating conversion (`f32::round` is a libm
+/// call on the x86-64 baseline, 15 % of a frame).
+#[inline]
+fn round_to_i64(v: f32) -> i64 {
+    (v + 0.5f32.copysign(v)) as i64
+}
+
+fn to_screen(camera: &PinholeCamera, p: Vec3) -> ScreenVertex {
+    let s = camera.project(p);
+    ScreenVertex { x: round_to_i64(s.x * SUBPIXEL), y: round_to_i64(s.y * SUBPIXEL), fx: s.x, fy: s.y, inv_z: 1.0 / p.z }
+}
+
+fn draw(camera: &PinholeCamera, target: &mut RenderTarget, fragments: &mut u64, id: u16, a: Vec3, b: Vec3, c: Vec3) {
+    draw_screen(camera, target, fragments, id, to_screen(camera, a), to_screen(camera, b), to_screen(camera, c));
+}
+
+fn draw_screen(
     camera: &PinholeCamera,
     target: &mut RenderTarget,
     fragments: &mut u64,
     id: u16,
-    a: Vec3,
-    b: Vec3,
-    c: Vec3,
+    v0: ScreenVertex,
+    v1: ScreenVertex,
+    v2: ScreenVertex,
 ) {
-    let (v0, v1, v2) = (
-        to_screen(camera, a),
-        to_screen(camera, b),
-        to_screen(camera, c),
-    );
     // Camera frame: x right, y down. A front face (counter-clockwise seen from outside) has a
     // negative area in these coordinates; draw it as (v0, v2, v1) so the area is positive.
     let area = edge(&v0, &v2, v1.x, v1.y);
@@ -149,10 +183,13 @@ fn draw(
     }
     let (v1, v2) = (v2, v1);
     let (w, h) = (target.width as i64, target.height as i64);
-    let min_x = (v0.x.min(v1.x).min(v2.x) / SUBPIXEL_I).max(0);
-    let max_x = ((v0.x.max(v1.x).max(v2.x) + SUBPIXEL_I - 1) / SUBPIXEL_I).min(w - 1);
-    let min_y = (v0.y.min(v1.y).min(v2.y) / SUBPIXEL_I).max(0);
-    let max_y = ((v0.y.max(v1.y).max(v2.y) + SUBPIXEL_I - 1) / SUBPIXEL_I).min(h - 1);
+    // Columns and rows whose pixel centres (k·256 + 128) lie inside the bounding box; most of
+    // a dense mesh's triangles contain no centre and stop here. (Arithmetic shifts floor.)
+    let half = SUBPIXEL_I / 2;
+    let min_x = ((v0.x.min(v1.x).min(v2.x) - half + SUBPIXEL_I - 1) >> 8).max(0);
+    let max_x = ((v0.x.max(v1.x).max(v2.x) - half) >> 8).min(w - 1);
+    let min_y = ((v0.y.min(v1.y).min(v2.y) - half + SUBPIXEL_I - 1) >> 8).max(0);
+    let max_y = ((v0.y.max(v1.y).max(v2.y) - half) >> 8).min(h - 1);
     if min_x > max_x || min_y > max_y {
         return;
     }
@@ -185,23 +222,59 @@ fn draw(
     let iz_origin =
         v0.inv_z + didx * (min_x as f32 + 0.5 - v0.fx) + didy * (min_y as f32 + 0.5 - v0.fy);
     let mut iz_row = iz_origin;
+    let width = max_x - min_x;
     for y in min_y..=max_y {
-        let (mut w0, mut w1, mut w2) = (r0, r1, r2);
-        let mut iz = iz_row;
-        let row = (y * w) as usize;
-        for x in min_x..=max_x {
-            if (w0 | w1 | w2) >= 0 {
-                *fragments += 1;
-                let i = row + x as usize;
+        // The covered span of this row, solved from the three edge functions (each linear in
+        // x) instead of testing every pixel of the bounding box: thin diagonal triangles cost
+        // their rows, not their box.
+        let (mut lo, mut hi) = (0i64, width);
+        if width < 8 {
+            // Narrow box: test pixels, cheaper than three divisions.
+            let (mut w0, mut w1, mut w2) = (r0, r1, r2);
+            let row = (y * w + min_x) as usize;
+            let mut iz = iz_row;
+            for i in row..=row + width as usize {
+                if (w0 | w1 | w2) >= 0 {
+                    *fragments += 1;
+                    if iz > target.inv_depth[i] && iz >= min_inv_z {
+                        target.inv_depth[i] = iz;
+                        target.link[i] = id;
+                    }
+                }
+                w0 += a0;
+                w1 += a1;
+                w2 += a2;
+                iz += didx;
+            }
+            hi = -1;
+        }
+        for (e, a) in [(r0, a0), (r1, a1), (r2, a2)].into_iter().filter(|_| width >= 8) {
+            if a > 0 {
+                if e < 0 {
+                    lo = lo.max(first_inside(e, a));
+                }
+            } else if a < 0 {
+                if e < 0 {
+                    hi = -1;
+                } else {
+                    hi = hi.min(last_inside(e, a));
+                }
+            } else if e < 0 {
+                hi = -1;
+            }
+        }
+        if lo <= hi {
+            let row = (y * w + min_x) as usize;
+            let mut iz = iz_row + didx * lo as f32;
+            let (start, end) = (row + lo as usize, row + hi as usize);
+            *fragments += (hi - lo + 1) as u64;
+            for i in start..=end {
                 if iz > target.inv_depth[i] && iz >= min_inv_z {
                     target.inv_depth[i] = iz;
                     target.link[i] = id;
                 }
+                iz += didx;
             }
-            w0 += a0;
-            w1 += a1;
-            w2 += a2;
-            iz += didx;
         }
         r0 += c0;
         r1 += c1;

@@ -159,3 +159,49 @@ fn slip_add_updates_a_model_online() {
         String::from_utf8_lossy(&bad.stderr)
     );
 }
+
+#[test]
+fn render_writes_the_three_maps_and_checks_the_joint_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("r.png");
+    let out = glance()
+        .args(["render", "--out"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    // Three 640×480 panels side by side, plus a title strip.
+    let (w, h) = (
+        u32::from_be_bytes(bytes[16..20].try_into().unwrap()),
+        u32::from_be_bytes(bytes[20..24].try_into().unwrap()),
+    );
+    assert_eq!((w, h), (1920, 508));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("glance_arm") && text.contains("pixels covered"),
+        "{text}"
+    );
+    let bad = glance()
+        .args(["render", "--joints", "0.1,0.2", "--out"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("13 joints"),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
+    let missing = glance()
+        .args(["render", "--urdf", "/nonexistent/robot.urdf", "--out"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("/nonexistent/robot.urdf"));
+}

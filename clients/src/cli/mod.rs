@@ -6,6 +6,7 @@ pub mod experiment_slip;
 pub mod monitor;
 pub mod plot;
 pub mod procs;
+pub mod render;
 pub mod slip_add;
 pub mod slip_fit;
 pub mod slip_train;
@@ -43,6 +44,9 @@ pub enum Command {
         #[command(subcommand)]
         command: SlipCommand,
     },
+    /// Render a robot's silhouette, depth and link-index maps to a PNG (check a URDF and a
+    /// camera set-up).
+    Render(render::RenderArgs),
     /// Reproduce a paper's experiment in simulation: CSV, PNG plots and a Markdown table.
     Experiment {
         /// Which experiment.
@@ -80,6 +84,7 @@ pub enum ExperimentWhat {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Demo(a) => demo::run(&cli.prefix, &a),
+        Command::Render(a) => render::run(&a),
         Command::Monitor {
             what: MonitorWhat::Slip(a),
         } => monitor::run(&cli.prefix, &a),

@@ -11,7 +11,8 @@ use plotters::style::FontStyle;
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
-fn register_font() {
+/// Registers the embedded font with plotters (once).
+pub fn register_font() {
     REGISTER.call_once(|| {
         // The font is embedded and valid; a failure would only lose the text.
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);

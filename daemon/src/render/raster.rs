@@ -43,8 +43,18 @@ impl Rasterizer {
     /// A rasteriser for `scene`.
     pub fn new(scene: &RenderScene) -> Self {
         let n = scene.max_vertices();
-        let zero = ScreenVertex { x: 0, y: 0, fx: 0.0, fy: 0.0, inv_z: 0.0 };
-        Self { camera_space: vec![Vec3::ZERO; n], screen: vec![zero; n], fragments: 0 }
+        let zero = ScreenVertex {
+            x: 0,
+            y: 0,
+            fx: 0.0,
+            fy: 0.0,
+            inv_z: 0.0,
+        };
+        Self {
+            camera_space: vec![Vec3::ZERO; n],
+            screen: vec![zero; n],
+            fragments: 0,
+        }
     }
 
     /// Renders `scene` with links at `link_poses` (world frame) seen by `camera` placed at
@@ -77,12 +87,20 @@ impl Rasterizer {
             let id = part.link as u16 + 1;
             for t in &mesh.triangles {
                 let v = [cam[t[0] as usize], cam[t[1] as usize], cam[t[2] as usize]];
-                let behind = (v[0].z < camera.near) as u32 + (v[1].z < camera.near) as u32 + (v[2].z < camera.near) as u32;
-                if behind == 3 || (v[0].z > camera.far && v[1].z > camera.far && v[2].z > camera.far) {
+                let behind = (v[0].z < camera.near) as u32
+                    + (v[1].z < camera.near) as u32
+                    + (v[2].z < camera.near) as u32;
+                if behind == 3
+                    || (v[0].z > camera.far && v[1].z > camera.far && v[2].z > camera.far)
+                {
                     continue;
                 }
                 if behind == 0 {
-                    let s = [screen[t[0] as usize], screen[t[1] as usize], screen[t[2] as usize]];
+                    let s = [
+                        screen[t[0] as usize],
+                        screen[t[1] as usize],
+                        screen[t[2] as usize],
+                    ];
                     draw_screen(camera, target, &mut self.fragments, id, s[0], s[1], s[2]);
                 } else {
                     let (poly, n) = clip_near(&v, camera.near);
@@ -159,11 +177,33 @@ fn round_to_i64(v: f32) -> i64 {
 
 fn to_screen(camera: &PinholeCamera, p: Vec3) -> ScreenVertex {
     let s = camera.project(p);
-    ScreenVertex { x: round_to_i64(s.x * SUBPIXEL), y: round_to_i64(s.y * SUBPIXEL), fx: s.x, fy: s.y, inv_z: 1.0 / p.z }
+    ScreenVertex {
+        x: round_to_i64(s.x * SUBPIXEL),
+        y: round_to_i64(s.y * SUBPIXEL),
+        fx: s.x,
+        fy: s.y,
+        inv_z: 1.0 / p.z,
+    }
 }
 
-fn draw(camera: &PinholeCamera, target: &mut RenderTarget, fragments: &mut u64, id: u16, a: Vec3, b: Vec3, c: Vec3) {
-    draw_screen(camera, target, fragments, id, to_screen(camera, a), to_screen(camera, b), to_screen(camera, c));
+fn draw(
+    camera: &PinholeCamera,
+    target: &mut RenderTarget,
+    fragments: &mut u64,
+    id: u16,
+    a: Vec3,
+    b: Vec3,
+    c: Vec3,
+) {
+    draw_screen(
+        camera,
+        target,
+        fragments,
+        id,
+        to_screen(camera, a),
+        to_screen(camera, b),
+        to_screen(camera, c),
+    );
 }
 
 fn draw_screen(
@@ -248,7 +288,10 @@ fn draw_screen(
             }
             hi = -1;
         }
-        for (e, a) in [(r0, a0), (r1, a1), (r2, a2)].into_iter().filter(|_| width >= 8) {
+        for (e, a) in [(r0, a0), (r1, a1), (r2, a2)]
+            .into_iter()
+            .filter(|_| width >= 8)
+        {
             if a > 0 {
                 if e < 0 {
                     lo = lo.max(first_inside(e, a));

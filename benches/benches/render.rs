@@ -50,12 +50,12 @@ fn cases() -> Vec<Case> {
             name: "panda_640x480".into(),
             robot: panda.clone(),
             q: q.clone(),
-            view: look_at(DVec3::new(1.3, 0.65, 0.8), DVec3::new(0.0, 0.0, 0.45)),
+            view: look_at(DVec3::new(0.8, 0.4, 0.6), DVec3::new(0.0, 0.0, 0.45)),
             camera: cam,
         });
         let kuka = load_urdf(&shared.join("kuka_iiwa/model.urdf"), &[]).unwrap();
         let qk = vec![0.3, 0.5, 0.0, -1.0, 0.2, 0.9, 0.0];
-        let far = look_at(DVec3::new(1.7, -0.8, 1.0), DVec3::new(0.0, 0.0, 0.6));
+        let far = look_at(DVec3::new(0.75, -0.35, 0.75), DVec3::new(0.0, 0.0, 0.6));
         v.push(Case {
             name: "kuka_640x480".into(),
             robot: kuka.clone(),
@@ -67,7 +67,7 @@ fn cases() -> Vec<Case> {
             name: "kuka_close_640x480".into(),
             robot: kuka.clone(),
             q: qk.clone(),
-            view: look_at(DVec3::new(0.75, -0.35, 0.75), DVec3::new(0.0, 0.0, 0.6)),
+            view: look_at(DVec3::new(0.28, -0.13, 0.72), DVec3::new(0.0, 0.0, 0.62)),
             camera: cam,
         });
         v.push(Case {
@@ -79,6 +79,60 @@ fn cases() -> Vec<Case> {
         });
     }
     v
+}
+
+/// The baseline the issue asks for: a naive scalar rasteriser (bounding box + floating-point
+/// edge functions, every vertex projected per triangle, every pixel of the box tested, no
+/// fill rule) producing the same depth and link maps.
+fn naive_render(
+    scene: &RenderScene,
+    poses: &[DAffine3],
+    view: &DAffine3,
+    cam: &PinholeCamera,
+    depth: &mut [f32],
+    link: &mut [u16],
+) {
+    depth.fill(f32::INFINITY);
+    link.fill(0);
+    let (w, h) = (cam.width as i32, cam.height as i32);
+    for part in &scene.parts {
+        let mesh = &scene.meshes[part.mesh];
+        let m = glam::Affine3A::from((*view * poses[part.link]).as_affine3()) * part.origin;
+        for t in &mesh.triangles {
+            let p = t.map(|i| m.transform_point3(mesh.positions[i as usize]));
+            if p.iter().any(|v| v.z < cam.near) {
+                continue;
+            }
+            let s = p.map(|v| cam.project(v));
+            let area =
+                (s[1].x - s[0].x) * (s[2].y - s[0].y) - (s[2].x - s[0].x) * (s[1].y - s[0].y);
+            if area >= 0.0 {
+                continue; // back face (the camera frame has y down)
+            }
+            let x0 = (s[0].x.min(s[1].x).min(s[2].x).floor() as i32).max(0);
+            let x1 = (s[0].x.max(s[1].x).max(s[2].x).ceil() as i32).min(w - 1);
+            let y0 = (s[0].y.min(s[1].y).min(s[2].y).floor() as i32).max(0);
+            let y1 = (s[0].y.max(s[1].y).max(s[2].y).ceil() as i32).min(h - 1);
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    let (px, py) = (x as f32 + 0.5, y as f32 + 0.5);
+                    let e = |a: glam::Vec2, b: glam::Vec2| {
+                        (b.x - a.x) * (py - a.y) - (b.y - a.y) * (px - a.x)
+                    };
+                    let (w0, w1, w2) = (e(s[1], s[2]), e(s[2], s[0]), e(s[0], s[1]));
+                    if w0 <= 0.0 && w1 <= 0.0 && w2 <= 0.0 {
+                        let (b0, b1, b2) = (w0 / area, w1 / area, w2 / area);
+                        let z = 1.0 / (b0 / p[0].z + b1 / p[1].z + b2 / p[2].z);
+                        let i = (y * w + x) as usize;
+                        if z < depth[i] && z <= cam.far {
+                            depth[i] = z;
+                            link[i] = part.link as u16 + 1;
+                        }
+                    }
+                }
+            }
+        }
+    }
 }
 
 fn bench(c: &mut Criterion) {
@@ -96,8 +150,36 @@ fn bench(c: &mut Criterion) {
             scene.triangle_count(),
             100.0 * fill
         );
-        group.bench_function(&case.name, |b| {
+        group.bench_function(format!("glance/{}", case.name), |b| {
             b.iter(|| r.render(&scene, &poses, &case.view, &case.camera, &mut t))
+        });
+        let n = (case.camera.width * case.camera.height) as usize;
+        let (mut depth, mut link) = (vec![0.0f32; n], vec![0u16; n]);
+        naive_render(
+            &scene,
+            &poses,
+            &case.view,
+            &case.camera,
+            &mut depth,
+            &mut link,
+        );
+        let same = link.iter().zip(&t.link).filter(|(a, b)| a == b).count();
+        eprintln!(
+            "{}: naive and glance agree on {:.2} % of the link map",
+            case.name,
+            100.0 * same as f64 / n as f64
+        );
+        group.bench_function(format!("naive/{}", case.name), |b| {
+            b.iter(|| {
+                naive_render(
+                    &scene,
+                    &poses,
+                    &case.view,
+                    &case.camera,
+                    &mut depth,
+                    &mut link,
+                )
+            })
         });
     }
     group.finish();

@@ -176,14 +176,10 @@ fn round_to_i64(v: f32) -> i64 {
 }
 
 fn to_screen(camera: &PinholeCamera, p: Vec3) -> ScreenVertex {
-    let s = camera.project(p);
-    ScreenVertex {
-        x: round_to_i64(s.x * SUBPIXEL),
-        y: round_to_i64(s.y * SUBPIXEL),
-        fx: s.x,
-        fy: s.y,
-        inv_z: 1.0 / p.z,
-    }
+    // One reciprocal per vertex serves both coordinates and the depth buffer.
+    let inv_z = 1.0 / p.z;
+    let (sx, sy) = (camera.fx * p.x * inv_z + camera.cx + 0.5, camera.fy * p.y * inv_z + camera.cy + 0.5);
+    ScreenVertex { x: round_to_i64(sx * SUBPIXEL), y: round_to_i64(sy * SUBPIXEL), fx: sx, fy: sy, inv_z }
 }
 
 fn draw(
@@ -236,8 +232,9 @@ fn draw_screen(
     // Reciprocal depth is affine in screen space: a plane through the three vertices.
     let af = (v1.fx - v0.fx) * (v2.fy - v0.fy) - (v2.fx - v0.fx) * (v1.fy - v0.fy);
     let (d1, d2) = (v1.inv_z - v0.inv_z, v2.inv_z - v0.inv_z);
-    let didx = (d1 * (v2.fy - v0.fy) - d2 * (v1.fy - v0.fy)) / af;
-    let didy = (d2 * (v1.fx - v0.fx) - d1 * (v2.fx - v0.fx)) / af;
+    let inv_af = 1.0 / af;
+    let didx = (d1 * (v2.fy - v0.fy) - d2 * (v1.fy - v0.fy)) * inv_af;
+    let didy = (d2 * (v1.fx - v0.fx) - d1 * (v2.fx - v0.fx)) * inv_af;
     let min_inv_z = 1.0 / camera.far;
     let bias = |a: &ScreenVertex, b: &ScreenVertex| if owns(a, b) { 0 } else { -1 };
     let (b0, b1, b2) = (bias(&v1, &v2), bias(&v2, &v0), bias(&v0, &v1));

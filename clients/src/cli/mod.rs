@@ -1,6 +1,7 @@
 //! The `glance` command-line tool. Each subcommand lives in its own module; `main` in
 //! `bin/glance.rs` only parses and dispatches.
 
+pub mod bench_render;
 pub mod demo;
 pub mod experiment_slip;
 pub mod monitor;
@@ -47,6 +48,12 @@ pub enum Command {
     /// Render a robot's silhouette, depth and link-index maps to a PNG (check a URDF and a
     /// camera set-up).
     Render(render::RenderArgs),
+    /// Timing checks that the design depends on.
+    Bench {
+        /// What to time.
+        #[command(subcommand)]
+        what: BenchWhat,
+    },
     /// Reproduce a paper's experiment in simulation: CSV, PNG plots and a Markdown table.
     Experiment {
         /// Which experiment.
@@ -73,6 +80,13 @@ pub enum SlipCommand {
     Add(slip_add::AddArgs),
 }
 
+/// `glance bench …`.
+#[derive(Subcommand, Debug)]
+pub enum BenchWhat {
+    /// Median render time against the 1 ms budget of virtual visual servoing.
+    Render(bench_render::BenchRenderArgs),
+}
+
 /// `glance experiment …`.
 #[derive(Subcommand, Debug)]
 pub enum ExperimentWhat {
@@ -85,6 +99,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Demo(a) => demo::run(&cli.prefix, &a),
         Command::Render(a) => render::run(&a),
+        Command::Bench {
+            what: BenchWhat::Render(a),
+        } => bench_render::run(&a),
         Command::Monitor {
             what: MonitorWhat::Slip(a),
         } => monitor::run(&cli.prefix, &a),

@@ -178,8 +178,17 @@ fn round_to_i64(v: f32) -> i64 {
 fn to_screen(camera: &PinholeCamera, p: Vec3) -> ScreenVertex {
     // One reciprocal per vertex serves both coordinates and the depth buffer.
     let inv_z = 1.0 / p.z;
-    let (sx, sy) = (camera.fx * p.x * inv_z + camera.cx + 0.5, camera.fy * p.y * inv_z + camera.cy + 0.5);
-    ScreenVertex { x: round_to_i64(sx * SUBPIXEL), y: round_to_i64(sy * SUBPIXEL), fx: sx, fy: sy, inv_z }
+    let (sx, sy) = (
+        camera.fx * p.x * inv_z + camera.cx + 0.5,
+        camera.fy * p.y * inv_z + camera.cy + 0.5,
+    );
+    ScreenVertex {
+        x: round_to_i64(sx * SUBPIXEL),
+        y: round_to_i64(sy * SUBPIXEL),
+        fx: sx,
+        fy: sy,
+        inv_z,
+    }
 }
 
 fn draw(

@@ -1,0 +1,91 @@
+//! `glance bench render`: the render budget check. Virtual visual servoing renders the model
+//! 10–30 times per 30 Hz camera frame, so one render must take at most 1 ms (paper C, Section
+//! III-A). This measures the median frame time on the robot (and camera) given and, with
+//! `--check`, fails when it exceeds the budget.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::bail;
+use glam::DVec3;
+use glance::model::{embedded_robot, load_urdf};
+use glance::render::{PinholeCamera, Rasterizer, RenderScene, RenderTarget};
+
+use super::render::look_at;
+
+/// Arguments of `glance bench render`.
+#[derive(clap::Args, Debug)]
+pub struct BenchRenderArgs {
+    /// Robot description (default: the embedded robot).
+    #[arg(long)]
+    pub urdf: Option<PathBuf>,
+    /// Frames to time.
+    #[arg(long, default_value_t = 300)]
+    pub frames: usize,
+    /// Exit with status 1 when the median frame time exceeds `--budget-ms`.
+    #[arg(long)]
+    pub check: bool,
+    /// The budget, ms.
+    #[arg(long, default_value_t = 1.0)]
+    pub budget_ms: f64,
+    /// Image width and height.
+    #[arg(long, value_delimiter = ',', default_value = "640,480")]
+    pub size: Vec<u32>,
+}
+
+/// Runs `glance bench render`.
+pub fn run(args: &BenchRenderArgs) -> anyhow::Result<()> {
+    let robot = match &args.urdf {
+        Some(p) => load_urdf(p, &[])?,
+        None => embedded_robot(),
+    };
+    let [w, h] = args.size[..] else {
+        bail!("--size takes width,height")
+    };
+    let camera = PinholeCamera::kinect_640x480().scaled(w, h);
+    camera.validate()?;
+    let scene = RenderScene::from_robot(&robot);
+    let q = robot.home();
+    let poses = robot.forward_kinematics(&q);
+    let (lo, hi) = scene
+        .bounds(&poses)
+        .ok_or_else(|| anyhow::anyhow!("no visual geometry"))?;
+    let (centre, size) = (((lo + hi) * 0.5).as_dvec3(), (hi - lo).as_dvec3().length());
+    // Framed so the robot fills a good part of the image, as in tracking.
+    let view = look_at(
+        centre + DVec3::new(1.0, 0.5, 0.35).normalize() * (0.9 * size),
+        centre,
+    )?;
+    let mut r = Rasterizer::new(&scene);
+    let mut t = RenderTarget::new(&camera);
+    for _ in 0..10 {
+        r.render(&scene, &poses, &view, &camera, &mut t);
+    }
+    let mut times: Vec<f64> = (0..args.frames.max(1))
+        .map(|_| {
+            let s = Instant::now();
+            r.render(&scene, &poses, &view, &camera, &mut t);
+            s.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    let median = times[times.len() / 2];
+    let p99 = times[(times.len() * 99 / 100).min(times.len() - 1)];
+    let fill = 100.0 * t.coverage() as f64 / (w * h) as f64;
+    println!(
+        "{}: {} triangles, {w}×{h}, {fill:.1} % covered: median {median:.3} ms ({:.0} frames/s), p99 {p99:.3} ms; budget {:.3} ms: {}",
+        robot.name,
+        scene.triangle_count(),
+        1e3 / median,
+        args.budget_ms,
+        if median <= args.budget_ms {
+            "met"
+        } else {
+            "EXCEEDED"
+        }
+    );
+    if args.check && median > args.budget_ms {
+        std::process::exit(1);
+    }
+    Ok(())
+}

@@ -43,7 +43,7 @@ pub struct Glance {
 /// A typed subscription. Its wake-up listener is attached on the first blocking
 /// [`Subscription::next`]: a client that only polls with [`Subscription::latest`] costs the
 /// publisher no notification syscall.
-pub struct Subscription<T: Debug + ZeroCopySend + Copy + 'static> {
+pub struct Subscription<T: Debug + ZeroCopySend + 'static> {
     service: ServiceName,
     subscriber: Subscriber<ipc::Service, T, ()>,
     event: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
@@ -76,16 +76,26 @@ impl Glance {
         &self.node
     }
 
-    /// Subscribes to `service` carrying `T`.
-    pub fn subscribe<T: Debug + ZeroCopySend + Copy + 'static>(
+    /// Subscribes to `service` carrying `T`, with the stream QoS.
+    pub fn subscribe<T: Debug + ZeroCopySend + 'static>(
         &self,
         service: ServiceName,
+    ) -> Result<Subscription<T>, AttachError> {
+        self.subscribe_with(service, qos::Qos::STREAM)
+    }
+
+    /// Subscribes to `service` carrying `T` with `qos`, which must match the publisher's
+    /// (glance publishes camera frames with [`qos::Qos::IMAGE`]).
+    pub fn subscribe_with<T: Debug + ZeroCopySend + 'static>(
+        &self,
+        service: ServiceName,
+        qos: qos::Qos,
     ) -> Result<Subscription<T>, AttachError> {
         let err = |e: String| AttachError::Service {
             service: service.to_string(),
             message: e,
         };
-        let subscriber = qos::open_data::<ipc::Service, T>(&self.node, &service)
+        let subscriber = qos::open_data_with::<ipc::Service, T>(&self.node, &service, qos)
             .map_err(|e| err(format!("{e:?}")))?
             .subscriber_builder()
             .create()
@@ -110,32 +120,28 @@ impl Glance {
     }
 }
 
-impl<T: Debug + ZeroCopySend + Copy + 'static> Subscription<T> {
-    fn receive_one(&self) -> Result<Option<T>, AttachError> {
+impl<T: Debug + ZeroCopySend + 'static> Subscription<T> {
+    /// Applies `f` to the next queued sample in shared memory, without copying it.
+    fn receive_map<R>(&self, f: &mut impl FnMut(&T) -> R) -> Result<Option<R>, AttachError> {
         self.subscriber
             .receive()
-            .map(|s| s.map(|s| *s))
+            .map(|s| s.map(|s| f(&s)))
             .map_err(|e| AttachError::Receive {
                 service: self.service.to_string(),
                 message: format!("{e:?}"),
             })
     }
 
-    /// The newest sample, discarding older queued ones; `None` if nothing new arrived.
-    /// Never blocks and never allocates: safe to call every cycle of a control loop.
-    pub fn latest(&mut self) -> Result<Option<T>, AttachError> {
-        let mut newest = None;
-        while let Some(s) = self.receive_one()? {
-            newest = Some(s);
-        }
-        Ok(newest)
-    }
-
-    /// The next sample in order, waiting up to `timeout` for one to arrive. A wake-up for data
-    /// already taken by [`Self::latest`] is absorbed by waiting again until the deadline.
-    pub fn next(&mut self, timeout: Duration) -> Result<Option<T>, AttachError> {
-        if let Some(s) = self.receive_one()? {
-            return Ok(Some(s));
+    /// Waits up to `timeout` for the next sample and applies `f` to it where it lies in shared
+    /// memory (for large messages such as camera frames). A wake-up for data already taken is
+    /// absorbed by waiting again until the deadline.
+    pub fn next_with<R>(
+        &mut self,
+        timeout: Duration,
+        mut f: impl FnMut(&T) -> R,
+    ) -> Result<Option<R>, AttachError> {
+        if let Some(r) = self.receive_map(&mut f)? {
+            return Ok(Some(r));
         }
         if self.listener.is_none() {
             let listener =
@@ -148,25 +154,25 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Subscription<T> {
                     })?;
             self.listener = Some(listener);
             // A sample may have arrived before the listener existed.
-            if let Some(s) = self.receive_one()? {
-                return Ok(Some(s));
+            if let Some(r) = self.receive_map(&mut f)? {
+                return Ok(Some(r));
             }
         }
-        let listener = self.listener.as_ref().expect("created above");
         let deadline = std::time::Instant::now() + timeout;
         loop {
             let left = deadline.saturating_duration_since(std::time::Instant::now());
             if left.is_zero() {
-                return self.receive_one();
+                return self.receive_map(&mut f);
             }
+            let listener = self.listener.as_ref().expect("created above");
             listener
                 .timed_wait(|_| {}, left)
                 .map_err(|e| AttachError::Receive {
                     service: self.service.to_string(),
                     message: format!("{e:?}"),
                 })?;
-            if let Some(s) = self.receive_one()? {
-                return Ok(Some(s));
+            if let Some(r) = self.receive_map(&mut f)? {
+                return Ok(Some(r));
             }
         }
     }
@@ -174,5 +180,22 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Subscription<T> {
     /// The service this subscription reads.
     pub fn service(&self) -> &ServiceName {
         &self.service
+    }
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static> Subscription<T> {
+    /// The newest sample, discarding older queued ones; `None` if nothing new arrived.
+    /// Never blocks and never allocates: safe to call every cycle of a control loop.
+    pub fn latest(&mut self) -> Result<Option<T>, AttachError> {
+        let mut newest = None;
+        while let Some(s) = self.receive_map(&mut |t: &T| *t)? {
+            newest = Some(s);
+        }
+        Ok(newest)
+    }
+
+    /// The next sample in order, waiting up to `timeout` for one to arrive.
+    pub fn next(&mut self, timeout: Duration) -> Result<Option<T>, AttachError> {
+        self.next_with(timeout, |t| *t)
     }
 }

@@ -1,4 +1,4 @@
-use iceoryx2::prelude::ZeroCopySend;
+use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
 
 /// Version of the wire format. A receiver rejects (and counts) any message whose header carries
 /// another version, because the layout of the payload may differ.
@@ -10,7 +10,7 @@ pub const SCHEMA_VERSION: u32 = 1;
 /// time the underlying measurement was taken (for a derived message: the stamp of the input it
 /// was computed from), `stamp_ns` the time the message was published.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend, PlacementDefault)]
 #[type_name("glance::Header")]
 pub struct Header {
     /// Sequence number, incremented by one per message by each publisher, starting at 0.

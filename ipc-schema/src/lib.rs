@@ -9,6 +9,7 @@
 
 #![warn(missing_docs)]
 
+mod camera;
 mod header;
 pub mod qos;
 mod service;
@@ -16,6 +17,10 @@ mod slip;
 mod stats;
 mod validate;
 
+pub use camera::{
+    CameraIntrinsics, CameraPoseTruth, JointState, MAX_IMAGE_HEIGHT, MAX_IMAGE_WIDTH, MAX_JOINTS,
+    RgbdFrame,
+};
 pub use header::{Header, SCHEMA_VERSION};
 pub use service::{DEFAULT_PREFIX, ServiceNames, ServicePrefix, ServicePrefixError};
 pub use slip::{

@@ -22,18 +22,59 @@ pub const MAX_PUBLISHERS: usize = 4;
 /// Nodes per service.
 pub const MAX_NODES: usize = 64;
 
-/// Opens (or creates) the publish–subscribe service `name` carrying `T`.
+/// Sizing of a publish–subscribe service. The publisher's shared-memory segment holds about
+/// `subscribers × buffer + history` samples, so large payloads (images) get a smaller one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Qos {
+    /// Samples a subscriber buffers before the oldest is overwritten.
+    pub buffer: usize,
+    /// Samples a late subscriber receives at once.
+    pub history: usize,
+    /// Subscribers per service.
+    pub subscribers: usize,
+    /// Publishers per service.
+    pub publishers: usize,
+}
+
+impl Qos {
+    /// Small messages at high rate (wrench, slip state, joint states, statistics).
+    pub const STREAM: Self = Self {
+        buffer: SUBSCRIBER_BUFFER,
+        history: HISTORY,
+        subscribers: MAX_SUBSCRIBERS,
+        publishers: MAX_PUBLISHERS,
+    };
+    /// Camera frames (~1.5 MB): a consumer that falls behind should see the newest frame,
+    /// not a queue of old ones.
+    pub const IMAGE: Self = Self {
+        buffer: 2,
+        history: 1,
+        subscribers: 8,
+        publishers: 2,
+    };
+}
+
+/// Opens (or creates) the publish–subscribe service `name` carrying `T`, with [`Qos::STREAM`].
 pub fn open_data<S: Service, T: Debug + ZeroCopySend + 'static>(
     node: &Node<S>,
     name: &ServiceName,
 ) -> Result<publish_subscribe::PortFactory<S, T, ()>, PublishSubscribeOpenOrCreateError> {
+    open_data_with(node, name, Qos::STREAM)
+}
+
+/// Opens (or creates) the publish–subscribe service `name` carrying `T` with `qos`.
+pub fn open_data_with<S: Service, T: Debug + ZeroCopySend + 'static>(
+    node: &Node<S>,
+    name: &ServiceName,
+    qos: Qos,
+) -> Result<publish_subscribe::PortFactory<S, T, ()>, PublishSubscribeOpenOrCreateError> {
     node.service_builder(name)
         .publish_subscribe::<T>()
         .enable_safe_overflow(true)
-        .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
-        .history_size(HISTORY)
-        .max_subscribers(MAX_SUBSCRIBERS)
-        .max_publishers(MAX_PUBLISHERS)
+        .subscriber_max_buffer_size(qos.buffer)
+        .history_size(qos.history)
+        .max_subscribers(qos.subscribers)
+        .max_publishers(qos.publishers)
         .max_nodes(MAX_NODES)
         .open_or_create()
 }

@@ -118,6 +118,21 @@ impl ServiceNames {
         self.name("slip/stats")
     }
 
+    /// Joint states of the arm and hand, [`crate::JointState`], 650 Hz.
+    pub fn joints(&self) -> ServiceName {
+        self.name("joints/state")
+    }
+
+    /// RGB-D frames, [`crate::RgbdFrame`], 30 Hz.
+    pub fn rgbd(&self) -> ServiceName {
+        self.name("camera/rgbd")
+    }
+
+    /// The simulator's true camera pose, [`crate::CameraPoseTruth`], for evaluation only.
+    pub fn camera_truth(&self) -> ServiceName {
+        self.name("sim/camera_truth")
+    }
+
     /// Every service name with the message type it carries, for tools that list services.
     pub fn all(&self) -> Vec<(ServiceName, &'static str)> {
         vec![
@@ -125,6 +140,9 @@ impl ServiceNames {
             (self.grasp(), "glance::GraspState"),
             (self.slip(), "glance::SlipState"),
             (self.slip_stats(), "glance::LoopStatistics"),
+            (self.joints(), "glance::JointState"),
+            (self.rgbd(), "glance::RgbdFrame"),
+            (self.camera_truth(), "glance::CameraPoseTruth"),
         ]
     }
 }

@@ -9,12 +9,16 @@
 //! - [`actions`]: the training actions of paper B (slide, push on a corner, rotate) and the
 //!   held-out test pushes;
 //! - [`scenario`]: scripted live scenarios;
+//! - [`camera_sim`], [`depth_noise`]: the simulated Kinect (RGB-D at 30 Hz) and the arm's
+//!   scripted joint trajectory;
 //! - [`publisher`]: the 650 Hz publishing loop of the `glance-sim` process.
 
 #![warn(missing_docs)]
 
 pub mod actions;
+pub mod camera_sim;
 pub mod campaign;
+pub mod depth_noise;
 pub mod ft_sensor;
 pub mod object;
 pub mod publisher;

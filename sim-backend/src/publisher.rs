@@ -3,7 +3,15 @@
 
 use std::io::Write;
 
-use glance::node::Publication;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use glance::model::embedded_robot;
+use glance::node::{Publication, signals};
+use glance_ipc::qos::Qos;
+use glance_ipc::{CameraPoseTruth, JointState, RgbdFrame};
+
+use crate::camera_sim::{ArmTrajectory, CameraSim};
 use glance::rt::{FixedRate, monotonic_ns};
 use glance::slip::SensorMount;
 use glance_ipc::{GraspState, Header, Pose, ServiceNames, ServicePrefix, WrenchSample};
@@ -36,6 +44,12 @@ pub struct SimOptions {
     pub mount: SensorMount,
     /// Make every n-th wrench sample NaN (fault injection for tests); 0 disables.
     pub nan_every: u64,
+    /// Stream RGB-D frames at 30 Hz from a second thread (one more core busy).
+    pub camera: bool,
+    /// Encoder noise σ of the published joint states, rad.
+    pub encoder_noise: f64,
+    /// Encoder bias added to every published joint position, rad.
+    pub encoder_bias: f64,
 }
 
 /// Errors of the simulator process.
@@ -64,6 +78,60 @@ pub struct SimSummary {
     pub wrenches: u64,
     /// Grasp states published.
     pub grasps: u64,
+    /// Joint states published.
+    pub joint_states: u64,
+    /// RGB-D frames published.
+    pub frames: u64,
+}
+
+/// Camera frame rate, Hz (Kinect).
+pub const CAMERA_RATE_HZ: f64 = 30.0;
+
+/// The camera thread: renders and publishes RGB-D frames and the true camera pose at 30 Hz
+/// until `done` or a stop signal.
+fn camera_loop(
+    prefix: ServicePrefix,
+    t0: u64,
+    seed: u64,
+    done: Arc<AtomicBool>,
+) -> Result<u64, SimError> {
+    let node = NodeBuilder::new()
+        .name(
+            &NodeName::new("glance-sim-camera")
+                .map_err(|e| ipc_err("node name")(format!("{e:?}")))?,
+        )
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| ipc_err("creating the camera node")(format!("{e:?}")))?;
+    let names = ServiceNames::new(prefix);
+    let frames = Publication::<ipc::Service, RgbdFrame>::open_with(&node, names.rgbd(), Qos::IMAGE)
+        .map_err(|e| ipc_err("camera service")(e.to_string()))?;
+    let truth = Publication::<ipc::Service, CameraPoseTruth>::open(&node, names.camera_truth())
+        .map_err(|e| ipc_err("camera truth service")(e.to_string()))?;
+    let mut cam = CameraSim::new(seed);
+    let trajectory = ArmTrajectory::for_robot(cam.robot());
+    let mut q = vec![0.0; cam.robot().dof()];
+    let mut timer = FixedRate::new((1e9 / CAMERA_RATE_HZ) as u64);
+    let mut seq = 0u64;
+    while !done.load(Ordering::Relaxed) && !signals::stop_requested() {
+        let Some(tick) = timer.wait() else { continue };
+        let t = tick.deadline_ns.saturating_sub(t0) as f64 * 1e-9;
+        trajectory.position(t, &mut q);
+        frames
+            .publish_in_place(|f| {
+                cam.render_into(&q, f);
+                f.header = Header::new(seq, monotonic_ns(), tick.deadline_ns);
+            })
+            .map_err(|e| ipc_err("RGB-D frame")(e.to_string()))?;
+        truth
+            .publish(CameraPoseTruth {
+                header: Header::new(seq, monotonic_ns(), tick.deadline_ns),
+                camera_in_base: cam.camera_in_base(),
+            })
+            .map_err(|e| ipc_err("camera truth")(e.to_string()))?;
+        seq += 1;
+    }
+    Ok(seq)
 }
 
 /// Runs the simulator until `stop()` returns true or the duration has passed. Ground-truth
@@ -90,13 +158,27 @@ pub fn run(options: &SimOptions, stop: impl Fn() -> bool) -> Result<SimSummary, 
         .map_err(|e| ipc_err("wrench service")(e.to_string()))?;
     let grasp_pub = Publication::<ipc::Service, GraspState>::open(&node, gn)
         .map_err(|e| ipc_err("grasp service")(e.to_string()))?;
+    let joints_pub = Publication::<ipc::Service, JointState>::open(&node, names.joints())
+        .map_err(|e| ipc_err("joint state service")(e.to_string()))?;
+    let robot = embedded_robot();
+    let trajectory = ArmTrajectory::for_robot(&robot);
+    let mut encoder = FtSensor::new(FtSensorModel::IDEAL, options.seed ^ 0xe7c0);
     let mut scenario = options.scenario.clone();
     let mut sensor = FtSensor::new(options.sensor, options.seed);
     let period_ns = (1e9 / options.rate_hz).round() as u64;
     let grasp_every = (options.rate_hz / options.grasp_rate_hz).round().max(1.0) as u64;
     let mut timer = FixedRate::new(period_ns);
     let t0 = monotonic_ns();
+    let done = Arc::new(AtomicBool::new(false));
+    let camera_thread = options.camera.then(|| {
+        let (prefix, done, seed) = (options.prefix.clone(), done.clone(), options.seed);
+        std::thread::spawn(move || camera_loop(prefix, t0, seed, done))
+    });
     let mut summary = SimSummary::default();
+    let mut joints = JointState {
+        n: robot.dof() as u32,
+        ..Default::default()
+    };
     let mut last_grasp: Option<(f64, f64)> = None;
     let mut slipped = false;
     let mut phase = "";
@@ -135,6 +217,17 @@ pub fn run(options: &SimOptions, stop: impl Fn() -> bool) -> Result<SimSummary, 
             .publish(sample)
             .map_err(|e| ipc_err("wrench sample")(e.to_string()))?;
         summary.wrenches += 1;
+        let n = robot.dof();
+        trajectory.position(t, &mut joints.position[..n]);
+        trajectory.velocity(t, &mut joints.velocity[..n]);
+        for p in &mut joints.position[..n] {
+            *p += options.encoder_bias + options.encoder_noise * encoder.gaussian();
+        }
+        joints.header = Header::new(summary.joint_states, monotonic_ns(), tick.deadline_ns);
+        joints_pub
+            .publish(joints)
+            .map_err(|e| ipc_err("joint state")(e.to_string()))?;
+        summary.joint_states += 1;
         if frame.grasp != last_grasp || summary.wrenches % grasp_every == 1 {
             last_grasp = frame.grasp;
             let (x, f_n) = frame.grasp.unwrap_or((0.0, 0.0));
@@ -159,9 +252,17 @@ pub fn run(options: &SimOptions, stop: impl Fn() -> bool) -> Result<SimSummary, 
             summary.grasps += 1;
         }
     }
+    done.store(true, Ordering::SeqCst);
+    if let Some(h) = camera_thread {
+        summary.frames = h
+            .join()
+            .map_err(|_| ipc_err("camera thread")("panicked".into()))??;
+    }
     tracing::info!(
         wrenches = summary.wrenches,
         grasps = summary.grasps,
+        joint_states = summary.joint_states,
+        frames = summary.frames,
         "simulator stopped"
     );
     Ok(summary)

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, bail};
-use glam::{DAffine3, DMat3, DVec3};
+use glam::{DAffine3, DVec3};
 use glance::model::{RobotModel, embedded_robot, load_urdf};
 use glance::render::{PinholeCamera, Rasterizer, RenderScene, RenderTarget};
 use plotters::prelude::*;
@@ -50,16 +50,7 @@ fn vec3(v: &[f64], name: &str) -> anyhow::Result<DVec3> {
 
 /// Camera pose looking from `eye` at `target`, z up in the world: camera x right, y down.
 pub fn look_at(eye: DVec3, target: DVec3) -> anyhow::Result<DAffine3> {
-    let z = (target - eye).normalize_or_zero();
-    anyhow::ensure!(z != DVec3::ZERO, "--eye and --target coincide");
-    let up = if z.cross(DVec3::Z).length() < 1e-6 {
-        DVec3::X
-    } else {
-        DVec3::Z
-    };
-    let x = z.cross(up).normalize();
-    let y = z.cross(x);
-    Ok(DAffine3::from_mat3_translation(DMat3::from_cols(x, y, z), eye).inverse())
+    glance::render::look_at(eye, target).context("--eye and --target coincide")
 }
 
 /// A perceptually ordered colour for t ∈ [0, 1] (near = warm, far = cool).

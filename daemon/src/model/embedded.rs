@@ -5,7 +5,9 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::{MeshResolver, ModelError, RobotModel, parse_urdf};
+use super::{
+    MeshResolver, ModelError, RobotModel, Tessellation, parse_urdf, parse_urdf_tessellated,
+};
 
 /// Name of the embedded robot.
 pub const EMBEDDED_ROBOT_NAME: &str = "glance_arm";
@@ -161,6 +163,17 @@ pub fn embedded_urdf() -> String {
     }
     s += "</robot>\n";
     s
+}
+
+/// The embedded robot with the simulator's finer tessellation (its "full-resolution" meshes).
+pub fn embedded_robot_fine() -> RobotModel {
+    parse_urdf_tessellated(
+        &embedded_urdf(),
+        Path::new("<embedded robot>"),
+        &MeshResolver::default(),
+        Tessellation::FINE,
+    )
+    .unwrap_or_else(|e: ModelError| panic!("the embedded robot description is valid: {e}"))
 }
 
 /// The embedded robot, parsed from [`embedded_urdf`].

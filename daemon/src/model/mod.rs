@@ -10,10 +10,10 @@ mod primitive;
 mod resolve;
 mod urdf;
 
-pub use embedded::{EMBEDDED_ROBOT_NAME, embedded_robot, embedded_urdf};
+pub use embedded::{EMBEDDED_ROBOT_NAME, embedded_robot, embedded_robot_fine, embedded_urdf};
 pub use error::ModelError;
 pub use kinematics::{Joint, JointKind, Link, RobotModel, Visual};
 pub use mesh::{TriMesh, load_mesh};
 pub use primitive::{box_mesh, capsule_mesh, cylinder_mesh, sphere_mesh};
 pub use resolve::MeshResolver;
-pub use urdf::{load_urdf, parse_urdf};
+pub use urdf::{Tessellation, load_urdf, parse_urdf, parse_urdf_tessellated};

@@ -10,9 +10,27 @@ use super::{
     Joint, JointKind, Link, MeshResolver, ModelError, RobotModel, TriMesh, Visual, load_mesh,
 };
 
-/// Sides of a tessellated cylinder; rings of a sphere.
-const CYLINDER_SEGMENTS: u32 = 32;
-const SPHERE_RINGS: u32 = 12;
+/// How finely URDF primitives are tessellated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Tessellation {
+    /// Sides of a cylinder.
+    pub cylinder_segments: u32,
+    /// Latitude rings of a sphere (capsule caps use half).
+    pub sphere_rings: u32,
+}
+
+impl Tessellation {
+    /// The estimator's model: enough for sub-pixel silhouettes at tracking distances.
+    pub const MODEL: Self = Self {
+        cylinder_segments: 32,
+        sphere_rings: 12,
+    };
+    /// The simulator's own, finer meshes, so simulation and estimation do not share geometry.
+    pub const FINE: Self = Self {
+        cylinder_segments: 96,
+        sphere_rings: 36,
+    };
+}
 
 /// URDF `<origin xyz rpy>`: fixed-axis roll, pitch, yaw, i.e. `R = Rz(yaw) Ry(pitch) Rx(roll)`.
 fn pose(p: &urdf_rs::Pose) -> DAffine3 {
@@ -39,6 +57,16 @@ pub fn parse_urdf(
     text: &str,
     path: &Path,
     resolver: &MeshResolver,
+) -> Result<RobotModel, ModelError> {
+    parse_urdf_tessellated(text, path, resolver, Tessellation::MODEL)
+}
+
+/// [`parse_urdf`] with a chosen tessellation of the primitives.
+pub fn parse_urdf_tessellated(
+    text: &str,
+    path: &Path,
+    resolver: &MeshResolver,
+    tess: Tessellation,
 ) -> Result<RobotModel, ModelError> {
     let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Urdf {
         path: path.into(),
@@ -98,15 +126,15 @@ pub fn parse_urdf(
                 urdf_rs::Geometry::Cylinder { radius, length } => cylinder_mesh(
                     positive("cylinder radius", *radius)?,
                     positive("cylinder length", *length)?,
-                    CYLINDER_SEGMENTS,
+                    tess.cylinder_segments,
                 ),
                 urdf_rs::Geometry::Capsule { radius, length } => capsule_mesh(
                     positive("capsule radius", *radius)?,
                     positive("capsule length", *length)?,
-                    SPHERE_RINGS / 2,
+                    tess.sphere_rings / 2,
                 ),
                 urdf_rs::Geometry::Sphere { radius } => {
-                    sphere_mesh(positive("sphere radius", *radius)?, SPHERE_RINGS)
+                    sphere_mesh(positive("sphere radius", *radius)?, tess.sphere_rings)
                 }
             };
             meshes.push(mesh);

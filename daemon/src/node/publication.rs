@@ -3,10 +3,10 @@
 
 use core::fmt::Debug;
 
-use glance_ipc::qos;
+use glance_ipc::qos::{self, Qos};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
-use iceoryx2::prelude::{Node, ServiceName, ZeroCopySend};
+use iceoryx2::prelude::{Node, PlacementDefault, ServiceName, ZeroCopySend};
 use iceoryx2::service::Service;
 
 /// Errors of a [`Publication`].
@@ -39,13 +39,22 @@ pub struct Publication<S: Service, T: Debug + ZeroCopySend + 'static> {
 }
 
 impl<S: Service, T: Debug + ZeroCopySend + 'static> Publication<S, T> {
-    /// Opens (or creates) `service` and its event service with glance's QoS.
+    /// Opens (or creates) `service` and its event service with glance's stream QoS.
     pub fn open(node: &Node<S>, service: ServiceName) -> Result<Self, PublicationError> {
+        Self::open_with(node, service, Qos::STREAM)
+    }
+
+    /// Opens (or creates) `service` and its event service with `qos`.
+    pub fn open_with(
+        node: &Node<S>,
+        service: ServiceName,
+        qos: Qos,
+    ) -> Result<Self, PublicationError> {
         let err = |e: String| PublicationError::Open {
             service: service.to_string(),
             message: e,
         };
-        let publisher = qos::open_data::<S, T>(node, &service)
+        let publisher = qos::open_data_with::<S, T>(node, &service, qos)
             .map_err(|e| err(format!("{e:?}")))?
             .publisher_builder()
             .create()
@@ -75,6 +84,33 @@ impl<S: Service, T: Debug + ZeroCopySend + 'static> Publication<S, T> {
             .write_payload(value)
             .send()
             .map_err(|e| send_err(format!("{e:?}")))?;
+        let _ = self.notifier.notify();
+        Ok(())
+    }
+
+    /// Publishes a large message built in place in shared memory: the payload is
+    /// default-initialised where it lies, `fill` writes it, then it is sent. Nothing of the
+    /// size of `T` passes through the stack (a camera frame is 1.5 MB).
+    pub fn publish_in_place(&self, fill: impl FnOnce(&mut T)) -> Result<(), PublicationError>
+    where
+        T: PlacementDefault,
+    {
+        let send_err = |e: String| PublicationError::Send {
+            service: self.service.to_string(),
+            message: e,
+        };
+        let mut sample = self
+            .publisher
+            .loan_uninit()
+            .map_err(|e| send_err(format!("{e:?}")))?;
+        // SAFETY: `placement_default` initialises every field of the payload in place, so the
+        // sample is initialised when `assume_init` is called.
+        let mut sample = unsafe {
+            T::placement_default(sample.payload_mut().as_mut_ptr());
+            sample.assume_init()
+        };
+        fill(sample.payload_mut());
+        sample.send().map_err(|e| send_err(format!("{e:?}")))?;
         let _ = self.notifier.notify();
         Ok(())
     }

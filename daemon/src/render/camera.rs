@@ -1,4 +1,4 @@
-use glam::{Vec2, Vec3};
+use glam::{DAffine3, DMat3, DVec3, Vec2, Vec3};
 
 /// A pinhole camera: intrinsics in pixels, image size, clipping planes in metres. The camera
 /// frame has x right, y down, z forward (OpenCV / ROS optical frame).
@@ -103,4 +103,21 @@ impl PinholeCamera {
             z,
         )
     }
+}
+
+/// The transform from world to the optical frame of a camera at `eye` looking at `target`,
+/// with the world's z up (image y down); `None` when the two points coincide.
+pub fn look_at(eye: DVec3, target: DVec3) -> Option<DAffine3> {
+    let z = (target - eye).normalize_or_zero();
+    if z == DVec3::ZERO {
+        return None;
+    }
+    let up = if z.cross(DVec3::Z).length() < 1e-6 {
+        DVec3::X
+    } else {
+        DVec3::Z
+    };
+    let x = z.cross(up).normalize();
+    let y = z.cross(x);
+    Some(DAffine3::from_mat3_translation(DMat3::from_cols(x, y, z), eye).inverse())
 }

@@ -12,7 +12,7 @@ mod raster;
 mod scene;
 mod target;
 
-pub use camera::{CameraError, PinholeCamera};
+pub use camera::{CameraError, PinholeCamera, look_at};
 pub use raster::Rasterizer;
-pub use scene::RenderScene;
+pub use scene::{Part, RenderScene};
 pub use target::RenderTarget;

@@ -59,6 +59,15 @@ struct Args {
     /// Fault injection: make every N-th wrench sample NaN (0: never).
     #[arg(long, default_value_t = 0)]
     nan_every: u64,
+    /// Also stream RGB-D frames (640×480, 30 Hz) and the true camera pose.
+    #[arg(long)]
+    camera: bool,
+    /// Encoder noise σ of the published joint states, rad.
+    #[arg(long, default_value_t = 0.0005)]
+    encoder_noise: f64,
+    /// Encoder bias of the published joint states, rad.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    encoder_bias: f64,
 }
 
 fn main() -> ExitCode {
@@ -117,6 +126,9 @@ fn real_main() -> anyhow::Result<()> {
         grasp_rate_hz: 50.0,
         mount: SensorMount::SIMULATED_HAND,
         nan_every: args.nan_every,
+        camera: args.camera,
+        encoder_noise: args.encoder_noise,
+        encoder_bias: args.encoder_bias,
     };
     run(&options, signals::stop_requested)?;
     Ok(())

@@ -1,0 +1,88 @@
+use iceoryx2::prelude::{PlacementDefault, ZeroCopySend};
+
+use crate::{Header, Pose};
+
+/// Largest image width a [`RgbdFrame`] carries.
+pub const MAX_IMAGE_WIDTH: usize = 640;
+/// Largest image height a [`RgbdFrame`] carries.
+pub const MAX_IMAGE_HEIGHT: usize = 480;
+/// Joints a [`JointState`] carries at most.
+pub const MAX_JOINTS: usize = 16;
+
+/// Pinhole intrinsics of a camera, px.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, PlacementDefault)]
+#[type_name("glance::CameraIntrinsics")]
+pub struct CameraIntrinsics {
+    /// Focal length x.
+    pub fx: f64,
+    /// Focal length y.
+    pub fy: f64,
+    /// Principal point x.
+    pub cx: f64,
+    /// Principal point y.
+    pub cy: f64,
+    /// Image width (≤ [`MAX_IMAGE_WIDTH`]).
+    pub width: u32,
+    /// Image height (≤ [`MAX_IMAGE_HEIGHT`]).
+    pub height: u32,
+}
+
+/// One registered RGB-D frame (Kinect-like): colour and depth of the same pixels. Rows are
+/// `width` pixels long and packed from the start of each buffer.
+#[repr(C)]
+#[derive(Debug, ZeroCopySend, PlacementDefault)]
+#[type_name("glance::RgbdFrame")]
+pub struct RgbdFrame {
+    /// Common header; `source_stamp_ns` is the exposure time.
+    pub header: Header,
+    /// Intrinsics of both images.
+    pub intrinsics: CameraIntrinsics,
+    /// Metres per depth unit (0.001: depth in millimetres).
+    pub depth_scale: f64,
+    /// RGB, 8 bits per channel.
+    pub rgb: [u8; MAX_IMAGE_WIDTH * MAX_IMAGE_HEIGHT * 3],
+    /// Depth; 0 where the sensor returned nothing.
+    pub depth: [u16; MAX_IMAGE_WIDTH * MAX_IMAGE_HEIGHT],
+}
+
+impl RgbdFrame {
+    /// Depth of pixel (u, v) in metres; `None` when missing or outside the image.
+    pub fn depth_m(&self, u: u32, v: u32) -> Option<f64> {
+        let (w, h) = (self.intrinsics.width, self.intrinsics.height);
+        if u >= w || v >= h {
+            return None;
+        }
+        let d = self.depth[(v * w + u) as usize];
+        (d != 0).then_some(d as f64 * self.depth_scale)
+    }
+}
+
+/// Joint positions and velocities of the arm and hand, in the robot description's joint order.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("glance::JointState")]
+pub struct JointState {
+    /// Common header.
+    pub header: Header,
+    /// Valid entries.
+    pub n: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
+    /// Positions, rad or m.
+    pub position: [f64; MAX_JOINTS],
+    /// Velocities, rad/s or m/s.
+    pub velocity: [f64; MAX_JOINTS],
+}
+
+/// Ground truth of the simulator: the camera's pose in the robot base frame. For evaluation
+/// only; no estimator subscribes to it.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("glance::CameraPoseTruth")]
+pub struct CameraPoseTruth {
+    /// Common header.
+    pub header: Header,
+    /// Camera optical frame (x right, y down, z forward) in the robot base frame.
+    pub camera_in_base: Pose,
+}

@@ -120,3 +120,86 @@ fn simulator_streams_rgbd_frames_joint_states_and_the_true_camera_pose() {
         "{p:?}"
     );
 }
+
+#[test]
+fn snapshot_writes_the_rgbd_folder_format() {
+    let _serial = common::serial();
+    let prefix = unique_prefix("snapshot");
+    let _sim = Proc::spawn(
+        "glance-sim",
+        &[
+            "--prefix",
+            &prefix,
+            "--scenario",
+            "hold",
+            "--camera",
+            "--duration",
+            "20",
+        ],
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(common::bin("glance"))
+        .args([
+            "camera",
+            "snapshot",
+            "--count",
+            "2",
+            "--timeout",
+            "15",
+            "--prefix",
+            &prefix,
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let camera = std::fs::read_to_string(dir.path().join("camera.toml")).unwrap();
+    assert!(
+        camera.contains("fx = 525") && camera.contains("depth_scale = 0.001"),
+        "{camera}"
+    );
+    let index = std::fs::read_to_string(dir.path().join("frames.csv")).unwrap();
+    assert_eq!(index.lines().count(), 3, "{index}");
+    for (name, colour, bits) in [
+        (
+            "frame_000001_color.png",
+            png::ColorType::Rgb,
+            png::BitDepth::Eight,
+        ),
+        (
+            "frame_000001_depth.png",
+            png::ColorType::Grayscale,
+            png::BitDepth::Sixteen,
+        ),
+    ] {
+        let decoder = png::Decoder::new(std::io::BufReader::new(
+            std::fs::File::open(dir.path().join(name)).unwrap(),
+        ));
+        let mut reader = decoder.read_info().unwrap();
+        let info = reader.info();
+        assert_eq!(
+            (info.width, info.height, info.color_type, info.bit_depth),
+            (640, 480, colour, bits),
+            "{name}"
+        );
+        let mut buf = vec![0; reader.output_buffer_size()];
+        reader.next_frame(&mut buf).unwrap();
+        if bits == png::BitDepth::Sixteen {
+            let mm: Vec<u16> = buf
+                .chunks(2)
+                .map(|b| u16::from_be_bytes([b[0], b[1]]))
+                .filter(|&d| d != 0)
+                .collect();
+            assert!(mm.len() > 30_000, "{} pixels with depth", mm.len());
+            assert!(
+                mm.iter().all(|&d| (500..=4000).contains(&d)),
+                "depth within the sensor's range"
+            );
+        }
+    }
+}

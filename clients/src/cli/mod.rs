@@ -2,6 +2,7 @@
 //! `bin/glance.rs` only parses and dispatches.
 
 pub mod bench_render;
+pub mod camera;
 pub mod demo;
 pub mod experiment_slip;
 pub mod monitor;
@@ -33,6 +34,12 @@ pub enum Command {
     /// Run the simulator and the daemon, play a grasp-and-manipulate scenario and show the
     /// slip margin live; leaves no processes or shared memory behind.
     Demo(demo::DemoArgs),
+    /// Camera tools: write RGB-D frames to the RGB-D folder format.
+    Camera {
+        /// What to do.
+        #[command(subcommand)]
+        command: camera::CameraCommand,
+    },
     /// Print live states of a service.
     Monitor {
         /// Which service.
@@ -99,6 +106,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Demo(a) => demo::run(&cli.prefix, &a),
         Command::Render(a) => render::run(&a),
+        Command::Camera {
+            command: camera::CameraCommand::Snapshot(a),
+        } => camera::snapshot(&cli.prefix, &a),
         Command::Bench {
             what: BenchWhat::Render(a),
         } => bench_render::run(&a),

@@ -6,14 +6,43 @@ use super::{PinholeCamera, RenderScene, RenderTarget};
 const SUBPIXEL: f32 = 256.0;
 const SUBPIXEL_I: i64 = 256;
 
-/// A screen-space vertex: fixed-point position and reciprocal depth.
+/// Vertex flags: in front of the near plane, beyond the far plane.
+const BEHIND_NEAR: u32 = 1;
+const BEYOND_FAR: u32 = 2;
+
+/// A screen-space vertex in 16 bytes: fixed-point position, reciprocal depth, clip flags.
 #[derive(Debug, Clone, Copy)]
 struct ScreenVertex {
-    x: i64,
-    y: i64,
-    fx: f32,
-    fy: f32,
+    x: i32,
+    y: i32,
     inv_z: f32,
+    flags: u32,
+}
+
+impl ScreenVertex {
+    const ZERO: Self = Self {
+        x: 0,
+        y: 0,
+        inv_z: 0.0,
+        flags: 0,
+    };
+
+    fn xi(&self) -> i64 {
+        self.x as i64
+    }
+
+    fn yi(&self) -> i64 {
+        self.y as i64
+    }
+
+    /// Position in pixels.
+    fn fx(&self) -> f32 {
+        self.x as f32 / SUBPIXEL
+    }
+
+    fn fy(&self) -> f32 {
+        self.y as f32 / SUBPIXEL
+    }
 }
 
 /// The rasteriser and its scratch buffers (sized once from the scene).
@@ -28,14 +57,14 @@ pub struct Rasterizer {
 }
 
 fn edge(a: &ScreenVertex, b: &ScreenVertex, px: i64, py: i64) -> i64 {
-    (b.x - a.x) * (py - a.y) - (b.y - a.y) * (px - a.x)
+    (b.xi() - a.xi()) * (py - a.yi()) - (b.yi() - a.yi()) * (px - a.xi())
 }
 
 /// Top-left rule: an edge owns the pixel centres lying exactly on it when its direction is in
 /// one half-plane of directions. The rule is antisymmetric, so of two triangles sharing an
 /// edge (traversed in opposite directions) exactly one owns it: no cracks, no double cover.
 fn owns(a: &ScreenVertex, b: &ScreenVertex) -> bool {
-    let (dx, dy) = (b.x - a.x, b.y - a.y);
+    let (dx, dy) = (b.xi() - a.xi(), b.yi() - a.yi());
     dy < 0 || (dy == 0 && dx > 0)
 }
 
@@ -43,16 +72,9 @@ impl Rasterizer {
     /// A rasteriser for `scene`.
     pub fn new(scene: &RenderScene) -> Self {
         let n = scene.max_vertices();
-        let zero = ScreenVertex {
-            x: 0,
-            y: 0,
-            fx: 0.0,
-            fy: 0.0,
-            inv_z: 0.0,
-        };
         Self {
             camera_space: vec![Vec3::ZERO; n],
-            screen: vec![zero; n],
+            screen: vec![ScreenVertex::ZERO; n],
             fragments: 0,
         }
     }
@@ -80,29 +102,32 @@ impl Rasterizer {
             // Each vertex is transformed and projected once, not once per triangle using it.
             for ((c, s), p) in cam.iter_mut().zip(screen.iter_mut()).zip(&mesh.positions) {
                 *c = m.transform_point3(*p);
-                if c.z >= camera.near {
-                    *s = to_screen(camera, *c);
-                }
+                *s = if c.z >= camera.near {
+                    let mut v = to_screen(camera, *c);
+                    if c.z > camera.far {
+                        v.flags = BEYOND_FAR;
+                    }
+                    v
+                } else {
+                    ScreenVertex {
+                        flags: BEHIND_NEAR,
+                        ..ScreenVertex::ZERO
+                    }
+                };
             }
             let id = part.link as u16 + 1;
+            let (w, h) = (target.width as i64, target.height as i64);
             for t in &mesh.triangles {
-                let v = [cam[t[0] as usize], cam[t[1] as usize], cam[t[2] as usize]];
-                let behind = (v[0].z < camera.near) as u32
-                    + (v[1].z < camera.near) as u32
-                    + (v[2].z < camera.near) as u32;
-                if behind == 3
-                    || (v[0].z > camera.far && v[1].z > camera.far && v[2].z > camera.far)
-                {
-                    continue;
+                let (s0, s1, s2) = (
+                    screen[t[0] as usize],
+                    screen[t[1] as usize],
+                    screen[t[2] as usize],
+                );
+                if s0.flags & s1.flags & s2.flags != 0 {
+                    continue; // wholly behind the near or beyond the far plane
                 }
-                if behind == 0 {
-                    let s = [
-                        screen[t[0] as usize],
-                        screen[t[1] as usize],
-                        screen[t[2] as usize],
-                    ];
-                    draw_screen(camera, target, &mut self.fragments, id, s[0], s[1], s[2]);
-                } else {
+                if (s0.flags | s1.flags | s2.flags) & BEHIND_NEAR != 0 {
+                    let v = [cam[t[0] as usize], cam[t[1] as usize], cam[t[2] as usize]];
                     let (poly, n) = clip_near(&v, camera.near);
                     for k in 1..n - 1 {
                         draw(
@@ -115,7 +140,29 @@ impl Rasterizer {
                             poly[k + 1],
                         );
                     }
+                    continue;
                 }
+                // The cheap rejections inline, before any set-up: back faces (front faces
+                // have a negative area in y-down coordinates) and triangles whose bounding
+                // box holds no pixel centre — most of a dense mesh's triangles.
+                if edge(&s0, &s2, s1.xi(), s1.yi()) <= 0 {
+                    continue;
+                }
+                let half = SUBPIXEL_I / 2;
+                let min_x = (s0.x.min(s1.x).min(s2.x) as i64 - half + SUBPIXEL_I - 1) >> 8;
+                let max_x = (s0.x.max(s1.x).max(s2.x) as i64 - half) >> 8;
+                let min_y = (s0.y.min(s1.y).min(s2.y) as i64 - half + SUBPIXEL_I - 1) >> 8;
+                let max_y = (s0.y.max(s1.y).max(s2.y) as i64 - half) >> 8;
+                if min_x > max_x
+                    || min_y > max_y
+                    || max_x < 0
+                    || max_y < 0
+                    || min_x >= w
+                    || min_y >= h
+                {
+                    continue;
+                }
+                draw_screen(camera, target, &mut self.fragments, id, s0, s1, s2);
             }
         }
     }
@@ -178,16 +225,13 @@ fn round_to_i64(v: f32) -> i64 {
 fn to_screen(camera: &PinholeCamera, p: Vec3) -> ScreenVertex {
     // One reciprocal per vertex serves both coordinates and the depth buffer.
     let inv_z = 1.0 / p.z;
-    let (sx, sy) = (
-        camera.fx * p.x * inv_z + camera.cx + 0.5,
-        camera.fy * p.y * inv_z + camera.cy + 0.5,
-    );
+    let sx = camera.fx * p.x * inv_z + camera.cx + 0.5;
+    let sy = camera.fy * p.y * inv_z + camera.cy + 0.5;
     ScreenVertex {
-        x: round_to_i64(sx * SUBPIXEL),
-        y: round_to_i64(sy * SUBPIXEL),
-        fx: sx,
-        fy: sy,
+        x: round_to_i64(sx * SUBPIXEL) as i32,
+        y: round_to_i64(sy * SUBPIXEL) as i32,
         inv_z,
+        flags: 0,
     }
 }
 
@@ -222,7 +266,7 @@ fn draw_screen(
 ) {
     // Camera frame: x right, y down. A front face (counter-clockwise seen from outside) has a
     // negative area in these coordinates; draw it as (v0, v2, v1) so the area is positive.
-    let area = edge(&v0, &v2, v1.x, v1.y);
+    let area = edge(&v0, &v2, v1.xi(), v1.yi());
     if area <= 0 {
         return; // back face or degenerate
     }
@@ -231,32 +275,32 @@ fn draw_screen(
     // Columns and rows whose pixel centres (k·256 + 128) lie inside the bounding box; most of
     // a dense mesh's triangles contain no centre and stop here. (Arithmetic shifts floor.)
     let half = SUBPIXEL_I / 2;
-    let min_x = ((v0.x.min(v1.x).min(v2.x) - half + SUBPIXEL_I - 1) >> 8).max(0);
-    let max_x = ((v0.x.max(v1.x).max(v2.x) - half) >> 8).min(w - 1);
-    let min_y = ((v0.y.min(v1.y).min(v2.y) - half + SUBPIXEL_I - 1) >> 8).max(0);
-    let max_y = ((v0.y.max(v1.y).max(v2.y) - half) >> 8).min(h - 1);
+    let min_x = ((v0.xi().min(v1.xi()).min(v2.xi()) - half + SUBPIXEL_I - 1) >> 8).max(0);
+    let max_x = ((v0.xi().max(v1.xi()).max(v2.xi()) - half) >> 8).min(w - 1);
+    let min_y = ((v0.yi().min(v1.yi()).min(v2.yi()) - half + SUBPIXEL_I - 1) >> 8).max(0);
+    let max_y = ((v0.yi().max(v1.yi()).max(v2.yi()) - half) >> 8).min(h - 1);
     if min_x > max_x || min_y > max_y {
         return;
     }
     // Reciprocal depth is affine in screen space: a plane through the three vertices.
-    let af = (v1.fx - v0.fx) * (v2.fy - v0.fy) - (v2.fx - v0.fx) * (v1.fy - v0.fy);
+    let af = (v1.fx() - v0.fx()) * (v2.fy() - v0.fy()) - (v2.fx() - v0.fx()) * (v1.fy() - v0.fy());
     let (d1, d2) = (v1.inv_z - v0.inv_z, v2.inv_z - v0.inv_z);
     let inv_af = 1.0 / af;
-    let didx = (d1 * (v2.fy - v0.fy) - d2 * (v1.fy - v0.fy)) * inv_af;
-    let didy = (d2 * (v1.fx - v0.fx) - d1 * (v2.fx - v0.fx)) * inv_af;
+    let didx = (d1 * (v2.fy() - v0.fy()) - d2 * (v1.fy() - v0.fy())) * inv_af;
+    let didy = (d2 * (v1.fx() - v0.fx()) - d1 * (v2.fx() - v0.fx())) * inv_af;
     let min_inv_z = 1.0 / camera.far;
     let bias = |a: &ScreenVertex, b: &ScreenVertex| if owns(a, b) { 0 } else { -1 };
     let (b0, b1, b2) = (bias(&v1, &v2), bias(&v2, &v0), bias(&v0, &v1));
     // Edge-function steps per pixel in x and y.
     let (a0, a1, a2) = (
-        -(v2.y - v1.y) * SUBPIXEL_I,
-        -(v0.y - v2.y) * SUBPIXEL_I,
-        -(v1.y - v0.y) * SUBPIXEL_I,
+        -(v2.yi() - v1.yi()) * SUBPIXEL_I,
+        -(v0.yi() - v2.yi()) * SUBPIXEL_I,
+        -(v1.yi() - v0.yi()) * SUBPIXEL_I,
     );
     let (c0, c1, c2) = (
-        (v2.x - v1.x) * SUBPIXEL_I,
-        (v0.x - v2.x) * SUBPIXEL_I,
-        (v1.x - v0.x) * SUBPIXEL_I,
+        (v2.xi() - v1.xi()) * SUBPIXEL_I,
+        (v0.xi() - v2.xi()) * SUBPIXEL_I,
+        (v1.xi() - v0.xi()) * SUBPIXEL_I,
     );
     let (px0, py0) = (
         min_x * SUBPIXEL_I + SUBPIXEL_I / 2,
@@ -266,7 +310,7 @@ fn draw_screen(
     let mut r1 = edge(&v2, &v0, px0, py0) + b1;
     let mut r2 = edge(&v0, &v1, px0, py0) + b2;
     let iz_origin =
-        v0.inv_z + didx * (min_x as f32 + 0.5 - v0.fx) + didy * (min_y as f32 + 0.5 - v0.fy);
+        v0.inv_z + didx * (min_x as f32 + 0.5 - v0.fx()) + didy * (min_y as f32 + 0.5 - v0.fy());
     let mut iz_row = iz_origin;
     let width = max_x - min_x;
     for y in min_y..=max_y {

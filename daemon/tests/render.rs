@@ -281,3 +281,26 @@ fn renders_agree_with_ray_casting() {
         );
     }
 }
+
+#[test]
+fn a_mesh_with_a_flipped_triangle_renders_without_a_hole() {
+    // Real meshes have flipped triangles and holes: such a mesh is drawn double-sided, so the
+    // flipped front triangle still covers its pixels.
+    let camera = PinholeCamera::kinect_640x480();
+    let mut mesh = box_mesh(Vec3::splat(0.3));
+    let closed = RenderScene::from_mesh(mesh.clone());
+    assert!(closed.cull[0]);
+    for t in &mut mesh.triangles {
+        t.swap(1, 2); // every triangle flipped: only double-sided drawing shows anything
+    }
+    let flipped = RenderScene::from_mesh(mesh);
+    assert!(!flipped.cull[0]);
+    let pose = [DAffine3::from_translation(DVec3::new(0.0, 0.0, 1.2))];
+    let (a, _) = render(&closed, &pose, DAffine3::IDENTITY, &camera);
+    let (b, _) = render(&flipped, &pose, DAffine3::IDENTITY, &camera);
+    assert_eq!(a.coverage(), b.coverage());
+    assert!(
+        (a.depth(320, 240).unwrap() - b.depth(320, 240).unwrap()).abs() < 1e-6,
+        "the nearest surface wins the depth test"
+    );
+}

@@ -94,17 +94,17 @@ impl CameraSim {
         let mut scene = RenderScene::from_robot(&robot);
         let n = robot.links.len();
         // Table (its top at the robot base, z = 0) and a box-shaped object on it.
-        scene.meshes.push(box_mesh(Vec3::new(1.4, 1.0, 0.05)));
+        let table = scene.add_mesh(box_mesh(Vec3::new(1.4, 1.0, 0.05)));
         scene.parts.push(Part {
             link: n,
             origin: glam::Affine3A::IDENTITY,
-            mesh: scene.meshes.len() - 1,
+            mesh: table,
         });
-        scene.meshes.push(box_mesh(Vec3::new(0.07, 0.07, 0.22)));
+        let object = scene.add_mesh(box_mesh(Vec3::new(0.07, 0.07, 0.22)));
         scene.parts.push(Part {
             link: n + 1,
             origin: glam::Affine3A::IDENTITY,
-            mesh: scene.meshes.len() - 1,
+            mesh: object,
         });
         let camera = PinholeCamera::kinect_640x480();
         let camera_from_world = look_at(DVec3::new(1.5, 0.9, 1.1), DVec3::new(0.1, 0.0, 0.55))

@@ -55,6 +55,38 @@ impl TriMesh {
         )
     }
 
+    /// Whether every edge is shared by exactly two triangles that traverse it in opposite
+    /// directions (after merging vertices at identical positions), with the normals facing
+    /// outwards: a closed, consistently oriented surface whose back faces can never be seen.
+    pub fn is_closed_and_oriented(&self) -> bool {
+        use std::collections::HashMap;
+        let mut id: HashMap<[u32; 3], u32> = HashMap::new();
+        let canon: Vec<u32> = self
+            .positions
+            .iter()
+            .map(|p| {
+                let n = id.len() as u32;
+                *id.entry(p.to_array().map(f32::to_bits)).or_insert(n)
+            })
+            .collect();
+        let mut edges: HashMap<(u32, u32), i32> = HashMap::new();
+        for t in &self.triangles {
+            for k in 0..3 {
+                let (a, b) = (canon[t[k] as usize], canon[t[(k + 1) % 3] as usize]);
+                if a == b {
+                    continue;
+                }
+                *edges.entry((a, b)).or_default() += 1;
+            }
+        }
+        // Closed and consistent, and facing outwards (an inside-out mesh has negative volume).
+        !edges.is_empty()
+            && edges
+                .iter()
+                .all(|(&(a, b), &n)| n == 1 && edges.get(&(b, a)) == Some(&1))
+            && self.volume() > 0.0
+    }
+
     /// Surface area, m².
     pub fn area(&self) -> f64 {
         self.triangles

@@ -144,4 +144,22 @@ mod tests {
             cap.volume()
         );
     }
+
+    #[test]
+    fn closed_and_oriented_detects_holes_and_flipped_triangles() {
+        for m in [
+            box_mesh(Vec3::ONE),
+            cylinder_mesh(0.1, 0.2, 16),
+            sphere_mesh(0.1, 8),
+            capsule_mesh(0.05, 0.1, 4),
+        ] {
+            assert!(m.is_closed_and_oriented());
+        }
+        let mut flipped = box_mesh(Vec3::ONE);
+        flipped.triangles[3].swap(1, 2);
+        assert!(!flipped.is_closed_and_oriented());
+        let mut holed = box_mesh(Vec3::ONE);
+        holed.triangles.pop();
+        assert!(!holed.is_closed_and_oriented());
+    }
 }

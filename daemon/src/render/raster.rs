@@ -116,6 +116,7 @@ impl Rasterizer {
                 };
             }
             let id = part.link as u16 + 1;
+            let cull = scene.cull[part.mesh];
             let (w, h) = (target.width as i64, target.height as i64);
             for t in &mesh.triangles {
                 let (s0, s1, s2) = (
@@ -135,6 +136,7 @@ impl Rasterizer {
                             target,
                             &mut self.fragments,
                             id,
+                            cull,
                             poly[0],
                             poly[k],
                             poly[k + 1],
@@ -145,9 +147,14 @@ impl Rasterizer {
                 // The cheap rejections inline, before any set-up: back faces (front faces
                 // have a negative area in y-down coordinates) and triangles whose bounding
                 // box holds no pixel centre — most of a dense mesh's triangles.
-                if edge(&s0, &s2, s1.xi(), s1.yi()) <= 0 {
+                let area = edge(&s0, &s2, s1.xi(), s1.yi());
+                let (s1, s2) = if area > 0 {
+                    (s1, s2)
+                } else if area < 0 && !cull {
+                    (s2, s1) // a back face of a mesh that is not closed: draw it too
+                } else {
                     continue;
-                }
+                };
                 let half = SUBPIXEL_I / 2;
                 let min_x = (s0.x.min(s1.x).min(s2.x) as i64 - half + SUBPIXEL_I - 1) >> 8;
                 let max_x = (s0.x.max(s1.x).max(s2.x) as i64 - half) >> 8;
@@ -162,7 +169,7 @@ impl Rasterizer {
                 {
                     continue;
                 }
-                draw_screen(camera, target, &mut self.fragments, id, s0, s1, s2);
+                draw_screen(camera, target, &mut self.fragments, id, cull, s0, s1, s2);
             }
         }
     }
@@ -235,11 +242,13 @@ fn to_screen(camera: &PinholeCamera, p: Vec3) -> ScreenVertex {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn draw(
     camera: &PinholeCamera,
     target: &mut RenderTarget,
     fragments: &mut u64,
     id: u16,
+    cull: bool,
     a: Vec3,
     b: Vec3,
     c: Vec3,
@@ -249,17 +258,20 @@ fn draw(
         target,
         fragments,
         id,
+        cull,
         to_screen(camera, a),
         to_screen(camera, b),
         to_screen(camera, c),
     );
 }
 
+#[allow(clippy::too_many_arguments)]
 fn draw_screen(
     camera: &PinholeCamera,
     target: &mut RenderTarget,
     fragments: &mut u64,
     id: u16,
+    cull: bool,
     v0: ScreenVertex,
     v1: ScreenVertex,
     v2: ScreenVertex,
@@ -267,9 +279,13 @@ fn draw_screen(
     // Camera frame: x right, y down. A front face (counter-clockwise seen from outside) has a
     // negative area in these coordinates; draw it as (v0, v2, v1) so the area is positive.
     let area = edge(&v0, &v2, v1.xi(), v1.yi());
-    if area <= 0 {
+    let (v1, v2) = if area > 0 {
+        (v1, v2)
+    } else if area < 0 && !cull {
+        (v2, v1)
+    } else {
         return; // back face or degenerate
-    }
+    };
     let (v1, v2) = (v2, v1);
     let (w, h) = (target.width as i64, target.height as i64);
     // Columns and rows whose pixel centres (k·256 + 128) lie inside the bounding box; most of

@@ -20,6 +20,10 @@ pub struct RenderScene {
     pub meshes: Vec<TriMesh>,
     /// Placed meshes.
     pub parts: Vec<Part>,
+    /// Per mesh: whether back faces may be culled (the mesh is closed and consistently
+    /// oriented). Real meshes often have holes or flipped triangles; those are drawn
+    /// double-sided so that nothing behind them shows through.
+    pub cull: Vec<bool>,
 }
 
 impl RenderScene {
@@ -37,14 +41,21 @@ impl RenderScene {
                 })
             })
             .collect();
+        let cull = robot
+            .meshes
+            .iter()
+            .map(TriMesh::is_closed_and_oriented)
+            .collect();
         Self {
             meshes: robot.meshes.clone(),
             parts,
+            cull,
         }
     }
 
     /// One mesh on link 0 (a rigid object).
     pub fn from_mesh(mesh: TriMesh) -> Self {
+        let cull = vec![mesh.is_closed_and_oriented()];
         Self {
             meshes: vec![mesh],
             parts: vec![Part {
@@ -52,7 +63,15 @@ impl RenderScene {
                 origin: Affine3A::IDENTITY,
                 mesh: 0,
             }],
+            cull,
         }
+    }
+
+    /// Adds a mesh (its culling decided from its topology) and returns its index.
+    pub fn add_mesh(&mut self, mesh: TriMesh) -> usize {
+        self.cull.push(mesh.is_closed_and_oriented());
+        self.meshes.push(mesh);
+        self.meshes.len() - 1
     }
 
     /// Triangles drawn per frame.

@@ -67,7 +67,7 @@ fn cases() -> Vec<Case> {
             name: "kuka_close_640x480".into(),
             robot: kuka.clone(),
             q: qk.clone(),
-            view: look_at(DVec3::new(0.28, -0.13, 0.72), DVec3::new(0.0, 0.0, 0.62)),
+            view: look_at(DVec3::new(0.22, -0.12, 0.4), DVec3::new(0.1, 0.0, 0.45)),
             camera: cam,
         });
         v.push(Case {
@@ -104,10 +104,18 @@ fn naive_render(
                 continue;
             }
             let s = p.map(|v| cam.project(v));
-            let area =
+            let mut area =
                 (s[1].x - s[0].x) * (s[2].y - s[0].y) - (s[2].x - s[0].x) * (s[1].y - s[0].y);
+            let (mut s, mut p) = (s, p);
             if area >= 0.0 {
-                continue; // back face (the camera frame has y down)
+                // A back face (the camera frame has y down): culled for closed meshes, drawn
+                // double-sided otherwise, as glance does, so both produce the same maps.
+                if scene.cull[part.mesh] || area == 0.0 {
+                    continue;
+                }
+                s.swap(1, 2);
+                p.swap(1, 2);
+                area = -area;
             }
             let x0 = (s[0].x.min(s[1].x).min(s[2].x).floor() as i32).max(0);
             let x1 = (s[0].x.max(s[1].x).max(s[2].x).ceil() as i32).min(w - 1);

@@ -47,19 +47,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
-        )
-        .with_writer(std::io::stderr)
-        .init();
-    match real_main() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("glanced: error: {e:#}");
-            ExitCode::from(2)
-        }
-    }
+    glance::node::process::run_main("glanced", "info", real_main)
 }
 
 fn real_main() -> anyhow::Result<()> {

@@ -3,6 +3,7 @@
 
 pub mod config;
 pub mod daemon;
+pub mod process;
 pub mod publication;
 pub mod signals;
 pub mod slip_loop;

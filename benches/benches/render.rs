@@ -9,15 +9,12 @@
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use glam::{DAffine3, DMat3, DVec3};
+use glam::{DAffine3, DVec3};
 use glance::model::{RobotModel, embedded_robot, load_urdf};
 use glance::render::{PinholeCamera, Rasterizer, RenderScene, RenderTarget};
 
 fn look_at(eye: DVec3, target: DVec3) -> DAffine3 {
-    let z = (target - eye).normalize();
-    let x = z.cross(DVec3::Z).normalize();
-    let y = z.cross(x);
-    DAffine3::from_mat3_translation(DMat3::from_cols(x, y, z), eye).inverse()
+    glance::render::look_at(eye, target).expect("eye and target differ")
 }
 
 struct Case {

@@ -247,11 +247,7 @@ fn check_against_ray_casting(
 }
 
 fn look_at(eye: DVec3, target: DVec3) -> DAffine3 {
-    // Camera frame: z forward, x right, y down.
-    let z = (target - eye).normalize();
-    let x = z.cross(DVec3::Z).normalize();
-    let y = z.cross(x);
-    DAffine3::from_mat3_translation(glam::DMat3::from_cols(x, y, z), eye).inverse()
+    glance::render::look_at(eye, target).expect("eye and target differ")
 }
 
 #[test]

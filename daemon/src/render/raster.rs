@@ -330,58 +330,26 @@ fn draw_screen(
     let mut iz_row = iz_origin;
     let width = max_x - min_x;
     for y in min_y..=max_y {
-        // The covered span of this row, solved from the three edge functions (each linear in
-        // x) instead of testing every pixel of the bounding box: thin diagonal triangles cost
-        // their rows, not their box.
-        let (mut lo, mut hi) = (0i64, width);
+        let row = (y * w + min_x) as usize;
         if width < 8 {
-            // Narrow box: test pixels, cheaper than three divisions.
-            let (mut w0, mut w1, mut w2) = (r0, r1, r2);
-            let row = (y * w + min_x) as usize;
+            // Narrow box: test each pixel, cheaper than solving for the span.
+            let (mut e0, mut e1, mut e2) = (r0, r1, r2);
             let mut iz = iz_row;
             for i in row..=row + width as usize {
-                if (w0 | w1 | w2) >= 0 {
+                if (e0 | e1 | e2) >= 0 {
                     *fragments += 1;
-                    if iz > target.inv_depth[i] && iz >= min_inv_z {
-                        target.inv_depth[i] = iz;
-                        target.link[i] = id;
-                    }
+                    plot(target, i, iz, min_inv_z, id);
                 }
-                w0 += a0;
-                w1 += a1;
-                w2 += a2;
+                e0 += a0;
+                e1 += a1;
+                e2 += a2;
                 iz += didx;
             }
-            hi = -1;
-        }
-        for (e, a) in [(r0, a0), (r1, a1), (r2, a2)]
-            .into_iter()
-            .filter(|_| width >= 8)
-        {
-            if a > 0 {
-                if e < 0 {
-                    lo = lo.max(first_inside(e, a));
-                }
-            } else if a < 0 {
-                if e < 0 {
-                    hi = -1;
-                } else {
-                    hi = hi.min(last_inside(e, a));
-                }
-            } else if e < 0 {
-                hi = -1;
-            }
-        }
-        if lo <= hi {
-            let row = (y * w + min_x) as usize;
+        } else if let Some((lo, hi)) = row_span(width, [(r0, a0), (r1, a1), (r2, a2)]) {
             let mut iz = iz_row + didx * lo as f32;
-            let (start, end) = (row + lo as usize, row + hi as usize);
             *fragments += (hi - lo + 1) as u64;
-            for i in start..=end {
-                if iz > target.inv_depth[i] && iz >= min_inv_z {
-                    target.inv_depth[i] = iz;
-                    target.link[i] = id;
-                }
+            for i in row + lo as usize..=row + hi as usize {
+                plot(target, i, iz, min_inv_z, id);
                 iz += didx;
             }
         }
@@ -389,5 +357,36 @@ fn draw_screen(
         r1 += c1;
         r2 += c2;
         iz_row += didy;
+    }
+}
+
+/// The covered pixels `lo..=hi` (offsets from the box's left column) of one row, solved from
+/// the three edge functions (each linear in x: value `e` at the left column, step `a`)
+/// instead of testing every pixel: thin diagonal triangles cost their rows, not their box.
+fn row_span(width: i64, edges: [(i64, i64); 3]) -> Option<(i64, i64)> {
+    let (mut lo, mut hi) = (0i64, width);
+    for (e, a) in edges {
+        if a > 0 {
+            if e < 0 {
+                lo = lo.max(first_inside(e, a));
+            }
+        } else if a < 0 {
+            if e < 0 {
+                return None;
+            }
+            hi = hi.min(last_inside(e, a));
+        } else if e < 0 {
+            return None;
+        }
+    }
+    (lo <= hi).then_some((lo, hi))
+}
+
+/// Depth test and write of one covered pixel.
+#[inline]
+fn plot(target: &mut RenderTarget, i: usize, iz: f32, min_inv_z: f32, id: u16) {
+    if iz > target.inv_depth[i] && iz >= min_inv_z {
+        target.inv_depth[i] = iz;
+        target.link[i] = id;
     }
 }

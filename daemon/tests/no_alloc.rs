@@ -8,10 +8,6 @@
 //! per loaned sample: any allocation in glance's ingest, GP prediction, margin, statistics or
 //! logging path would break the equality.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering};
-
 use glance::gp::FitOptions;
 use glance::node::{SlipLoop, SlipLoopSettings};
 use glance::rt::{LoopRecorder, Tick, monotonic_ns};
@@ -21,34 +17,8 @@ use glance_ipc::{
 };
 use iceoryx2::prelude::{NodeBuilder, SignalHandlingMode, ipc};
 
-struct Counting;
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-thread_local!(static COUNTING: Cell<bool> = const { Cell::new(false) });
-
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(Cell::get) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.with(Cell::get) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
 
 fn model() -> SlipModel {
     let mut ex = Vec::new();
@@ -156,19 +126,21 @@ fn slip_loop_ticks_allocate_nothing_after_start_up() {
                 woke_ns: now + 1_000,
                 missed: 0,
             };
-            COUNTING.with(|c| c.set(count));
-            let state = slip_loop.tick(&tick).unwrap();
-            COUNTING.with(|c| c.set(false));
+            let state = if count {
+                counting_alloc::counted(|| slip_loop.tick(&tick).unwrap())
+            } else {
+                slip_loop.tick(&tick).unwrap()
+            };
             assert!(state.margin.is_finite() || state.status.0 != 0);
             while slip_sub.receive().unwrap().is_some() {}
         }
     };
     run(300, false, &mut slip_loop); // start-up: connections, first samples
-    ALLOCATIONS.store(0, Ordering::SeqCst);
+    counting_alloc::reset();
     let loans_before = slip_loop.samples_loaned();
     let start = monotonic_ns();
     run(5_000, true, &mut slip_loop);
-    let allocations = ALLOCATIONS.load(Ordering::SeqCst);
+    let allocations = counting_alloc::allocations();
     let stats = slip_loop.statistics();
     assert!(
         stats.rejected_samples >= 100,

@@ -1,35 +1,12 @@
 //! The renderer allocates nothing per frame: a counting global allocator watches
 //! `Rasterizer::render` over many frames of a moving robot.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering};
-
 use glam::DVec3;
 use glance::model::embedded_robot;
 use glance::render::{PinholeCamera, Rasterizer, RenderScene, RenderTarget, look_at};
 
-struct Counting;
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-thread_local!(static COUNTING: Cell<bool> = const { Cell::new(false) });
-
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(Cell::get) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
 
 #[test]
 fn rendering_allocates_nothing_per_frame() {
@@ -42,17 +19,18 @@ fn rendering_allocates_nothing_per_frame() {
     let mut q = robot.home();
     let mut poses = robot.forward_kinematics(&q);
     let mut covered = 0;
+    counting_alloc::reset();
     for k in 0..50 {
         for (i, v) in q.iter_mut().enumerate() {
             *v = 0.3 * ((k + i) as f64 * 0.2).sin();
         }
         robot.forward_kinematics_into(&q, glam::DAffine3::IDENTITY, &mut poses);
-        COUNTING.with(|c| c.set(true));
-        raster.render(&scene, &poses, &view, &camera, &mut target);
-        target.compute_edges(0.02);
-        COUNTING.with(|c| c.set(false));
+        counting_alloc::counted(|| {
+            raster.render(&scene, &poses, &view, &camera, &mut target);
+            target.compute_edges(0.02);
+        });
         covered += target.coverage();
     }
     assert!(covered > 50 * 1000, "the robot was in view");
-    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), 0);
+    assert_eq!(counting_alloc::allocations(), 0);
 }

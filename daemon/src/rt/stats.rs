@@ -59,11 +59,6 @@ impl LoopRecorder {
         self.stats.stale_ticks += 1;
     }
 
-    /// The statistics so far (header left for the publisher to fill).
-    pub fn snapshot(&self) -> &LoopStatistics {
-        &self.stats
-    }
-
     /// Copies the statistics so far into `out` with the mean compute time, allocation-free.
     pub fn write_into(&self, out: &mut LoopStatistics) {
         *out = self.stats;
@@ -75,11 +70,8 @@ impl LoopRecorder {
 
     /// The statistics so far, by value.
     pub fn statistics(&self) -> LoopStatistics {
-        let mut s = self.stats;
-        s.compute_mean_ns = self
-            .compute_sum_ns
-            .checked_div(self.stats.ticks)
-            .unwrap_or(0);
+        let mut s = LoopStatistics::default();
+        self.write_into(&mut s);
         s
     }
 }

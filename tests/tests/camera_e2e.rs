@@ -10,22 +10,27 @@ use glance_client::Glance;
 use glance_ipc::qos::Qos;
 use glance_ipc::{CameraPoseTruth, JointState, RgbdFrame};
 
-#[test]
-fn simulator_streams_rgbd_frames_joint_states_and_the_true_camera_pose() {
-    let _serial = common::serial();
-    let prefix = unique_prefix("camera");
-    let _sim = Proc::spawn(
+/// `glance-sim` holding a grasp with the camera on, for 20 s.
+fn start_camera_sim(prefix: &str) -> Proc {
+    Proc::spawn(
         "glance-sim",
         &[
             "--prefix",
-            &prefix,
+            prefix,
             "--scenario",
             "hold",
             "--camera",
             "--duration",
             "20",
         ],
-    );
+    )
+}
+
+#[test]
+fn simulator_streams_rgbd_frames_joint_states_and_the_true_camera_pose() {
+    let _serial = common::serial();
+    let prefix = unique_prefix("camera");
+    let _sim = start_camera_sim(&prefix);
     let glance = Glance::attach(&prefix).unwrap();
     let mut frames = glance
         .subscribe_with::<RgbdFrame>(glance.names().rgbd(), Qos::IMAGE)
@@ -125,18 +130,7 @@ fn simulator_streams_rgbd_frames_joint_states_and_the_true_camera_pose() {
 fn snapshot_writes_the_rgbd_folder_format() {
     let _serial = common::serial();
     let prefix = unique_prefix("snapshot");
-    let _sim = Proc::spawn(
-        "glance-sim",
-        &[
-            "--prefix",
-            &prefix,
-            "--scenario",
-            "hold",
-            "--camera",
-            "--duration",
-            "20",
-        ],
-    );
+    let _sim = start_camera_sim(&prefix);
     let dir = tempfile::tempdir().unwrap();
     let out = std::process::Command::new(common::bin("glance"))
         .args([

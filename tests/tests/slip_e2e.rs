@@ -7,10 +7,19 @@ use std::time::{Duration, Instant};
 use common::{Proc, unique_prefix, write_model};
 use glance::rt::monotonic_ns;
 use glance::slip::{SensorMount, SlipMonitor};
-use glance_client::Glance;
-use glance_ipc::SlipStatus;
+use glance_client::{Glance, Subscription};
+use glance_ipc::{SlipState, SlipStatus};
 
 const HOLD_WRENCH: [f64; 6] = [0.0, 1.5, -2.0, 0.03, 0.0, 0.0];
+
+/// The first fresh slip state within 10 s, if any.
+fn wait_fresh(slip: &mut Subscription<SlipState>) -> Option<SlipState> {
+    common::wait_for(Duration::from_secs(10), || {
+        slip.next(Duration::from_millis(50))
+            .unwrap()
+            .filter(|s| s.status.is_fresh())
+    })
+}
 
 fn start_daemon(prefix: &str, model: &std::path::Path, rt: bool) -> Proc {
     let m = model.to_str().unwrap();
@@ -49,12 +58,7 @@ fn slip_states_stream_at_650_hz_with_consecutive_sequence_numbers_and_the_right_
     let glance = Glance::attach(&prefix).unwrap();
     let mut slip = glance.slip().unwrap();
     // Wait until fresh states flow.
-    let first = common::wait_for(Duration::from_secs(10), || {
-        slip.next(Duration::from_millis(50))
-            .unwrap()
-            .filter(|s| s.status.is_fresh())
-    })
-    .expect("fresh slip states within 10 s");
+    let first = wait_fresh(&mut slip).expect("fresh slip states within 10 s");
 
     // The expected margin for the scripted wrench, computed by the library from the same file.
     let mut monitor = SlipMonitor::new(model, SensorMount::SIMULATED_HAND);
@@ -113,12 +117,7 @@ fn a_killed_simulator_is_stale_within_10_ms_and_a_restarted_one_is_picked_up() {
     let mut sim = start_hold_sim(&prefix, &[]);
     let glance = Glance::attach(&prefix).unwrap();
     let mut slip = glance.slip().unwrap();
-    common::wait_for(Duration::from_secs(10), || {
-        slip.next(Duration::from_millis(50))
-            .unwrap()
-            .filter(|s| s.status.is_fresh())
-    })
-    .expect("fresh states");
+    wait_fresh(&mut slip).expect("fresh states");
     // Let the stream settle, then crash the sensor driver.
     std::thread::sleep(Duration::from_millis(300));
     let _ = slip.latest().unwrap();
@@ -138,11 +137,7 @@ fn a_killed_simulator_is_stale_within_10_ms_and_a_restarted_one_is_picked_up() {
     );
 
     let _sim2 = start_hold_sim(&prefix, &[]);
-    let fresh = common::wait_for(Duration::from_secs(10), || {
-        slip.next(Duration::from_millis(50))
-            .unwrap()
-            .filter(|s| s.status.is_fresh())
-    });
+    let fresh = wait_fresh(&mut slip);
     assert!(fresh.is_some(), "fresh again after the simulator restarted");
     assert!(daemon.is_running(), "glanced was not restarted");
     assert_eq!(
@@ -163,12 +158,7 @@ fn nan_samples_are_rejected_counted_and_the_loop_goes_on() {
     let glance = Glance::attach(&prefix).unwrap();
     let mut slip = glance.slip().unwrap();
     let mut stats = glance.slip_stats().unwrap();
-    common::wait_for(Duration::from_secs(10), || {
-        slip.next(Duration::from_millis(50))
-            .unwrap()
-            .filter(|s| s.status.is_fresh())
-    })
-    .expect("fresh states");
+    wait_fresh(&mut slip).expect("fresh states");
     let mut flagged = 0;
     let mut last = None;
     for _ in 0..1300 {
@@ -214,12 +204,7 @@ fn monitor_prints_one_json_object_per_line() {
     // Wait until the daemon publishes, then run the real CLI.
     let glance = Glance::attach(&prefix).unwrap();
     let mut slip = glance.slip().unwrap();
-    common::wait_for(Duration::from_secs(10), || {
-        slip.next(Duration::from_millis(50))
-            .unwrap()
-            .filter(|s| s.status.is_fresh())
-    })
-    .expect("fresh states");
+    wait_fresh(&mut slip).expect("fresh states");
     let out = std::process::Command::new(common::bin("glance"))
         .args([
             "monitor", "slip", "--count", "20", "--json", "--prefix", &prefix,

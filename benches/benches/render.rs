@@ -23,6 +23,8 @@ struct Case {
     q: Vec<f64>,
     view: DAffine3,
     camera: PinholeCamera,
+    /// Render the tracking mesh simplified to within this many metres instead.
+    simplify: Option<f32>,
 }
 
 fn cases() -> Vec<Case> {
@@ -39,6 +41,7 @@ fn cases() -> Vec<Case> {
         q,
         view: look_at(DVec3::new(1.8, 0.9, 1.0), DVec3::new(0.0, 0.0, 0.65)),
         camera: cam,
+        simplify: None,
     });
     if shared.is_dir() {
         let panda = load_urdf(&shared.join("franka_panda/panda.urdf"), &[]).unwrap();
@@ -49,8 +52,25 @@ fn cases() -> Vec<Case> {
             q: q.clone(),
             view: look_at(DVec3::new(0.8, 0.4, 0.6), DVec3::new(0.0, 0.0, 0.45)),
             camera: cam,
+            simplify: None,
+        });
+        v.push(Case {
+            name: "panda_tracking_1mm_640x480".into(),
+            robot: panda.clone(),
+            q: q.clone(),
+            view: look_at(DVec3::new(0.8, 0.4, 0.6), DVec3::new(0.0, 0.0, 0.45)),
+            camera: cam,
+            simplify: Some(0.001),
         });
         let kuka = load_urdf(&shared.join("kuka_iiwa/model.urdf"), &[]).unwrap();
+        v.push(Case {
+            name: "kuka_tracking_1mm_640x480".into(),
+            robot: kuka.clone(),
+            q: vec![0.3, 0.5, 0.0, -1.0, 0.2, 0.9, 0.0],
+            view: look_at(DVec3::new(0.75, -0.35, 0.75), DVec3::new(0.0, 0.0, 0.6)),
+            camera: cam,
+            simplify: Some(0.001),
+        });
         let qk = vec![0.3, 0.5, 0.0, -1.0, 0.2, 0.9, 0.0];
         let far = look_at(DVec3::new(0.75, -0.35, 0.75), DVec3::new(0.0, 0.0, 0.6));
         v.push(Case {
@@ -59,6 +79,7 @@ fn cases() -> Vec<Case> {
             q: qk.clone(),
             view: far,
             camera: cam,
+            simplify: None,
         });
         v.push(Case {
             name: "kuka_close_640x480".into(),
@@ -66,6 +87,7 @@ fn cases() -> Vec<Case> {
             q: qk.clone(),
             view: look_at(DVec3::new(0.22, -0.12, 0.4), DVec3::new(0.1, 0.0, 0.45)),
             camera: cam,
+            simplify: None,
         });
         v.push(Case {
             name: "kuka_320x240".into(),
@@ -73,6 +95,7 @@ fn cases() -> Vec<Case> {
             q: qk,
             view: far,
             camera: cam.scaled(320, 240),
+            simplify: None,
         });
     }
     v
@@ -143,7 +166,10 @@ fn naive_render(
 fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("render");
     for case in cases() {
-        let scene = RenderScene::from_robot(&case.robot);
+        let mut scene = RenderScene::from_robot(&case.robot);
+        if let Some(e) = case.simplify {
+            scene = scene.simplified(e).0;
+        }
         let poses = case.robot.forward_kinematics(&case.q);
         let mut r = Rasterizer::new(&scene);
         let mut t = RenderTarget::new(&case.camera);

@@ -16,7 +16,7 @@ fn render(
     let mut r = Rasterizer::new(scene);
     let mut t = RenderTarget::new(camera);
     r.render(scene, poses, &cam_from_world, camera, &mut t);
-    (t, r.fragments)
+    (t, r.stats.fragments)
 }
 
 #[test]
@@ -298,5 +298,90 @@ fn a_mesh_with_a_flipped_triangle_renders_without_a_hole() {
     assert!(
         (a.depth(320, 240).unwrap() - b.depth(320, 240).unwrap()).abs() < 1e-6,
         "the nearest surface wins the depth test"
+    );
+}
+
+/// Pixels where two renders differ in silhouette, and pixels covered by both whose depths
+/// differ by more than `tol` metres.
+fn differences(a: &RenderTarget, b: &RenderTarget, tol: f32) -> (usize, usize) {
+    let n = a.link.len();
+    let silhouette = (0..n)
+        .filter(|&i| (a.link[i] != 0) != (b.link[i] != 0))
+        .count();
+    let depth = (0..n)
+        .filter(|&i| a.link[i] != 0 && b.link[i] != 0)
+        .filter(|&i| (1.0 / a.inv_depth[i] - 1.0 / b.inv_depth[i]).abs() > tol)
+        .count();
+    (silhouette, depth)
+}
+
+#[test]
+fn capping_holes_and_culling_renders_what_double_sided_drawing_renders() {
+    // Repair is only worth its speed if the picture stays the same: the real robots' open
+    // meshes, capped and culled, against the raw meshes drawn double-sided.
+    let Some(dir) = shared_robots() else { return };
+    let camera = PinholeCamera::kinect_640x480();
+    for (urdf, q, eye) in [
+        (
+            "franka_panda/panda.urdf",
+            vec![0.2, -0.4, 0.1, -2.0, 0.1, 1.6, 0.7, 0.03, 0.03],
+            DVec3::new(0.8, 0.4, 0.6),
+        ),
+        (
+            "kuka_iiwa/model.urdf",
+            vec![0.3, 0.5, 0.0, -1.0, 0.2, 0.9, 0.0],
+            DVec3::new(0.75, -0.35, 0.75),
+        ),
+    ] {
+        let robot = load_urdf(&dir.join(urdf), &[]).unwrap();
+        let repaired = RenderScene::from_robot(&robot);
+        let capped = repaired
+            .repairs
+            .iter()
+            .filter(|r| r.holes_capped > 0)
+            .count();
+        assert!(capped > 0, "{urdf}: the real meshes have holes");
+        assert!(
+            repaired.cull.iter().filter(|&&c| c).count() * 10 >= repaired.cull.len() * 8,
+            "{urdf}: most meshes become closed"
+        );
+        let mut raw = repaired.clone();
+        raw.meshes = robot.meshes.clone();
+        raw.cull = vec![false; raw.meshes.len()];
+        let poses = robot.forward_kinematics(&q);
+        let view = look_at(eye, DVec3::new(0.0, 0.0, 0.5));
+        let (a, _) = render(&repaired, &poses, view, &camera);
+        let (b, _) = render(&raw, &poses, view, &camera);
+        let (silhouette, depth) = differences(&a, &b, 0.002);
+        let covered = b.coverage();
+        assert!(covered > 20_000, "{urdf}: the robot is in view");
+        assert!(
+            silhouette * 1000 <= covered && depth * 1000 <= covered,
+            "{urdf}: {silhouette} silhouette and {depth} depth differences in {covered} pixels"
+        );
+    }
+}
+
+#[test]
+fn the_tracking_mesh_stays_within_its_bound() {
+    let Some(dir) = shared_robots() else { return };
+    let camera = PinholeCamera::kinect_640x480();
+    let robot = load_urdf(&dir.join("kuka_iiwa/model.urdf"), &[]).unwrap();
+    let full = RenderScene::from_robot(&robot);
+    let (light, err) = full.simplified(0.001);
+    assert!(err <= 0.001, "error reached {err}");
+    assert!(light.triangle_count() * 2 < full.triangle_count());
+    let q = [0.3, 0.5, 0.0, -1.0, 0.2, 0.9, 0.0];
+    let poses = robot.forward_kinematics(&q);
+    let view = look_at(DVec3::new(0.75, -0.35, 0.75), DVec3::new(0.0, 0.0, 0.6));
+    let (a, _) = render(&full, &poses, view, &camera);
+    let (b, _) = render(&light, &poses, view, &camera);
+    // 1 mm at about 1 m is half a pixel: the outline moves by at most a pixel, so only a
+    // thin rim of the silhouette may change, and depths agree to a few millimetres.
+    let (silhouette, depth) = differences(&a, &b, 0.005);
+    let covered = a.coverage();
+    assert!(
+        silhouette * 50 <= covered && depth * 100 <= covered,
+        "{silhouette} silhouette and {depth} depth differences in {covered} pixels"
     );
 }

@@ -28,6 +28,10 @@ pub struct BenchRenderArgs {
     /// The budget, ms.
     #[arg(long, default_value_t = 1.0)]
     pub budget_ms: f64,
+    /// Render the lighter tracking mesh, simplified to within this many millimetres of the
+    /// full one, instead of the full mesh.
+    #[arg(long, value_name = "MM")]
+    pub simplify: Option<f32>,
     /// Image width and height.
     #[arg(long, value_delimiter = ',', default_value = "640,480")]
     pub size: Vec<u32>,
@@ -44,7 +48,17 @@ pub fn run(args: &BenchRenderArgs) -> anyhow::Result<()> {
     };
     let camera = PinholeCamera::kinect_640x480().scaled(w, h);
     camera.validate()?;
-    let scene = RenderScene::from_robot(&robot);
+    let mut scene = RenderScene::from_robot(&robot);
+    if let Some(mm) = args.simplify {
+        let full = scene.triangle_count();
+        let (s, err) = scene.simplified(mm * 1e-3);
+        println!(
+            "tracking mesh: {full} → {} triangles, within {:.3} mm of the full mesh",
+            s.triangle_count(),
+            err * 1e3
+        );
+        scene = s;
+    }
     let q = robot.home();
     let poses = robot.forward_kinematics(&q);
     let (lo, hi) = scene
@@ -73,16 +87,28 @@ pub fn run(args: &BenchRenderArgs) -> anyhow::Result<()> {
     let p99 = times[(times.len() * 99 / 100).min(times.len() - 1)];
     let fill = 100.0 * t.coverage() as f64 / (w * h) as f64;
     println!(
-        "{}: {} triangles, {w}×{h}, {fill:.1} % covered: median {median:.3} ms ({:.0} frames/s), p99 {p99:.3} ms; budget {:.3} ms: {}",
+        "{}: {} triangles, {w}×{h}, {fill:.1} % covered: median {median:.3} ms ({:.0} frames/s), min {:.3} ms, p99 {p99:.3} ms; budget {:.3} ms: {}",
         robot.name,
         scene.triangle_count(),
         1e3 / median,
+        times[0],
         args.budget_ms,
         if median <= args.budget_ms {
             "met"
         } else {
             "EXCEEDED"
         }
+    );
+    let st = r.stats;
+    println!(
+        "  per frame: {} triangles: {} outside, {} back faces, {} with no pixel centre, {} near-clipped, {} scanned; {} fragments",
+        st.triangles,
+        st.outside,
+        st.back_faces,
+        st.no_centre,
+        st.near_clipped,
+        st.scanned,
+        st.fragments
     );
     if args.check && median > args.budget_ms {
         std::process::exit(1);

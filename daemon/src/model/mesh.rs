@@ -60,23 +60,11 @@ impl TriMesh {
     /// outwards: a closed, consistently oriented surface whose back faces can never be seen.
     pub fn is_closed_and_oriented(&self) -> bool {
         use std::collections::HashMap;
-        let mut id: HashMap<[u32; 3], u32> = HashMap::new();
-        let canon: Vec<u32> = self
-            .positions
-            .iter()
-            .map(|p| {
-                let n = id.len() as u32;
-                *id.entry(p.to_array().map(f32::to_bits)).or_insert(n)
-            })
-            .collect();
+        let (welded, _) = self.welded();
         let mut edges: HashMap<(u32, u32), i32> = HashMap::new();
-        for t in &self.triangles {
+        for t in &welded.triangles {
             for k in 0..3 {
-                let (a, b) = (canon[t[k] as usize], canon[t[(k + 1) % 3] as usize]);
-                if a == b {
-                    continue;
-                }
-                *edges.entry((a, b)).or_default() += 1;
+                *edges.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
             }
         }
         // Closed and consistent, and facing outwards (an inside-out mesh has negative volume).

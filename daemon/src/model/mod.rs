@@ -7,7 +7,9 @@ mod error;
 mod kinematics;
 mod mesh;
 mod primitive;
+mod repair;
 mod resolve;
+mod simplify;
 mod urdf;
 
 pub use embedded::{EMBEDDED_ROBOT_NAME, embedded_robot, embedded_robot_fine, embedded_urdf};
@@ -15,5 +17,6 @@ pub use error::ModelError;
 pub use kinematics::{Joint, JointKind, Link, RobotModel, Visual};
 pub use mesh::{TriMesh, load_mesh};
 pub use primitive::{box_mesh, capsule_mesh, cylinder_mesh, sphere_mesh};
+pub use repair::RepairReport;
 pub use resolve::MeshResolver;
 pub use urdf::{Tessellation, load_urdf, parse_urdf, parse_urdf_tessellated};

@@ -45,15 +45,32 @@ impl ScreenVertex {
     }
 }
 
+/// What the last frame did with its triangles.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RasterStats {
+    /// Triangles submitted.
+    pub triangles: u64,
+    /// Wholly behind the near plane, beyond the far plane or off the image.
+    pub outside: u64,
+    /// Back faces of closed meshes, and degenerate triangles.
+    pub back_faces: u64,
+    /// Triangles whose bounding box holds no pixel centre (most of a dense mesh's).
+    pub no_centre: u64,
+    /// Triangles cut by the near plane (drawn as up to two clipped triangles).
+    pub near_clipped: u64,
+    /// Triangles set up and scanned.
+    pub scanned: u64,
+    /// Pixels covered before the depth test. Equal to the number of covered pixels for a
+    /// single layer of geometry: the check that shared edges are drawn once.
+    pub fragments: u64,
+}
+
 /// The rasteriser and its scratch buffers (sized once from the scene).
 #[derive(Debug, Clone)]
 pub struct Rasterizer {
-    camera_space: Vec<Vec3>,
     screen: Vec<ScreenVertex>,
-    /// Pixels covered by triangles in the last frame, before the depth test. Equal to the
-    /// number of covered pixels for a single layer of geometry: the check that shared edges
-    /// are drawn once.
-    pub fragments: u64,
+    /// Counts of the last frame.
+    pub stats: RasterStats,
 }
 
 fn edge(a: &ScreenVertex, b: &ScreenVertex, px: i64, py: i64) -> i64 {
@@ -68,14 +85,64 @@ fn owns(a: &ScreenVertex, b: &ScreenVertex) -> bool {
     dy < 0 || (dy == 0 && dx > 0)
 }
 
+/// Why a triangle was not scanned.
+enum Reject {
+    BackFace,
+    Outside,
+    NoCentre,
+}
+
+/// The cheap tests before any set-up. Returns the triangle in fill order (edge(a, b, c) > 0)
+/// and the pixel box whose centres may be covered, clamped to the image.
+#[inline(always)]
+fn prepare(
+    s0: ScreenVertex,
+    s1: ScreenVertex,
+    s2: ScreenVertex,
+    cull: bool,
+    w: i64,
+    h: i64,
+) -> Result<([ScreenVertex; 3], [i64; 4]), Reject> {
+    // Camera frame: x right, y down, so a front face (counter-clockwise seen from outside)
+    // has a negative area.
+    let area = edge(&s0, &s1, s2.xi(), s2.yi());
+    let v = if area < 0 {
+        [s0, s2, s1]
+    } else if area > 0 && !cull {
+        [s0, s1, s2] // a back face of a mesh that is not closed: draw it too
+    } else {
+        return Err(Reject::BackFace);
+    };
+    // Columns and rows whose pixel centres (k·256 + 128) lie inside the bounding box.
+    // (Arithmetic shifts floor.)
+    let half = SUBPIXEL_I / 2;
+    let min_x = (s0.x.min(s1.x).min(s2.x) as i64 - half + SUBPIXEL_I - 1) >> 8;
+    let max_x = (s0.x.max(s1.x).max(s2.x) as i64 - half) >> 8;
+    let min_y = (s0.y.min(s1.y).min(s2.y) as i64 - half + SUBPIXEL_I - 1) >> 8;
+    let max_y = (s0.y.max(s1.y).max(s2.y) as i64 - half) >> 8;
+    if min_x > max_x || min_y > max_y {
+        return Err(Reject::NoCentre);
+    }
+    if max_x < 0 || max_y < 0 || min_x >= w || min_y >= h {
+        return Err(Reject::Outside);
+    }
+    Ok((
+        v,
+        [
+            min_x.max(0),
+            max_x.min(w - 1),
+            min_y.max(0),
+            max_y.min(h - 1),
+        ],
+    ))
+}
+
 impl Rasterizer {
     /// A rasteriser for `scene`.
     pub fn new(scene: &RenderScene) -> Self {
-        let n = scene.max_vertices();
         Self {
-            camera_space: vec![Vec3::ZERO; n],
-            screen: vec![ScreenVertex::ZERO; n],
-            fragments: 0,
+            screen: vec![ScreenVertex::ZERO; scene.max_vertices()],
+            stats: RasterStats::default(),
         }
     }
 
@@ -90,34 +157,22 @@ impl Rasterizer {
         target: &mut RenderTarget,
     ) {
         target.clear();
-        self.fragments = 0;
+        let mut stats = RasterStats::default();
+        let (w, h) = (target.width as i64, target.height as i64);
+        let min_inv_z = 1.0 / camera.far;
         for part in &scene.parts {
             let mesh = &scene.meshes[part.mesh];
             let m: Affine3A =
                 Affine3A::from((*camera_from_world * link_poses[part.link]).as_affine3())
                     * part.origin;
-            let n = mesh.positions.len();
-            let cam = &mut self.camera_space[..n];
-            let screen = &mut self.screen[..n];
+            let screen = &mut self.screen[..mesh.positions.len()];
             // Each vertex is transformed and projected once, not once per triangle using it.
-            for ((c, s), p) in cam.iter_mut().zip(screen.iter_mut()).zip(&mesh.positions) {
-                *c = m.transform_point3(*p);
-                *s = if c.z >= camera.near {
-                    let mut v = to_screen(camera, *c);
-                    if c.z > camera.far {
-                        v.flags = BEYOND_FAR;
-                    }
-                    v
-                } else {
-                    ScreenVertex {
-                        flags: BEHIND_NEAR,
-                        ..ScreenVertex::ZERO
-                    }
-                };
+            for (s, p) in screen.iter_mut().zip(&mesh.positions) {
+                *s = to_screen(camera, m.transform_point3(*p));
             }
             let id = part.link as u16 + 1;
             let cull = scene.cull[part.mesh];
-            let (w, h) = (target.width as i64, target.height as i64);
+            stats.triangles += mesh.triangles.len() as u64;
             for t in &mesh.triangles {
                 let (s0, s1, s2) = (
                     screen[t[0] as usize],
@@ -125,53 +180,34 @@ impl Rasterizer {
                     screen[t[2] as usize],
                 );
                 if s0.flags & s1.flags & s2.flags != 0 {
-                    continue; // wholly behind the near or beyond the far plane
+                    stats.outside += 1; // wholly behind the near or beyond the far plane
+                    continue;
                 }
                 if (s0.flags | s1.flags | s2.flags) & BEHIND_NEAR != 0 {
-                    let v = [cam[t[0] as usize], cam[t[1] as usize], cam[t[2] as usize]];
+                    // Rare: recompute the camera-frame corners rather than store them all.
+                    stats.near_clipped += 1;
+                    let v = t.map(|i| m.transform_point3(mesh.positions[i as usize]));
                     let (poly, n) = clip_near(&v, camera.near);
-                    for k in 1..n - 1 {
-                        draw(
-                            camera,
-                            target,
-                            &mut self.fragments,
-                            id,
-                            cull,
-                            poly[0],
-                            poly[k],
-                            poly[k + 1],
-                        );
+                    for k in 1..n.saturating_sub(1) {
+                        let c = [poly[0], poly[k], poly[k + 1]].map(|p| to_screen(camera, p));
+                        if let Ok((v, bbox)) = prepare(c[0], c[1], c[2], cull, w, h) {
+                            stats.fragments += fill(target, min_inv_z, id, v, bbox);
+                        }
                     }
                     continue;
                 }
-                // The cheap rejections inline, before any set-up: back faces (front faces
-                // have a negative area in y-down coordinates) and triangles whose bounding
-                // box holds no pixel centre — most of a dense mesh's triangles.
-                let area = edge(&s0, &s2, s1.xi(), s1.yi());
-                let (s1, s2) = if area > 0 {
-                    (s1, s2)
-                } else if area < 0 && !cull {
-                    (s2, s1) // a back face of a mesh that is not closed: draw it too
-                } else {
-                    continue;
-                };
-                let half = SUBPIXEL_I / 2;
-                let min_x = (s0.x.min(s1.x).min(s2.x) as i64 - half + SUBPIXEL_I - 1) >> 8;
-                let max_x = (s0.x.max(s1.x).max(s2.x) as i64 - half) >> 8;
-                let min_y = (s0.y.min(s1.y).min(s2.y) as i64 - half + SUBPIXEL_I - 1) >> 8;
-                let max_y = (s0.y.max(s1.y).max(s2.y) as i64 - half) >> 8;
-                if min_x > max_x
-                    || min_y > max_y
-                    || max_x < 0
-                    || max_y < 0
-                    || min_x >= w
-                    || min_y >= h
-                {
-                    continue;
+                match prepare(s0, s1, s2, cull, w, h) {
+                    Ok((v, bbox)) => {
+                        stats.scanned += 1;
+                        stats.fragments += fill(target, min_inv_z, id, v, bbox);
+                    }
+                    Err(Reject::BackFace) => stats.back_faces += 1,
+                    Err(Reject::NoCentre) => stats.no_centre += 1,
+                    Err(Reject::Outside) => stats.outside += 1,
                 }
-                draw_screen(camera, target, &mut self.fragments, id, cull, s0, s1, s2);
             }
         }
+        self.stats = stats;
     }
 }
 
@@ -195,33 +231,6 @@ fn clip_near(v: &[Vec3; 3], near: f32) -> ([Vec3; 4], usize) {
     (out, n)
 }
 
-/// Smallest k ≥ 0 with `e + k·a ≥ 0`, for e < 0 < a: a floating-point estimate (a multiply
-/// instead of a 64-bit division per row) corrected exactly in integers.
-#[inline]
-fn first_inside(e: i64, a: i64) -> i64 {
-    let mut k = ((-e) as f64 / a as f64) as i64;
-    while e + k * a < 0 {
-        k += 1;
-    }
-    while k > 0 && e + (k - 1) * a >= 0 {
-        k -= 1;
-    }
-    k
-}
-
-/// Largest k with `e + k·a ≥ 0`, for a < 0 ≤ e.
-#[inline]
-fn last_inside(e: i64, a: i64) -> i64 {
-    let mut k = (e as f64 / (-a) as f64) as i64;
-    while e + k * a < 0 {
-        k -= 1;
-    }
-    while e + (k + 1) * a >= 0 {
-        k += 1;
-    }
-    k
-}
-
 /// Rounds to the nearest integer with a single truncating conversion (`f32::round` is a libm
 /// call on the x86-64 baseline, 15 % of a frame).
 #[inline]
@@ -229,7 +238,15 @@ fn round_to_i64(v: f32) -> i64 {
     (v + 0.5f32.copysign(v)) as i64
 }
 
+/// Projects a camera-frame point; behind the near plane only the flag is meaningful.
+#[inline(always)]
 fn to_screen(camera: &PinholeCamera, p: Vec3) -> ScreenVertex {
+    if p.z < camera.near {
+        return ScreenVertex {
+            flags: BEHIND_NEAR,
+            ..ScreenVertex::ZERO
+        };
+    }
     // One reciprocal per vertex serves both coordinates and the depth buffer.
     let inv_z = 1.0 / p.z;
     let sx = camera.fx * p.x * inv_z + camera.cx + 0.5;
@@ -238,75 +255,30 @@ fn to_screen(camera: &PinholeCamera, p: Vec3) -> ScreenVertex {
         x: round_to_i64(sx * SUBPIXEL) as i32,
         y: round_to_i64(sy * SUBPIXEL) as i32,
         inv_z,
-        flags: 0,
+        flags: if p.z > camera.far { BEYOND_FAR } else { 0 },
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn draw(
-    camera: &PinholeCamera,
+/// Scans one triangle in fill order over its pixel box; returns the pixels it covered.
+fn fill(
     target: &mut RenderTarget,
-    fragments: &mut u64,
+    min_inv_z: f32,
     id: u16,
-    cull: bool,
-    a: Vec3,
-    b: Vec3,
-    c: Vec3,
-) {
-    draw_screen(
-        camera,
-        target,
-        fragments,
-        id,
-        cull,
-        to_screen(camera, a),
-        to_screen(camera, b),
-        to_screen(camera, c),
-    );
-}
-
-#[allow(clippy::too_many_arguments)]
-fn draw_screen(
-    camera: &PinholeCamera,
-    target: &mut RenderTarget,
-    fragments: &mut u64,
-    id: u16,
-    cull: bool,
-    v0: ScreenVertex,
-    v1: ScreenVertex,
-    v2: ScreenVertex,
-) {
-    // Camera frame: x right, y down. A front face (counter-clockwise seen from outside) has a
-    // negative area in these coordinates; draw it as (v0, v2, v1) so the area is positive.
-    let area = edge(&v0, &v2, v1.xi(), v1.yi());
-    let (v1, v2) = if area > 0 {
-        (v1, v2)
-    } else if area < 0 && !cull {
-        (v2, v1)
-    } else {
-        return; // back face or degenerate
-    };
-    let (v1, v2) = (v2, v1);
-    let (w, h) = (target.width as i64, target.height as i64);
-    // Columns and rows whose pixel centres (k·256 + 128) lie inside the bounding box; most of
-    // a dense mesh's triangles contain no centre and stop here. (Arithmetic shifts floor.)
-    let half = SUBPIXEL_I / 2;
-    let min_x = ((v0.xi().min(v1.xi()).min(v2.xi()) - half + SUBPIXEL_I - 1) >> 8).max(0);
-    let max_x = ((v0.xi().max(v1.xi()).max(v2.xi()) - half) >> 8).min(w - 1);
-    let min_y = ((v0.yi().min(v1.yi()).min(v2.yi()) - half + SUBPIXEL_I - 1) >> 8).max(0);
-    let max_y = ((v0.yi().max(v1.yi()).max(v2.yi()) - half) >> 8).min(h - 1);
-    if min_x > max_x || min_y > max_y {
-        return;
-    }
-    // Reciprocal depth is affine in screen space: a plane through the three vertices.
-    let af = (v1.fx() - v0.fx()) * (v2.fy() - v0.fy()) - (v2.fx() - v0.fx()) * (v1.fy() - v0.fy());
-    let (d1, d2) = (v1.inv_z - v0.inv_z, v2.inv_z - v0.inv_z);
-    let inv_af = 1.0 / af;
-    let didx = (d1 * (v2.fy() - v0.fy()) - d2 * (v1.fy() - v0.fy())) * inv_af;
-    let didy = (d2 * (v1.fx() - v0.fx()) - d1 * (v2.fx() - v0.fx())) * inv_af;
-    let min_inv_z = 1.0 / camera.far;
+    [v0, v1, v2]: [ScreenVertex; 3],
+    [min_x, max_x, min_y, max_y]: [i64; 4],
+) -> u64 {
+    let w = target.width as i64;
     let bias = |a: &ScreenVertex, b: &ScreenVertex| if owns(a, b) { 0 } else { -1 };
     let (b0, b1, b2) = (bias(&v1, &v2), bias(&v2, &v0), bias(&v0, &v1));
+    let (px0, py0) = (
+        min_x * SUBPIXEL_I + SUBPIXEL_I / 2,
+        min_y * SUBPIXEL_I + SUBPIXEL_I / 2,
+    );
+    // Edge functions at the box's first pixel centre; each is the weight of the opposite
+    // vertex (times twice the area).
+    let mut r0 = edge(&v1, &v2, px0, py0) + b0;
+    let mut r1 = edge(&v2, &v0, px0, py0) + b1;
+    let mut r2 = edge(&v0, &v1, px0, py0) + b2;
     // Edge-function steps per pixel in x and y.
     let (a0, a1, a2) = (
         -(v2.yi() - v1.yi()) * SUBPIXEL_I,
@@ -318,75 +290,239 @@ fn draw_screen(
         (v0.xi() - v2.xi()) * SUBPIXEL_I,
         (v1.xi() - v0.xi()) * SUBPIXEL_I,
     );
-    let (px0, py0) = (
-        min_x * SUBPIXEL_I + SUBPIXEL_I / 2,
-        min_y * SUBPIXEL_I + SUBPIXEL_I / 2,
-    );
-    let mut r0 = edge(&v1, &v2, px0, py0) + b0;
-    let mut r1 = edge(&v2, &v0, px0, py0) + b1;
-    let mut r2 = edge(&v0, &v1, px0, py0) + b2;
-    let iz_origin =
+    let width = (max_x - min_x) as usize;
+    let mut fragments = 0;
+    target.mark_dirty(min_x as u16, max_x as u16, min_y as usize, max_y as usize);
+    if width <= 1 && max_y - min_y <= 1 {
+        // At most 2×2 centres, the common case of a dense mesh: test them and interpolate
+        // 1/z from the barycentric weights, with no plane set-up.
+        let inv_area = 1.0 / edge(&v0, &v1, v2.xi(), v2.yi()) as f32;
+        for y in min_y..=max_y {
+            let row = (y * w + min_x) as usize;
+            let (mut e0, mut e1, mut e2) = (r0, r1, r2);
+            for i in row..=row + width {
+                if (e0 | e1 | e2) >= 0 {
+                    fragments += 1;
+                    // Remove the fill-rule bias before weighting.
+                    let iz = ((e0 - b0) as f32 * v0.inv_z
+                        + (e1 - b1) as f32 * v1.inv_z
+                        + (e2 - b2) as f32 * v2.inv_z)
+                        * inv_area;
+                    plot(
+                        &mut target.inv_depth[i],
+                        &mut target.link[i],
+                        iz,
+                        min_inv_z,
+                        id,
+                    );
+                }
+                e0 += a0;
+                e1 += a1;
+                e2 += a2;
+            }
+            r0 += c0;
+            r1 += c1;
+            r2 += c2;
+        }
+        return fragments;
+    }
+    // Reciprocal depth is affine in screen space: a plane through the three vertices.
+    let af = (v1.fx() - v0.fx()) * (v2.fy() - v0.fy()) - (v2.fx() - v0.fx()) * (v1.fy() - v0.fy());
+    let (d1, d2) = (v1.inv_z - v0.inv_z, v2.inv_z - v0.inv_z);
+    let inv_af = 1.0 / af;
+    let didx = (d1 * (v2.fy() - v0.fy()) - d2 * (v1.fy() - v0.fy())) * inv_af;
+    let didy = (d2 * (v1.fx() - v0.fx()) - d1 * (v2.fx() - v0.fx())) * inv_af;
+    let mut iz_row =
         v0.inv_z + didx * (min_x as f32 + 0.5 - v0.fx()) + didy * (min_y as f32 + 0.5 - v0.fy());
-    let mut iz_row = iz_origin;
-    let width = max_x - min_x;
-    for y in min_y..=max_y {
-        let row = (y * w + min_x) as usize;
-        if width < 8 {
-            // Narrow box: test each pixel, cheaper than solving for the span.
+    if width < 8 {
+        // Narrow box: test each pixel without branches (coverage at a triangle's rim is
+        // unpredictable); cheaper than solving for the span.
+        for y in min_y..=max_y {
+            let row = (y * w + min_x) as usize;
+            let depth = &mut target.inv_depth[row..=row + width];
+            let link = &mut target.link[row..=row + width];
             let (mut e0, mut e1, mut e2) = (r0, r1, r2);
             let mut iz = iz_row;
-            for i in row..=row + width as usize {
-                if (e0 | e1 | e2) >= 0 {
-                    *fragments += 1;
-                    plot(target, i, iz, min_inv_z, id);
-                }
+            for (d, l) in depth.iter_mut().zip(link.iter_mut()) {
+                let inside = (e0 | e1 | e2) >= 0;
+                fragments += u64::from(inside);
+                let pass = inside & (iz > *d) & (iz >= min_inv_z);
+                *d = if pass { iz } else { *d };
+                *l = if pass { id } else { *l };
                 e0 += a0;
                 e1 += a1;
                 e2 += a2;
                 iz += didx;
             }
-        } else if let Some((lo, hi)) = row_span(width, [(r0, a0), (r1, a1), (r2, a2)]) {
-            let mut iz = iz_row + didx * lo as f32;
-            *fragments += (hi - lo + 1) as u64;
-            for i in row + lo as usize..=row + hi as usize {
-                plot(target, i, iz, min_inv_z, id);
-                iz += didx;
+            r0 += c0;
+            r1 += c1;
+            r2 += c2;
+            iz_row += didy;
+        }
+        return fragments;
+    }
+    // Wide box: each row's covered span comes from the three edges' exact bounds, stepped
+    // from row to row with integer adds: no per-pixel test, no division per row.
+    let mut bounds = [
+        SpanBound::new(r0, a0, c0),
+        SpanBound::new(r1, a1, c1),
+        SpanBound::new(r2, a2, c2),
+    ];
+    for y in min_y..=max_y {
+        let (mut lo, mut hi) = (0i64, width as i64);
+        for b in &mut bounds {
+            b.clamp(&mut lo, &mut hi);
+            b.step();
+        }
+        if lo <= hi {
+            let row = (y * w + min_x) as usize;
+            let (lo, hi) = (row + lo as usize, row + hi as usize);
+            fragments += (hi - lo + 1) as u64;
+            plot_span(
+                &mut target.inv_depth[lo..=hi],
+                &mut target.link[lo..=hi],
+                iz_row + didx * (lo - row) as f32,
+                didx,
+                min_inv_z,
+                id,
+            );
+        }
+        iz_row += didy;
+    }
+    fragments
+}
+
+/// The pixels of a row (offsets k from the box's left column) on the inside of one edge,
+/// whose edge function is `e + k·a` on the current row and grows by `c` per row, kept
+/// exactly as a quotient and remainder so that moving down a row is a few integer adds.
+#[derive(Debug, Clone, Copy)]
+enum SpanBound {
+    /// a > 0: inside from `k = ceil(-e / a)` on; `m = k·a + e` ∈ [0, a).
+    Left {
+        k: i64,
+        m: i64,
+        a: i64,
+        qc: i64,
+        rc: i64,
+    },
+    /// a < 0: inside up to `k = floor(e / -a)`; `m = e - k·(-a)` ∈ [0, -a).
+    Right {
+        k: i64,
+        m: i64,
+        b: i64,
+        qc: i64,
+        rc: i64,
+    },
+    /// a = 0: the whole row is inside or outside.
+    Flat { e: i64, c: i64 },
+}
+
+impl SpanBound {
+    fn new(e: i64, a: i64, c: i64) -> Self {
+        if a > 0 {
+            let n = -e;
+            let k = n.div_euclid(a) + i64::from(n.rem_euclid(a) != 0);
+            Self::Left {
+                k,
+                m: k * a - n,
+                a,
+                qc: c.div_euclid(a),
+                rc: c.rem_euclid(a),
+            }
+        } else if a < 0 {
+            let b = -a;
+            let k = e.div_euclid(b);
+            Self::Right {
+                k,
+                m: e - k * b,
+                b,
+                qc: c.div_euclid(b),
+                rc: c.rem_euclid(b),
+            }
+        } else {
+            Self::Flat { e, c }
+        }
+    }
+
+    /// Narrows the row's span `lo..=hi` to this edge's inside.
+    #[inline(always)]
+    fn clamp(&self, lo: &mut i64, hi: &mut i64) {
+        match *self {
+            Self::Left { k, .. } => *lo = (*lo).max(k),
+            Self::Right { k, .. } => *hi = (*hi).min(k),
+            Self::Flat { e, .. } => {
+                if e < 0 {
+                    *hi = -1;
+                }
             }
         }
-        r0 += c0;
-        r1 += c1;
-        r2 += c2;
-        iz_row += didy;
+    }
+
+    /// Moves to the next row (the edge function grows by c).
+    #[inline(always)]
+    fn step(&mut self) {
+        match self {
+            // -e shrinks by c = qc·a + rc.
+            Self::Left { k, m, a, qc, rc } => {
+                let s = *m + *rc;
+                *k -= *qc;
+                if s >= *a {
+                    *k -= 1;
+                    *m = s - *a;
+                } else {
+                    *m = s;
+                }
+            }
+            // e grows by c = qc·b + rc.
+            Self::Right { k, m, b, qc, rc } => {
+                let s = *m + *rc;
+                *k += *qc;
+                if s >= *b {
+                    *k += 1;
+                    *m = s - *b;
+                } else {
+                    *m = s;
+                }
+            }
+            Self::Flat { e, c } => *e += *c,
+        }
     }
 }
 
-/// The covered pixels `lo..=hi` (offsets from the box's left column) of one row, solved from
-/// the three edge functions (each linear in x: value `e` at the left column, step `a`)
-/// instead of testing every pixel: thin diagonal triangles cost their rows, not their box.
-fn row_span(width: i64, edges: [(i64, i64); 3]) -> Option<(i64, i64)> {
-    let (mut lo, mut hi) = (0i64, width);
-    for (e, a) in edges {
-        if a > 0 {
-            if e < 0 {
-                lo = lo.max(first_inside(e, a));
-            }
-        } else if a < 0 {
-            if e < 0 {
-                return None;
-            }
-            hi = hi.min(last_inside(e, a));
-        } else if e < 0 {
-            return None;
+/// Depth test and write of a run of covered pixels, 1/z starting at `iz0` and stepping by
+/// `didx`. Eight pixels at a time without branches, so that it compiles to vector code.
+#[inline]
+fn plot_span(depth: &mut [f32], link: &mut [u16], iz0: f32, didx: f32, min_inv_z: f32, id: u16) {
+    const LANES: usize = 8;
+    let mut dc = depth.chunks_exact_mut(LANES);
+    let mut lc = link.chunks_exact_mut(LANES);
+    let mut base = iz0;
+    for (d, l) in (&mut dc).zip(&mut lc) {
+        let d: &mut [f32; LANES] = d.try_into().expect("chunk of LANES");
+        let l: &mut [u16; LANES] = l.try_into().expect("chunk of LANES");
+        for j in 0..LANES {
+            let iz = base + didx * j as f32;
+            let pass = (iz > d[j]) & (iz >= min_inv_z);
+            d[j] = if pass { iz } else { d[j] };
+            l[j] = if pass { id } else { l[j] };
         }
+        base += didx * LANES as f32;
     }
-    (lo <= hi).then_some((lo, hi))
+    for (j, (d, l)) in dc
+        .into_remainder()
+        .iter_mut()
+        .zip(lc.into_remainder())
+        .enumerate()
+    {
+        plot(d, l, base + didx * j as f32, min_inv_z, id);
+    }
 }
 
 /// Depth test and write of one covered pixel.
-#[inline]
-fn plot(target: &mut RenderTarget, i: usize, iz: f32, min_inv_z: f32, id: u16) {
-    if iz > target.inv_depth[i] && iz >= min_inv_z {
-        target.inv_depth[i] = iz;
-        target.link[i] = id;
+#[inline(always)]
+fn plot(depth: &mut f32, link: &mut u16, iz: f32, min_inv_z: f32, id: u16) {
+    if iz > *depth && iz >= min_inv_z {
+        *depth = iz;
+        *link = id;
     }
 }

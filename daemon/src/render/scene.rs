@@ -1,6 +1,17 @@
 use glam::{Affine3A, Vec3};
 
-use crate::model::{RobotModel, TriMesh};
+use crate::model::{RepairReport, RobotModel, TriMesh};
+
+/// A mesh's holes are capped when a scene is built if the caps add at most this fraction to
+/// its area. CAD exports leave seams and small gaps that make a mesh "open" although the part
+/// is solid; capped, the mesh is closed and its back faces are culled. Visible pixels change
+/// only where a ray would have passed through a gap into the part's inside.
+pub const MAX_CAP_AREA: f64 = 0.5;
+
+/// A mesh prepared for rendering: welded, small holes capped; whether it may be culled.
+fn prepare(mesh: &TriMesh) -> (TriMesh, RepairReport) {
+    mesh.repaired(MAX_CAP_AREA)
+}
 
 /// One mesh placed on one link.
 #[derive(Debug, Clone, PartialEq)]
@@ -21,9 +32,11 @@ pub struct RenderScene {
     /// Placed meshes.
     pub parts: Vec<Part>,
     /// Per mesh: whether back faces may be culled (the mesh is closed and consistently
-    /// oriented). Real meshes often have holes or flipped triangles; those are drawn
+    /// oriented, after repair). Meshes that stay open or have flipped triangles are drawn
     /// double-sided so that nothing behind them shows through.
     pub cull: Vec<bool>,
+    /// Per mesh: what the repair did (vertices merged, holes capped).
+    pub repairs: Vec<RepairReport>,
 }
 
 impl RenderScene {
@@ -41,37 +54,62 @@ impl RenderScene {
                 })
             })
             .collect();
-        let cull = robot
-            .meshes
-            .iter()
-            .map(TriMesh::is_closed_and_oriented)
-            .collect();
-        Self {
-            meshes: robot.meshes.clone(),
+        let mut scene = Self {
             parts,
-            cull,
+            ..Self::default()
+        };
+        for m in &robot.meshes {
+            scene.add_mesh(m.clone());
         }
+        scene
     }
 
     /// One mesh on link 0 (a rigid object).
     pub fn from_mesh(mesh: TriMesh) -> Self {
-        let cull = vec![mesh.is_closed_and_oriented()];
-        Self {
-            meshes: vec![mesh],
+        let mut scene = Self {
             parts: vec![Part {
                 link: 0,
                 origin: Affine3A::IDENTITY,
                 mesh: 0,
             }],
-            cull,
-        }
+            ..Self::default()
+        };
+        scene.add_mesh(mesh);
+        scene
     }
 
-    /// Adds a mesh (its culling decided from its topology) and returns its index.
+    /// Adds a mesh (welded, small holes capped, culling decided from the result) and returns
+    /// its index.
     pub fn add_mesh(&mut self, mesh: TriMesh) -> usize {
-        self.cull.push(mesh.is_closed_and_oriented());
+        let (mesh, report) = prepare(&mesh);
+        self.cull.push(report.closed);
+        self.repairs.push(report);
         self.meshes.push(mesh);
         self.meshes.len() - 1
+    }
+
+    /// A lighter copy for tracking, kept apart from the full scene: every mesh simplified to
+    /// within `max_error` metres of its surface ([`TriMesh::simplified`]). Returns the copy
+    /// and the largest error reached, m. At 1 m from a 525 px focal length, 1 mm is 0.5 px.
+    pub fn simplified(&self, max_error: f32) -> (Self, f32) {
+        let mut out = Self {
+            parts: self.parts.clone(),
+            ..Self::default()
+        };
+        let mut worst = 0.0f32;
+        for m in &self.meshes {
+            let (s, err) = m.simplified(max_error);
+            worst = worst.max(err);
+            out.cull.push(s.is_closed_and_oriented());
+            out.repairs.push(RepairReport {
+                vertices_before: m.positions.len(),
+                vertices_after: s.positions.len(),
+                closed: *out.cull.last().unwrap_or(&false),
+                ..RepairReport::default()
+            });
+            out.meshes.push(s);
+        }
+        (out, worst)
     }
 
     /// Triangles drawn per frame.

@@ -14,7 +14,12 @@ pub struct RenderTarget {
     pub link: Vec<u16>,
     /// Edge pixels (1) from depth and link-index discontinuities, after [`Self::compute_edges`].
     pub edges: Vec<u8>,
+    /// Per row, the columns drawn since the last clear (`[first, last]`, empty when first >
+    /// last), so that clearing costs the drawn area, not the image.
+    dirty: Vec<[u16; 2]>,
 }
+
+const CLEAN: [u16; 2] = [u16::MAX, 0];
 
 impl RenderTarget {
     /// Buffers for `camera`'s image size, allocated once.
@@ -26,13 +31,31 @@ impl RenderTarget {
             inv_depth: vec![0.0; n],
             link: vec![0; n],
             edges: vec![0; n],
+            dirty: vec![CLEAN; camera.height as usize],
         }
     }
 
-    /// Clears to background.
+    /// Clears to background (only the parts drawn since the last clear).
     pub fn clear(&mut self) {
-        self.inv_depth.fill(0.0);
-        self.link.fill(0);
+        let w = self.width as usize;
+        for (v, d) in self.dirty.iter_mut().enumerate() {
+            let [a, b] = *d;
+            if a <= b {
+                let row = v * w;
+                self.inv_depth[row + a as usize..=row + b as usize].fill(0.0);
+                self.link[row + a as usize..=row + b as usize].fill(0);
+                *d = CLEAN;
+            }
+        }
+    }
+
+    /// Records that columns `first..=last` of rows `top..=bottom` may have been drawn.
+    #[inline]
+    pub(crate) fn mark_dirty(&mut self, first: u16, last: u16, top: usize, bottom: usize) {
+        for d in &mut self.dirty[top..=bottom] {
+            d[0] = d[0].min(first);
+            d[1] = d[1].max(last);
+        }
     }
 
     fn at(&self, u: u32, v: u32) -> usize {

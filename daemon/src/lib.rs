@@ -11,3 +11,4 @@ pub mod node;
 pub mod render;
 pub mod rt;
 pub mod slip;
+pub mod vvs;

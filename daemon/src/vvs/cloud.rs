@@ -1,0 +1,196 @@
+//! The observed point cloud in a uniform grid, for the nearest observed point to each
+//! rendered surface point (paper C, Section III-C.2: the 3-D distance to the depth data).
+
+use glam::Vec3;
+
+use crate::render::PinholeCamera;
+
+/// Grid cells at most (the cell grows for large regions): 128³.
+const MAX_CELLS: usize = 1 << 21;
+
+/// Observed points bucketed by cell (a counting sort), allocated once.
+#[derive(Debug, Clone)]
+pub struct PointGrid {
+    points: Vec<Vec3>,
+    sorted: Vec<Vec3>,
+    cell_of: Vec<u32>,
+    start: Vec<u32>,
+    origin: Vec3,
+    cell: f32,
+    dims: [usize; 3],
+}
+
+impl Default for PointGrid {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl PointGrid {
+    /// An empty grid.
+    pub fn new() -> Self {
+        Self {
+            points: Vec::new(),
+            sorted: Vec::new(),
+            cell_of: Vec::new(),
+            start: vec![0; MAX_CELLS + 1],
+            origin: Vec3::ZERO,
+            cell: 0.02,
+            dims: [0; 3],
+        }
+    }
+
+    /// Points in the grid.
+    pub fn len(&self) -> usize {
+        self.sorted.len()
+    }
+
+    /// Whether the grid holds no point.
+    pub fn is_empty(&self) -> bool {
+        self.sorted.is_empty()
+    }
+
+    /// Builds the grid from a depth image (`depth[i]` × `depth_scale` metres, 0 = missing),
+    /// every `stride`-th pixel in each direction, keeping the points inside `region` (camera
+    /// frame, min and max corners). `cell` is the preferred cell size, m.
+    pub fn build(
+        &mut self,
+        camera: &PinholeCamera,
+        depth: &[u16],
+        depth_scale: f32,
+        stride: u32,
+        region: (Vec3, Vec3),
+        cell: f32,
+    ) {
+        self.points.clear();
+        let (lo, hi) = region;
+        let stride = stride.max(1);
+        for v in (0..camera.height).step_by(stride as usize) {
+            for u in (0..camera.width).step_by(stride as usize) {
+                let d = depth[(v * camera.width + u) as usize];
+                if d == 0 {
+                    continue;
+                }
+                let p = camera.back_project(u, v, d as f32 * depth_scale);
+                if p.cmpge(lo).all() && p.cmple(hi).all() {
+                    self.points.push(p);
+                }
+            }
+        }
+        let extent = (hi - lo).max(Vec3::splat(1e-3));
+        let mut c = cell.max(1e-3);
+        while ((extent.x / c) as usize + 1)
+            * ((extent.y / c) as usize + 1)
+            * ((extent.z / c) as usize + 1)
+            > MAX_CELLS
+        {
+            c *= 1.25;
+        }
+        self.cell = c;
+        self.origin = lo;
+        self.dims = [
+            (extent.x / c) as usize + 1,
+            (extent.y / c) as usize + 1,
+            (extent.z / c) as usize + 1,
+        ];
+        let cells = self.dims[0] * self.dims[1] * self.dims[2];
+        self.start[..=cells].fill(0);
+        self.cell_of.clear();
+        for p in &self.points {
+            let k = self.cell_index(*p);
+            self.cell_of.push(k as u32);
+            self.start[k + 1] += 1;
+        }
+        for k in 0..cells {
+            self.start[k + 1] += self.start[k];
+        }
+        self.sorted.clear();
+        self.sorted.resize(self.points.len(), Vec3::ZERO);
+        // Place each point at its cell's next free slot (start[k] is advanced, then restored).
+        for (p, &k) in self.points.iter().zip(&self.cell_of) {
+            let slot = &mut self.start[k as usize];
+            self.sorted[*slot as usize] = *p;
+            *slot += 1;
+        }
+        for k in (1..=cells).rev() {
+            self.start[k] = self.start[k - 1];
+        }
+        self.start[0] = 0;
+    }
+
+    fn coords(&self, p: Vec3) -> [i64; 3] {
+        let r = (p - self.origin) / self.cell;
+        [r.x as i64, r.y as i64, r.z as i64]
+    }
+
+    fn cell_index(&self, p: Vec3) -> usize {
+        let [x, y, z] = self.coords(p);
+        let c = |v: i64, d: usize| v.clamp(0, d as i64 - 1) as usize;
+        (c(z, self.dims[2]) * self.dims[1] + c(y, self.dims[1])) * self.dims[0] + c(x, self.dims[0])
+    }
+
+    /// The nearest observed point to `p` within `max_dist` metres (searching the cells that
+    /// distance can reach).
+    pub fn nearest(&self, p: Vec3, max_dist: f32) -> Option<Vec3> {
+        if self.sorted.is_empty() {
+            return None;
+        }
+        let r = (max_dist / self.cell).ceil() as i64;
+        let [cx, cy, cz] = self.coords(p);
+        let mut best = None;
+        let mut best_d = max_dist * max_dist;
+        for z in (cz - r).max(0)..=(cz + r).min(self.dims[2] as i64 - 1) {
+            for y in (cy - r).max(0)..=(cy + r).min(self.dims[1] as i64 - 1) {
+                for x in (cx - r).max(0)..=(cx + r).min(self.dims[0] as i64 - 1) {
+                    let k = (z as usize * self.dims[1] + y as usize) * self.dims[0] + x as usize;
+                    for q in &self.sorted[self.start[k] as usize..self.start[k + 1] as usize] {
+                        let d = q.distance_squared(p);
+                        if d <= best_d {
+                            best_d = d;
+                            best = Some(*q);
+                        }
+                    }
+                }
+            }
+        }
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_matches_brute_force_and_respects_the_radius() {
+        let camera = PinholeCamera::kinect_640x480().scaled(64, 48);
+        // A tilted plane of depths.
+        let depth: Vec<u16> = (0..48u32)
+            .flat_map(|v| (0..64u32).map(move |u| (1000 + 5 * u + 3 * v) as u16))
+            .collect();
+        let mut g = PointGrid::new();
+        let region = (Vec3::splat(-5.0), Vec3::splat(5.0));
+        g.build(&camera, &depth, 0.001, 1, region, 0.02);
+        assert_eq!(g.len(), 64 * 48);
+        let all: Vec<Vec3> = (0..48u32)
+            .flat_map(|v| (0..64u32).map(move |u| (u, v)))
+            .map(|(u, v)| camera.back_project(u, v, depth[(v * 64 + u) as usize] as f32 * 0.001))
+            .collect();
+        for p in [
+            Vec3::new(0.0, 0.0, 1.2),
+            Vec3::new(0.1, -0.05, 1.1),
+            Vec3::new(-0.2, 0.1, 1.3),
+        ] {
+            let brute = all
+                .iter()
+                .copied()
+                .min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)))
+                .unwrap();
+            match g.nearest(p, 0.5) {
+                Some(q) => assert!((q.distance(p) - brute.distance(p)).abs() < 1e-6),
+                None => assert!(brute.distance(p) > 0.5),
+            }
+        }
+        assert_eq!(g.nearest(Vec3::new(0.0, 0.0, 3.0), 0.05), None);
+    }
+}

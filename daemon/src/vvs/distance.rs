@@ -1,0 +1,203 @@
+//! Eight orientation-binned Euclidean distance transforms of the image edges, each also
+//! giving the nearest edge pixel (paper C, Section III-C.1), so that a rendered edge point
+//! finds its match by one lookup in the map of its orientation.
+//!
+//! Exact squared Euclidean distances by Felzenszwalb and Huttenlocher's separable lower
+//! envelope of parabolas, with the argument of the minimum kept through both passes.
+
+use super::{EdgeMap, ORIENTATION_BINS};
+
+const NONE: u32 = u32::MAX;
+const FAR: i64 = 1 << 40;
+
+/// The nearest image edge pixel of each orientation bin, for every pixel.
+#[derive(Debug, Clone)]
+pub struct OrientedDistance {
+    width: u32,
+    height: u32,
+    /// `ORIENTATION_BINS` maps of the nearest edge pixel's index (`NONE` when the bin is
+    /// empty).
+    nearest: Vec<u32>,
+    seeds: Vec<bool>,
+    col_d: Vec<i64>,
+    col_arg: Vec<u32>,
+    env_q: Vec<usize>,
+    env_z: Vec<f64>,
+}
+
+impl OrientedDistance {
+    /// Buffers for `width`×`height` images, allocated once.
+    pub fn new(width: u32, height: u32) -> Self {
+        let n = (width * height) as usize;
+        let m = width.max(height) as usize + 1;
+        Self {
+            width,
+            height,
+            nearest: vec![NONE; n * ORIENTATION_BINS],
+            seeds: vec![false; n],
+            col_d: vec![0; n],
+            col_arg: vec![0; n],
+            env_q: vec![0; m],
+            env_z: vec![0.0; m + 1],
+        }
+    }
+
+    /// Builds the maps from `edges`. An edge of bin b seeds maps b − 1, b and b + 1, so a
+    /// model edge matches image edges within about ±30° of its orientation.
+    pub fn compute(&mut self, edges: &EdgeMap) {
+        assert_eq!((edges.width, edges.height), (self.width, self.height));
+        let n = (self.width * self.height) as usize;
+        for b in 0..ORIENTATION_BINS {
+            let (prev, next) = (
+                (b + ORIENTATION_BINS - 1) % ORIENTATION_BINS,
+                (b + 1) % ORIENTATION_BINS,
+            );
+            for (s, &e) in self.seeds.iter_mut().zip(&edges.bins) {
+                let e = e as usize;
+                *s = e != 0 && (e - 1 == b || e - 1 == prev || e - 1 == next);
+            }
+            self.transform(b * n);
+        }
+    }
+
+    fn transform(&mut self, offset: usize) {
+        let (w, h) = (self.width as usize, self.height as usize);
+        // Columns: distance to the nearest seed in the same column, two sweeps.
+        for u in 0..w {
+            let mut last: Option<usize> = None;
+            for v in 0..h {
+                let i = v * w + u;
+                if self.seeds[i] {
+                    last = Some(v);
+                }
+                (self.col_d[i], self.col_arg[i]) = match last {
+                    Some(s) => (((v - s) * (v - s)) as i64, s as u32),
+                    None => (FAR, NONE),
+                };
+            }
+            let mut last: Option<usize> = None;
+            for v in (0..h).rev() {
+                let i = v * w + u;
+                if self.seeds[i] {
+                    last = Some(v);
+                }
+                if let Some(s) = last {
+                    let d = ((s - v) * (s - v)) as i64;
+                    if d < self.col_d[i] {
+                        self.col_d[i] = d;
+                        self.col_arg[i] = s as u32;
+                    }
+                }
+            }
+        }
+        // Rows: lower envelope of the parabolas (x − q)² + col_d(q).
+        for v in 0..h {
+            let row = v * w;
+            let f = |q: usize| self.col_d[row + q] as f64;
+            let mut k = 0usize;
+            let mut found = false;
+            for q in 0..w {
+                if self.col_d[row + q] >= FAR {
+                    continue;
+                }
+                if !found {
+                    self.env_q[0] = q;
+                    self.env_z[0] = f64::NEG_INFINITY;
+                    self.env_z[1] = f64::INFINITY;
+                    found = true;
+                    continue;
+                }
+                loop {
+                    let p = self.env_q[k];
+                    let s = ((f(q) + (q * q) as f64) - (f(p) + (p * p) as f64))
+                        / (2.0 * (q as f64 - p as f64));
+                    // z[0] = −∞, so k never goes below 0.
+                    if s <= self.env_z[k] {
+                        k -= 1;
+                        continue;
+                    }
+                    k += 1;
+                    self.env_q[k] = q;
+                    self.env_z[k] = s;
+                    self.env_z[k + 1] = f64::INFINITY;
+                    break;
+                }
+            }
+            let out = &mut self.nearest[offset + row..offset + row + w];
+            if !found {
+                out.fill(NONE);
+                continue;
+            }
+            let mut j = 0usize;
+            for (x, o) in out.iter_mut().enumerate() {
+                while self.env_z[j + 1] < x as f64 {
+                    j += 1;
+                }
+                let q = self.env_q[j];
+                *o = self.col_arg[row + q] * self.width + q as u32;
+            }
+        }
+    }
+
+    /// The nearest edge pixel of orientation bin `bin` to pixel (u, v), if the bin has any.
+    #[inline]
+    pub fn nearest(&self, bin: usize, u: u32, v: u32) -> Option<(u32, u32)> {
+        let n = (self.width * self.height) as usize;
+        let i = self.nearest[bin * n + (v * self.width + u) as usize];
+        (i != NONE).then(|| (i % self.width, i / self.width))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn edges_at(w: u32, h: u32, pixels: &[(u32, u32, u8)]) -> EdgeMap {
+        let mut e = EdgeMap::new(w, h);
+        for &(u, v, b) in pixels {
+            e.bins[(v * w + u) as usize] = b + 1;
+        }
+        e
+    }
+
+    #[test]
+    fn nearest_pixels_match_brute_force() {
+        let (w, h) = (37u32, 23u32);
+        let seeds = [(3, 4, 0), (30, 2, 0), (18, 20, 0), (9, 15, 5), (36, 22, 0)];
+        let mut d = OrientedDistance::new(w, h);
+        d.compute(&edges_at(w, h, &seeds));
+        for v in 0..h {
+            for u in 0..w {
+                let best = seeds
+                    .iter()
+                    .filter(|s| s.2 == 0)
+                    .map(|s| (s.0 as i64 - u as i64).pow(2) + (s.1 as i64 - v as i64).pow(2))
+                    .min()
+                    .unwrap();
+                let (nu, nv) = d.nearest(0, u, v).unwrap();
+                let got = (nu as i64 - u as i64).pow(2) + (nv as i64 - v as i64).pow(2);
+                assert_eq!(got, best, "at ({u}, {v})");
+            }
+        }
+        // Bin 5 only sees its own seed (and neighbours 4, 6: none).
+        assert_eq!(d.nearest(5, 0, 0), Some((9, 15)));
+        assert_eq!(d.nearest(2, 0, 0), None);
+    }
+
+    #[test]
+    fn a_shifted_edge_gives_the_shift() {
+        // A vertical line of edges at x = 20; from x = 27 the nearest is 7 px to the left.
+        let (w, h) = (40u32, 30u32);
+        let line: Vec<(u32, u32, u8)> = (0..h).map(|v| (20, v, 0)).collect();
+        let mut d = OrientedDistance::new(w, h);
+        d.compute(&edges_at(w, h, &line));
+        for v in 0..h {
+            assert_eq!(d.nearest(0, 27, v), Some((20, v)));
+            assert_eq!(
+                d.nearest(1, 3, v),
+                Some((20, v)),
+                "neighbouring bin sees it too"
+            );
+        }
+    }
+}

@@ -1,0 +1,203 @@
+//! Canny edges with their orientation (paper C, Section III-C.1: the image edges the rendered
+//! model's edges are matched against).
+
+use std::f32::consts::PI;
+
+use super::GrayImage;
+
+/// Orientation bins over [0, π): edge directions are compared modulo π, since the contrast
+/// of a robot's outline against the background can have either sign.
+pub const ORIENTATION_BINS: usize = 8;
+
+/// Canny thresholds on the Sobel gradient magnitude of the blurred image (grey levels 0–255;
+/// the Sobel kernel gains 4×, so 40 is a step of about 10 grey levels).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CannyParams {
+    /// Pixels above this start an edge.
+    pub high: f32,
+    /// Pixels above this continue one.
+    pub low: f32,
+}
+
+impl Default for CannyParams {
+    fn default() -> Self {
+        Self {
+            high: 60.0,
+            low: 25.0,
+        }
+    }
+}
+
+/// The orientation bin of a gradient (gx, gy).
+#[inline]
+pub fn orientation_bin(gx: f32, gy: f32) -> u8 {
+    let mut a = gy.atan2(gx);
+    if a < 0.0 {
+        a += PI;
+    }
+    ((a / PI * ORIENTATION_BINS as f32) as usize % ORIENTATION_BINS) as u8
+}
+
+/// Edge pixels with orientation bins, and the scratch buffers of the detector.
+#[derive(Debug, Clone)]
+pub struct EdgeMap {
+    /// Width, px.
+    pub width: u32,
+    /// Height, px.
+    pub height: u32,
+    /// Per pixel: 0 for no edge, else the gradient orientation bin + 1.
+    pub bins: Vec<u8>,
+    /// Per edge pixel: the sub-pixel position of the gradient maximum relative to the pixel
+    /// centre (a parabola through the magnitudes across the edge), px.
+    pub subpixel: Vec<[f32; 2]>,
+    blurred: GrayImage,
+    tmp: GrayImage,
+    magnitude: Vec<f32>,
+    direction: Vec<u8>,
+    stack: Vec<u32>,
+}
+
+impl EdgeMap {
+    /// Buffers for `width`×`height` images, allocated once.
+    pub fn new(width: u32, height: u32) -> Self {
+        let n = (width * height) as usize;
+        Self {
+            width,
+            height,
+            bins: vec![0; n],
+            subpixel: vec![[0.0; 2]; n],
+            blurred: GrayImage::new(width, height),
+            tmp: GrayImage::new(width, height),
+            magnitude: vec![0.0; n],
+            direction: vec![0; n],
+            stack: Vec::with_capacity(n),
+        }
+    }
+
+    /// Number of edge pixels.
+    pub fn count(&self) -> usize {
+        self.bins.iter().filter(|&&b| b != 0).count()
+    }
+
+    /// Canny: blur, Sobel, non-maximum suppression across the edge, hysteresis.
+    pub fn detect(&mut self, image: &GrayImage, params: CannyParams) {
+        assert_eq!((image.width, image.height), (self.width, self.height));
+        image.blur_into(&mut self.tmp, &mut self.blurred);
+        let (w, h) = (self.width as i64, self.height as i64);
+        for v in 0..h {
+            for u in 0..w {
+                let (gx, gy) = self.blurred.sobel(u, v);
+                let i = (v * w + u) as usize;
+                self.magnitude[i] = (gx * gx + gy * gy).sqrt();
+                self.direction[i] = orientation_bin(gx, gy);
+            }
+        }
+        self.bins.fill(0);
+        // Non-maximum suppression along the gradient, quantised to 4 directions; candidates
+        // are marked 255 (weak) or 254 (strong) before hysteresis.
+        const WEAK: u8 = 255;
+        const STRONG: u8 = 254;
+        self.stack.clear();
+        for v in 1..h - 1 {
+            for u in 1..w - 1 {
+                let i = (v * w + u) as usize;
+                let m = self.magnitude[i];
+                if m < params.low {
+                    continue;
+                }
+                // Bins 0–7 over [0, π): 0 ≈ horizontal gradient, 4 ≈ vertical.
+                let (du, dv) = match self.direction[i] {
+                    7 | 0 => (1, 0),
+                    1 | 2 => (1, 1),
+                    3 | 4 => (0, 1),
+                    _ => (-1, 1),
+                };
+                let a = self.magnitude[((v + dv) * w + u + du) as usize];
+                let b = self.magnitude[((v - dv) * w + u - du) as usize];
+                if m >= a && m > b {
+                    // Peak of the parabola through (−1, b), (0, m), (+1, a), in [−½, ½].
+                    let den = a - 2.0 * m + b;
+                    let t = if den < 0.0 {
+                        (0.5 * (b - a) / den).clamp(-0.5, 0.5)
+                    } else {
+                        0.0
+                    };
+                    self.subpixel[i] = [t * du as f32, t * dv as f32];
+                    if m >= params.high {
+                        self.bins[i] = STRONG;
+                        self.stack.push(i as u32);
+                    } else {
+                        self.bins[i] = WEAK;
+                    }
+                }
+            }
+        }
+        // Hysteresis: weak pixels connected (8-neighbourhood) to strong ones are kept.
+        while let Some(i) = self.stack.pop() {
+            let (u, v) = ((i as i64) % w, (i as i64) / w);
+            self.bins[i as usize] = self.direction[i as usize] + 1;
+            for dv in -1..=1 {
+                for du in -1..=1 {
+                    let (nu, nv) = (u + du, v + dv);
+                    if nu < 0 || nv < 0 || nu >= w || nv >= h {
+                        continue;
+                    }
+                    let j = (nv * w + nu) as usize;
+                    if self.bins[j] == WEAK {
+                        self.bins[j] = STRONG;
+                        self.stack.push(j as u32);
+                    }
+                }
+            }
+        }
+        for b in &mut self.bins {
+            if *b == WEAK {
+                *b = 0;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn step_image(w: u32, h: u32, x0: f32) -> GrayImage {
+        let mut g = GrayImage::new(w, h);
+        for v in 0..h {
+            for u in 0..w {
+                g.data[(v * w + u) as usize] = if (u as f32) < x0 { 40.0 } else { 200.0 };
+            }
+        }
+        g
+    }
+
+    #[test]
+    fn a_vertical_step_gives_one_thin_vertical_edge() {
+        let mut e = EdgeMap::new(64, 48);
+        e.detect(&step_image(64, 48, 30.0), CannyParams::default());
+        for v in 2..46 {
+            let row: Vec<u32> = (0..64)
+                .filter(|&u| e.bins[(v * 64 + u) as usize] != 0)
+                .collect();
+            assert_eq!(row.len(), 1, "row {v}: {row:?}");
+            assert!((29..=30).contains(&row[0]));
+            // Horizontal gradient: bin 0.
+            assert_eq!(e.bins[(v * 64 + row[0]) as usize], 1);
+        }
+    }
+
+    #[test]
+    fn a_flat_image_has_no_edges() {
+        let mut e = EdgeMap::new(32, 32);
+        e.detect(&step_image(32, 32, -1.0), CannyParams::default());
+        assert_eq!(e.count(), 0);
+    }
+
+    #[test]
+    fn orientation_bins_are_modulo_pi() {
+        assert_eq!(orientation_bin(1.0, 0.0), orientation_bin(-1.0, 0.0));
+        assert_eq!(orientation_bin(0.0, 1.0), 4);
+        assert_eq!(orientation_bin(1.0, 1.0), 2);
+    }
+}

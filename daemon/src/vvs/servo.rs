@@ -1,0 +1,613 @@
+//! The servoing loop (paper C, Sections III-D and III-E): render at the estimate, match,
+//! correct the camera-to-robot pose (and optionally the joint angles) by a damped
+//! least-squares step with robust weights, repeat until the correction vanishes.
+
+use faer::linalg::solvers::Solve;
+use faer::{Mat, Side};
+use glam::{DAffine3, DQuat, DVec3, Vec3};
+
+use super::features::PointKind;
+use super::{
+    CannyParams, EdgeMap, GrayImage, ModelFeatures, OrientedDistance, PointGrid, VvsError,
+};
+use crate::model::RobotModel;
+use crate::render::{PinholeCamera, Rasterizer, RenderScene, RenderTarget};
+
+/// The update law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Solver {
+    /// Paper C, Eq. (III-D): δ = −λ·J⁺·e, unweighted.
+    PseudoInverse {
+        /// Gain λ (0 < λ ≤ 1).
+        gain: f64,
+    },
+    /// Damped least squares with Huber weights (the default): a step is kept only when it
+    /// lowers the weighted error for the current matches.
+    LevenbergMarquardt,
+}
+
+/// Settings of the estimator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ServoParams {
+    /// Iterations at most per frame.
+    pub max_iterations: u32,
+    /// Edge points sampled per rendering.
+    pub edge_points: usize,
+    /// Surface (depth) points sampled per rendering; 0 uses 2-D features only.
+    pub surface_points: usize,
+    /// Estimate the joint angles too (one correction per joint).
+    pub estimate_joints: bool,
+    /// Edge matches farther than this are ignored, px.
+    pub edge_search_px: f32,
+    /// Depth matches farther than this are ignored, m.
+    pub depth_search_m: f32,
+    /// Weight of a 3-D residual (converted to pixels at its depth) against a 2-D one.
+    pub depth_weight: f64,
+    /// Huber threshold, px: larger residuals are down-weighted.
+    pub huber_px: f64,
+    /// Converged when a step rotates less than this, rad…
+    pub tol_rotation: f64,
+    /// …and translates less than this, m (and moves each joint less than `tol_rotation`).
+    pub tol_translation: f64,
+    /// The update law.
+    pub solver: Solver,
+    /// Image edge detector thresholds.
+    pub canny: CannyParams,
+}
+
+impl Default for ServoParams {
+    fn default() -> Self {
+        Self {
+            max_iterations: 30,
+            edge_points: 400,
+            surface_points: 400,
+            estimate_joints: false,
+            edge_search_px: 40.0,
+            depth_search_m: 0.08,
+            depth_weight: 1.0,
+            huber_px: 3.0,
+            tol_rotation: 5e-4,
+            tol_translation: 5e-4,
+            solver: Solver::LevenbergMarquardt,
+            canny: CannyParams::default(),
+        }
+    }
+}
+
+/// One frame's result.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimate {
+    /// Camera-from-robot-base transform.
+    pub camera_from_base: DAffine3,
+    /// Joint angles used (measured + corrections), rad or m.
+    pub joints: Vec<f64>,
+    /// Corrections added to the measured joints.
+    pub joint_corrections: Vec<f64>,
+    /// RMS of the robust-weighted residuals at the end, px.
+    pub residual_px: f64,
+    /// Iterations run.
+    pub iterations: u32,
+    /// The last step was below the tolerances, with enough matches.
+    pub converged: bool,
+    /// Matches with a residual within the Huber threshold over all matches.
+    pub inlier_ratio: f64,
+    /// Edge and depth matches in the last iteration.
+    pub matches: (usize, usize),
+}
+
+/// A match of the last rendering: the model point, and its target.
+#[derive(Debug, Clone, Copy)]
+enum Target {
+    /// Image edge pixel centre and the rendered edge's normal.
+    Edge {
+        at: [f64; 2],
+        normal: [f64; 2],
+        offset: [f64; 2],
+    },
+    /// Observed point (camera frame) and the model normal (link frame).
+    Point(DVec3, DVec3),
+}
+
+/// The real image's features and the estimator's buffers; one per camera stream.
+#[derive(Debug, Clone)]
+pub struct Tracker {
+    robot: RobotModel,
+    scene: RenderScene,
+    camera: PinholeCamera,
+    params: ServoParams,
+    raster: Rasterizer,
+    target: RenderTarget,
+    gray: GrayImage,
+    edges: EdgeMap,
+    distance: OrientedDistance,
+    grid: PointGrid,
+    depth: Vec<u16>,
+    depth_scale: f32,
+    features: ModelFeatures,
+    poses: Vec<DAffine3>,
+    camera_from_link: Vec<DAffine3>,
+    matches: Vec<(usize, usize, Target)>,
+    base_points: Vec<DVec3>,
+    moved: Vec<DVec3>,
+    moved_normals: Vec<DVec3>,
+    residuals: Vec<f64>,
+    perturbed: Vec<f64>,
+}
+
+/// The real image a frame is matched against.
+#[derive(Debug, Clone, Copy)]
+pub struct TrackerInput<'a> {
+    /// Interleaved RGB, width × height × 3.
+    pub rgb: &'a [u8],
+    /// Depth, width × height, in units of `depth_scale` metres, 0 = missing.
+    pub depth: &'a [u16],
+    /// Metres per depth unit.
+    pub depth_scale: f32,
+}
+
+impl Tracker {
+    /// A tracker of `robot` drawn as `scene` (e.g. its tracking mesh) by `camera`.
+    pub fn new(
+        robot: RobotModel,
+        scene: RenderScene,
+        camera: PinholeCamera,
+        params: ServoParams,
+    ) -> Self {
+        let (w, h) = (camera.width, camera.height);
+        let n = robot.links.len();
+        Self {
+            raster: Rasterizer::new(&scene),
+            target: RenderTarget::new(&camera),
+            gray: GrayImage::new(w, h),
+            edges: EdgeMap::new(w, h),
+            distance: OrientedDistance::new(w, h),
+            grid: PointGrid::new(),
+            depth: vec![0; (w * h) as usize],
+            depth_scale: 0.001,
+            features: ModelFeatures::default(),
+            poses: vec![DAffine3::IDENTITY; n],
+            camera_from_link: vec![DAffine3::IDENTITY; n],
+            matches: Vec::new(),
+            base_points: Vec::new(),
+            moved: Vec::new(),
+            moved_normals: Vec::new(),
+            residuals: Vec::new(),
+            perturbed: Vec::new(),
+            robot,
+            scene,
+            camera,
+            params,
+        }
+    }
+
+    /// The settings.
+    pub fn params(&self) -> &ServoParams {
+        &self.params
+    }
+
+    /// Changes the settings.
+    pub fn set_params(&mut self, params: ServoParams) {
+        self.params = params;
+    }
+
+    /// The image edges of the last frame.
+    pub fn edge_map(&self) -> &EdgeMap {
+        &self.edges
+    }
+
+    /// The rendering at the last estimate.
+    pub fn rendering(&self) -> &RenderTarget {
+        &self.target
+    }
+
+    /// The camera.
+    pub fn camera(&self) -> &PinholeCamera {
+        &self.camera
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &RobotModel {
+        &self.robot
+    }
+
+    /// Extracts the real image's features: Canny edges, the eight distance transforms, and
+    /// keeps the depth image for the 3-D matches.
+    pub fn set_image(&mut self, input: TrackerInput<'_>) -> Result<(), VvsError> {
+        let n = (self.camera.width * self.camera.height) as usize;
+        if input.rgb.len() != 3 * n || input.depth.len() != n {
+            let got_w = (input.depth.len() as u32)
+                .checked_div(self.camera.height)
+                .unwrap_or(0);
+            return Err(VvsError::WrongSize {
+                got_w,
+                got_h: self.camera.height,
+                want_w: self.camera.width,
+                want_h: self.camera.height,
+            });
+        }
+        self.gray.set_from_rgb(input.rgb);
+        self.edges.detect(&self.gray, self.params.canny);
+        self.distance.compute(&self.edges);
+        self.depth.copy_from_slice(input.depth);
+        self.depth_scale = input.depth_scale;
+        Ok(())
+    }
+
+    fn parameter_count(&self) -> usize {
+        6 + if self.params.estimate_joints {
+            self.robot.dof()
+        } else {
+            0
+        }
+    }
+
+    /// Estimates the pose for the image given by [`Self::set_image`], starting from
+    /// `camera_from_base` with the measured joint angles `q`.
+    pub fn estimate(
+        &mut self,
+        camera_from_base: DAffine3,
+        q: &[f64],
+    ) -> Result<Estimate, VvsError> {
+        if q.len() != self.robot.dof() {
+            return Err(VvsError::WrongJointCount {
+                got: q.len(),
+                want: self.robot.dof(),
+            });
+        }
+        let np = self.parameter_count();
+        let mut pose = camera_from_base;
+        let mut dq = vec![0.0; self.robot.dof()];
+        let mut joints = q.to_vec();
+        let mut out = Estimate {
+            camera_from_base: pose,
+            joints: joints.clone(),
+            joint_corrections: dq.clone(),
+            residual_px: f64::INFINITY,
+            iterations: 0,
+            converged: false,
+            inlier_ratio: 0.0,
+            matches: (0, 0),
+        };
+        self.build_grid(pose, &joints);
+        let mut lambda = 1e-3;
+        for it in 0..self.params.max_iterations {
+            out.iterations = it + 1;
+            for (j, d) in joints.iter_mut().zip(q.iter().zip(&dq)) {
+                *j = d.0 + d.1;
+            }
+            self.render_and_match(pose, &joints);
+            let m = self.residual_count();
+            out.matches = self.match_counts();
+            if m < 3 * np {
+                out.converged = false;
+                break; // too few matches: the estimate is lost
+            }
+            // Residuals and the numeric Jacobian (central differences) with the matches fixed.
+            self.residuals_at(pose, &joints);
+            let r = self.residuals.clone();
+            let mut jac = Mat::<f64>::zeros(m, np);
+            for k in 0..np {
+                let h = 1e-4;
+                let mut step = vec![0.0; np];
+                step[k] = h;
+                let plus = self.perturbed_residuals(pose, q, &dq, &step);
+                step[k] = -h;
+                let minus = self.perturbed_residuals(pose, q, &dq, &step);
+                for i in 0..m {
+                    jac[(i, k)] = (plus[i] - minus[i]) / (2.0 * h);
+                }
+            }
+            let weights: Vec<f64> = r
+                .iter()
+                .map(|&e| huber_weight(e, self.params.huber_px))
+                .collect();
+            let k_huber = self.params.huber_px;
+            let cost = |res: &[f64]| -> f64 { res.iter().map(|&e| huber_rho(e, k_huber)).sum() };
+            let c0 = cost(&r);
+            out.residual_px =
+                (r.iter().zip(&weights).map(|(e, w)| w * e * e).sum::<f64>() / m as f64).sqrt();
+            out.inlier_ratio =
+                r.iter().filter(|e| e.abs() <= self.params.huber_px).count() as f64 / m as f64;
+            let delta = match self.params.solver {
+                Solver::PseudoInverse { gain } => {
+                    let ones = vec![1.0; m];
+                    solve_normal(&jac, &r, &ones, 0.0).map(|d| d.iter().map(|x| gain * x).collect())
+                }
+                Solver::LevenbergMarquardt => {
+                    let mut accepted = None;
+                    for _ in 0..6 {
+                        let Some(d) = solve_normal(&jac, &r, &weights, lambda) else {
+                            lambda *= 10.0;
+                            continue;
+                        };
+                        let trial = self.perturbed_residuals(pose, q, &dq, &d);
+                        if cost(&trial) < c0 {
+                            lambda = (lambda / 3.0).max(1e-7);
+                            accepted = Some(d);
+                            break;
+                        }
+                        lambda *= 4.0;
+                    }
+                    accepted
+                }
+            };
+            let Some(delta) = delta else {
+                // No step lowers the error for these matches: at a minimum.
+                out.converged = true;
+                break;
+            };
+            pose = apply_pose_step(&delta, pose);
+            if self.params.estimate_joints {
+                for (d, s) in dq.iter_mut().zip(&delta[6..]) {
+                    *d += s;
+                }
+            }
+            let rot = DVec3::new(delta[0], delta[1], delta[2]).length();
+            let tr = DVec3::new(delta[3], delta[4], delta[5]).length();
+            let jmax = delta[6..].iter().fold(0.0f64, |a, b| a.max(b.abs()));
+            if rot < self.params.tol_rotation
+                && tr < self.params.tol_translation
+                && jmax < self.params.tol_rotation
+            {
+                out.converged = true;
+                break;
+            }
+        }
+        for (j, d) in joints.iter_mut().zip(q.iter().zip(&dq)) {
+            *j = d.0 + d.1;
+        }
+        out.camera_from_base = pose;
+        out.joints = joints;
+        out.joint_corrections = dq;
+        if !out.residual_px.is_finite() {
+            out.converged = false;
+        }
+        Ok(out)
+    }
+
+    /// The observed cloud around the robot as rendered at the starting estimate (its camera
+    /// frame bounding box grown by 25 cm).
+    fn build_grid(&mut self, pose: DAffine3, q: &[f64]) {
+        self.robot
+            .forward_kinematics_into(q, DAffine3::IDENTITY, &mut self.poses);
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for part in &self.scene.parts {
+            let m = pose * self.poses[part.link];
+            if let Some((a, b)) = self.scene.meshes[part.mesh].bounds() {
+                for k in 0..8 {
+                    let c = Vec3::new(
+                        if k & 1 == 0 { a.x } else { b.x },
+                        if k & 2 == 0 { a.y } else { b.y },
+                        if k & 4 == 0 { a.z } else { b.z },
+                    );
+                    let p = m.transform_point3(part.origin.transform_point3(c).as_dvec3());
+                    lo = lo.min(p.as_vec3());
+                    hi = hi.max(p.as_vec3());
+                }
+            }
+        }
+        let margin = Vec3::splat(0.25);
+        self.grid.build(
+            &self.camera,
+            &self.depth,
+            self.depth_scale,
+            1,
+            (lo - margin, hi + margin),
+            0.02,
+        );
+    }
+
+    fn render_and_match(&mut self, pose: DAffine3, q: &[f64]) {
+        self.robot
+            .forward_kinematics_into(q, DAffine3::IDENTITY, &mut self.poses);
+        for (c, p) in self.camera_from_link.iter_mut().zip(&self.poses) {
+            *c = pose * *p;
+        }
+        self.raster.render(
+            &self.scene,
+            &self.poses,
+            &pose,
+            &self.camera,
+            &mut self.target,
+        );
+        self.target.compute_edges(0.02);
+        let surface = self.params.surface_points;
+        self.features.sample(
+            &self.target,
+            &self.camera,
+            &self.camera_from_link,
+            self.params.edge_points,
+            surface,
+        );
+        self.matches.clear();
+        let (w, h) = (self.camera.width as f64, self.camera.height as f64);
+        for (k, f) in self.features.points.iter().enumerate() {
+            let x = self.camera_from_link[f.link].transform_point3(f.in_link.as_dvec3());
+            if x.z <= self.camera.near as f64 {
+                continue;
+            }
+            match f.kind {
+                PointKind::Edge {
+                    bin,
+                    normal,
+                    offset,
+                } => {
+                    let (u, v) = project(&self.camera, x);
+                    if u < 0.0 || v < 0.0 || u >= w || v >= h {
+                        continue;
+                    }
+                    if let Some((eu, ev)) = self.distance.nearest(bin as usize, u as u32, v as u32)
+                    {
+                        let sp = self.edges.subpixel[(ev * self.camera.width + eu) as usize];
+                        let at = [
+                            eu as f64 + 0.5 + sp[0] as f64,
+                            ev as f64 + 0.5 + sp[1] as f64,
+                        ];
+                        let d = ((at[0] - u).powi(2) + (at[1] - v).powi(2)).sqrt();
+                        if d <= self.params.edge_search_px as f64 {
+                            let normal = [normal.x as f64, normal.y as f64];
+                            let offset = [offset.x as f64, offset.y as f64];
+                            self.matches
+                                .push((k, 1, Target::Edge { at, normal, offset }));
+                        }
+                    }
+                }
+                PointKind::Surface { normal } => {
+                    if surface == 0 {
+                        continue;
+                    }
+                    if let Some(p) = self.grid.nearest(x.as_vec3(), self.params.depth_search_m) {
+                        let n = normal.as_dvec3();
+                        self.matches.push((k, 1, Target::Point(p.as_dvec3(), n)));
+                    }
+                }
+            }
+        }
+    }
+
+    fn residual_count(&self) -> usize {
+        self.matches.iter().map(|m| m.1).sum()
+    }
+
+    fn match_counts(&self) -> (usize, usize) {
+        let e = self
+            .matches
+            .iter()
+            .filter(|m| matches!(m.2, Target::Edge { .. }))
+            .count();
+        (e, self.matches.len() - e)
+    }
+
+    /// Residuals of the current matches with the model points at `pose` and joints `q`.
+    fn residuals_at(&mut self, pose: DAffine3, q: &[f64]) {
+        self.robot
+            .forward_kinematics_into(q, DAffine3::IDENTITY, &mut self.poses);
+        self.base_points.clear();
+        self.moved_normals.clear();
+        for &(k, _, ref t) in &self.matches {
+            let f = &self.features.points[k];
+            let m = pose * self.poses[f.link];
+            self.base_points
+                .push(m.transform_point3(f.in_link.as_dvec3()));
+            if let Target::Point(_, n) = t {
+                self.moved_normals.push(m.transform_vector3(*n));
+            }
+        }
+        let mut res = std::mem::take(&mut self.residuals);
+        res.clear();
+        let base = std::mem::take(&mut self.base_points);
+        self.push_residuals(&base, &mut res);
+        self.base_points = base;
+        self.residuals = res;
+    }
+
+    /// Residuals after a parameter step `step` (pose twist, then joint corrections) from
+    /// `pose` and joints `q + dq`.
+    fn perturbed_residuals(
+        &mut self,
+        pose: DAffine3,
+        q: &[f64],
+        dq: &[f64],
+        step: &[f64],
+    ) -> Vec<f64> {
+        let moved_pose = apply_pose_step(step, pose);
+        let joints: Vec<f64> = (0..q.len())
+            .map(|j| q[j] + dq[j] + step.get(6 + j).copied().unwrap_or(0.0))
+            .collect();
+        self.robot
+            .forward_kinematics_into(&joints, DAffine3::IDENTITY, &mut self.poses);
+        self.moved.clear();
+        self.moved_normals.clear();
+        for &(k, _, ref t) in &self.matches {
+            let f = &self.features.points[k];
+            let m = moved_pose * self.poses[f.link];
+            self.moved.push(m.transform_point3(f.in_link.as_dvec3()));
+            if let Target::Point(_, n) = t {
+                self.moved_normals.push(m.transform_vector3(*n));
+            }
+        }
+        let mut res = std::mem::take(&mut self.perturbed);
+        res.clear();
+        let moved = std::mem::take(&mut self.moved);
+        self.push_residuals(&moved, &mut res);
+        self.moved = moved;
+        let out = res.clone();
+        self.perturbed = res;
+        out
+    }
+
+    fn push_residuals(&self, points: &[DVec3], out: &mut Vec<f64>) {
+        let mut normals = self.moved_normals.iter();
+        for (x, m) in points.iter().zip(&self.matches) {
+            match m.2 {
+                Target::Edge { at, normal, offset } => {
+                    let (u, v) = project(&self.camera, *x);
+                    let (u, v) = (u + offset[0], v + offset[1]);
+                    out.push(normal[0] * (u - at[0]) + normal[1] * (v - at[1]));
+                }
+                Target::Point(p, _) => {
+                    // Point to plane along the model normal, metres to pixels at the point's
+                    // depth so that both kinds weigh alike.
+                    let n = normals.next().copied().unwrap_or(DVec3::ZERO);
+                    let s = self.params.depth_weight * self.camera.fx as f64 / x.z.max(1e-3);
+                    out.push(n.dot(*x - p) * s);
+                }
+            }
+        }
+    }
+}
+
+/// Pixel coordinates (continuous) of a camera-frame point.
+fn project(c: &PinholeCamera, x: DVec3) -> (f64, f64) {
+    (
+        c.fx as f64 * x.x / x.z + c.cx as f64 + 0.5,
+        c.fy as f64 * x.y / x.z + c.cy as f64 + 0.5,
+    )
+}
+
+/// Left-multiplies `pose` by the small motion (rotation vector, translation) `step[..6]`,
+/// expressed in the camera frame.
+fn apply_pose_step(step: &[f64], pose: DAffine3) -> DAffine3 {
+    let r = DQuat::from_scaled_axis(DVec3::new(step[0], step[1], step[2]));
+    DAffine3::from_rotation_translation(r, DVec3::new(step[3], step[4], step[5])) * pose
+}
+
+fn huber_weight(e: f64, k: f64) -> f64 {
+    let a = e.abs();
+    if a <= k { 1.0 } else { k / a }
+}
+
+fn huber_rho(e: f64, k: f64) -> f64 {
+    let a = e.abs();
+    if a <= k {
+        0.5 * e * e
+    } else {
+        k * (a - 0.5 * k)
+    }
+}
+
+/// Solves (JᵀWJ + λ·diag(JᵀWJ)) δ = −JᵀW r.
+fn solve_normal(j: &Mat<f64>, r: &[f64], w: &[f64], lambda: f64) -> Option<Vec<f64>> {
+    let (m, n) = (j.nrows(), j.ncols());
+    let mut a = Mat::<f64>::zeros(n, n);
+    let mut b = Mat::<f64>::zeros(n, 1);
+    for i in 0..m {
+        for p in 0..n {
+            let jp = j[(i, p)] * w[i];
+            b[(p, 0)] -= jp * r[i];
+            for q in 0..=p {
+                a[(p, q)] += jp * j[(i, q)];
+            }
+        }
+    }
+    for p in 0..n {
+        for q in 0..p {
+            a[(q, p)] = a[(p, q)];
+        }
+        a[(p, p)] += lambda * a[(p, p)].max(1e-9) + 1e-12;
+    }
+    let llt = a.llt(Side::Lower).ok()?;
+    let x = llt.solve(&b);
+    let out: Vec<f64> = (0..n).map(|p| x[(p, 0)]).collect();
+    out.iter().all(|v| v.is_finite()).then_some(out)
+}

@@ -1,0 +1,174 @@
+//! Virtual visual servoing on synthetic frames: the real image is the fine-tessellated robot
+//! rendered at a known pose and shaded; the tracker uses the coarse model and starts from an
+//! offset pose.
+
+use glam::{DAffine3, DQuat, DVec3};
+use glance::model::{RobotModel, embedded_robot, embedded_robot_fine};
+use glance::render::{PinholeCamera, Rasterizer, RenderScene, RenderTarget, look_at};
+use glance::vvs::{ServoParams, Tracker, TrackerInput};
+
+/// A shaded RGB image and a depth image (mm) of `robot` at `q` seen from `camera_from_base`.
+fn synthetic_frame(
+    robot: &RobotModel,
+    q: &[f64],
+    camera_from_base: DAffine3,
+    camera: &PinholeCamera,
+) -> (Vec<u8>, Vec<u16>) {
+    let scene = RenderScene::from_robot(robot);
+    let mut t = RenderTarget::new(camera);
+    Rasterizer::new(&scene).render(
+        &scene,
+        &robot.forward_kinematics(q),
+        &camera_from_base,
+        camera,
+        &mut t,
+    );
+    let (w, h) = (camera.width, camera.height);
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    let mut depth = vec![0u16; (w * h) as usize];
+    for v in 0..h {
+        for u in 0..w {
+            let i = (v * w + u) as usize;
+            let g = match t.depth(u, v) {
+                None => 70.0 + 20.0 * v as f32 / h as f32,
+                Some(z) => {
+                    depth[i] = (z * 1000.0).round() as u16;
+                    // Shade by the surface normal from the depth gradient.
+                    let p =
+                        |uu: u32, vv: u32| t.depth(uu, vv).map(|d| camera.back_project(uu, vv, d));
+                    let n = match (
+                        p(u.saturating_sub(1), v),
+                        p((u + 1).min(w - 1), v),
+                        p(u, v.saturating_sub(1)),
+                        p(u, (v + 1).min(h - 1)),
+                    ) {
+                        (Some(l), Some(r), Some(a), Some(b)) => {
+                            (r - l).cross(b - a).normalize_or_zero()
+                        }
+                        _ => glam::Vec3::ZERO,
+                    };
+                    let c = camera.back_project(u, v, z).normalize();
+                    140.0 + 100.0 * n.dot(-c).abs()
+                }
+            };
+            rgb[3 * i..3 * i + 3].fill(g.clamp(0.0, 255.0) as u8);
+        }
+    }
+    (rgb, depth)
+}
+
+/// Position error of the robot base in the camera frame (m) and rotation error (degrees).
+fn pose_error(a: DAffine3, b: DAffine3) -> (f64, f64) {
+    let (_, r, _) = (a * b.inverse()).to_scale_rotation_translation();
+    (
+        (a.translation - b.translation).length(),
+        r.to_axis_angle().1.abs().to_degrees(),
+    )
+}
+
+fn truth() -> (DAffine3, Vec<f64>) {
+    let cam = look_at(DVec3::new(1.5, 0.9, 1.1), DVec3::new(0.1, 0.0, 0.55)).unwrap();
+    let robot = embedded_robot();
+    let mut q = robot.home();
+    q[0] = 0.3;
+    q[1] = 0.4;
+    q[3] = 1.1;
+    (cam, q)
+}
+
+#[test]
+fn from_a_small_offset_the_pose_converges_to_the_truth() {
+    let camera = PinholeCamera::kinect_640x480();
+    let (cam, q) = truth();
+    let (rgb, depth) = synthetic_frame(&embedded_robot_fine(), &q, cam, &camera);
+    let robot = embedded_robot();
+    let scene = RenderScene::from_robot(&robot);
+    // 2-D + 3-D from about 4 cm and 2°; 2-D only (depth along the optical axis is weakly
+    // seen by edges, as in the paper's Table I) from a quarter of that, with a looser bound.
+    for (params, scale, max_t) in [
+        (ServoParams::default(), 1.0, 0.005),
+        (
+            ServoParams {
+                surface_points: 0,
+                ..ServoParams::default()
+            },
+            0.25,
+            0.015,
+        ),
+    ] {
+        let mut tracker = Tracker::new(robot.clone(), scene.clone(), camera, params);
+        tracker
+            .set_image(TrackerInput {
+                rgb: &rgb,
+                depth: &depth,
+                depth_scale: 0.001,
+            })
+            .unwrap();
+        let offset = DAffine3::from_rotation_translation(
+            DQuat::from_scaled_axis(DVec3::new(0.02, -0.03, 0.015) * scale),
+            DVec3::new(0.02, -0.015, 0.03) * scale,
+        );
+        let start = offset * cam;
+        let (t0, r0) = pose_error(start, cam);
+        let est = tracker.estimate(start, &q).unwrap();
+        let (t1, r1) = pose_error(est.camera_from_base, cam);
+        let msg = format!(
+            "depth points {}: from {:.1} mm {:.2}° to {:.1} mm {:.2}° in {} iterations ({:?})",
+            params.surface_points,
+            t0 * 1e3,
+            r0,
+            t1 * 1e3,
+            r1,
+            est.iterations,
+            est.matches
+        );
+        assert!(t1 < max_t && r1 < 0.5 && t1 < t0 && r1 < r0, "{msg}");
+        assert!(
+            est.inlier_ratio > 0.6,
+            "{msg}: inliers {}",
+            est.inlier_ratio
+        );
+        if params.surface_points > 0 {
+            assert!(est.converged, "{msg}");
+        }
+    }
+}
+
+#[test]
+fn bad_frames_are_errors_or_flagged_estimates() {
+    let camera = PinholeCamera::kinect_640x480();
+    let robot = embedded_robot();
+    let scene = RenderScene::from_robot(&robot);
+    let mut tracker = Tracker::new(robot.clone(), scene, camera, ServoParams::default());
+    // Wrong size.
+    let small = vec![0u8; 320 * 240 * 3];
+    let small_depth = vec![0u16; 320 * 240];
+    assert!(
+        tracker
+            .set_image(TrackerInput {
+                rgb: &small,
+                depth: &small_depth,
+                depth_scale: 0.001
+            })
+            .is_err()
+    );
+    // A blank frame (no edges, no depth): flagged, not converged, no panic.
+    let rgb = vec![0u8; 640 * 480 * 3];
+    let depth = vec![0u16; 640 * 480];
+    tracker
+        .set_image(TrackerInput {
+            rgb: &rgb,
+            depth: &depth,
+            depth_scale: 0.001,
+        })
+        .unwrap();
+    let (cam, q) = truth();
+    let est = tracker.estimate(cam, &q).unwrap();
+    assert!(!est.converged);
+    // A pose that puts the robot behind the camera.
+    let behind = DAffine3::from_translation(DVec3::new(0.0, 0.0, -5.0)) * cam;
+    let est = tracker.estimate(behind, &q).unwrap();
+    assert!(!est.converged);
+    // Wrong joint count.
+    assert!(tracker.estimate(cam, &q[..3]).is_err());
+}

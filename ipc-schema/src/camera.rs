@@ -47,6 +47,15 @@ pub struct RgbdFrame {
 }
 
 impl RgbdFrame {
+    /// A zeroed frame on the heap (1.5 MB: never on the stack), for tools that build frames
+    /// outside shared memory.
+    pub fn boxed_zeroed() -> Box<Self> {
+        let b = Box::<Self>::new_zeroed();
+        // SAFETY: every field is an integer, a float or an array of them, for which all-zero
+        // bytes are a valid value.
+        unsafe { b.assume_init() }
+    }
+
     /// Depth of pixel (u, v) in metres; `None` when missing or outside the image.
     pub fn depth_m(&self, u: u32, v: u32) -> Option<f64> {
         let (w, h) = (self.intrinsics.width, self.intrinsics.height);

@@ -12,6 +12,7 @@ pub mod render;
 pub mod slip_add;
 pub mod slip_fit;
 pub mod slip_train;
+pub mod vvs_track;
 
 use clap::{Parser, Subcommand};
 
@@ -55,6 +56,12 @@ pub enum Command {
     /// Render a robot's silhouette, depth and link-index maps to a PNG (check a URDF and a
     /// camera set-up).
     Render(render::RenderArgs),
+    /// Robot pose by virtual visual servoing.
+    Vvs {
+        /// What to do.
+        #[command(subcommand)]
+        command: VvsCommand,
+    },
     /// Timing checks that the design depends on.
     Bench {
         /// What to time.
@@ -67,6 +74,13 @@ pub enum Command {
         #[command(subcommand)]
         what: ExperimentWhat,
     },
+}
+
+/// `glance vvs …`.
+#[derive(Subcommand, Debug)]
+pub enum VvsCommand {
+    /// Track a recorded RGB-D folder offline; one pose per frame as CSV and JSON.
+    Track(vvs_track::TrackArgs),
 }
 
 /// `glance monitor …`.
@@ -106,6 +120,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Demo(a) => demo::run(&cli.prefix, &a),
         Command::Render(a) => render::run(&a),
+        Command::Vvs {
+            command: VvsCommand::Track(a),
+        } => vvs_track::run(&a),
         Command::Camera {
             command: camera::CameraCommand::Snapshot(a),
         } => camera::snapshot(&cli.prefix, &a),

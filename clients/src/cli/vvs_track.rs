@@ -1,0 +1,274 @@
+//! `glance vvs track`: offline virtual visual servoing of a recorded RGB-D sequence in the
+//! RGB-D folder format (`camera.toml`, `frames.csv`, colour and 16-bit depth PNGs; see
+//! `glance camera snapshot`), writing one pose per frame as CSV and JSON.
+
+use std::io::{BufReader, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use glam::{DQuat, DVec3};
+use glance::model::{embedded_robot, load_urdf};
+use glance::render::{PinholeCamera, RenderScene};
+use glance::vvs::{ServoParams, Tracker, TrackerInput};
+use serde::{Deserialize, Serialize};
+
+use super::render::look_at;
+
+/// Arguments of `glance vvs track`.
+#[derive(clap::Args, Debug)]
+pub struct TrackArgs {
+    /// RGB-D folder (camera.toml, frames.csv, PNGs).
+    #[arg(long)]
+    pub input: PathBuf,
+    /// Robot description (default: the embedded robot); a one-link URDF tracks a rigid object.
+    #[arg(long)]
+    pub urdf: Option<PathBuf>,
+    /// Extra folders holding ROS packages, for `package://` mesh paths.
+    #[arg(long, value_delimiter = ':')]
+    pub package_path: Vec<PathBuf>,
+    /// Joint values, rad or m, comma-separated (default: the robot's home).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub joints: Vec<f64>,
+    /// Initial guess: camera position in the robot base frame, m.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        required = true
+    )]
+    pub eye: Vec<f64>,
+    /// Initial guess: the point the camera looks at, m.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        required = true
+    )]
+    pub target: Vec<f64>,
+    /// Track with a mesh simplified to within this many millimetres (0: the full mesh).
+    #[arg(long, default_value_t = 1.0)]
+    pub simplify_mm: f32,
+    /// 2-D edge features only (no depth).
+    #[arg(long)]
+    pub no_depth: bool,
+    /// Also estimate joint-angle corrections.
+    #[arg(long)]
+    pub estimate_joints: bool,
+    /// Iterations at most per frame.
+    #[arg(long, default_value_t = 30)]
+    pub max_iterations: u32,
+    /// Output CSV (a JSON file with the same stem is written beside it).
+    #[arg(long, short, default_value = "poses.csv")]
+    pub out: PathBuf,
+}
+
+/// `camera.toml` of an RGB-D folder.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CameraToml {
+    fx: f64,
+    fy: f64,
+    cx: f64,
+    cy: f64,
+    width: u32,
+    height: u32,
+    depth_scale: f64,
+}
+
+/// One row of `frames.csv`.
+#[derive(Debug, Deserialize)]
+struct FrameRow {
+    frame: u64,
+    seq: u64,
+    source_stamp_ns: u64,
+    color: String,
+    depth: String,
+}
+
+/// One tracked frame, as written.
+#[derive(Debug, Serialize)]
+struct PoseRow {
+    frame: u64,
+    seq: u64,
+    source_stamp_ns: u64,
+    /// Camera position in the robot base frame, m.
+    x: f64,
+    y: f64,
+    z: f64,
+    /// Camera orientation in the robot base frame (x, y, z, w).
+    qx: f64,
+    qy: f64,
+    qz: f64,
+    qw: f64,
+    residual_px: f64,
+    iterations: u32,
+    converged: bool,
+    inlier_ratio: f64,
+    edge_matches: usize,
+    depth_matches: usize,
+}
+
+fn read_png(path: &Path, colour: bool) -> anyhow::Result<(u32, u32, Vec<u8>)> {
+    let file = std::fs::File::open(path).with_context(|| format!("opening {}", path.display()))?;
+    let mut dec = png::Decoder::new(BufReader::new(file));
+    dec.set_transformations(png::Transformations::IDENTITY);
+    let mut reader = dec
+        .read_info()
+        .with_context(|| format!("{}: not a PNG", path.display()))?;
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader
+        .next_frame(&mut buf)
+        .with_context(|| format!("{}: bad PNG data", path.display()))?;
+    let want = if colour {
+        (png::ColorType::Rgb, png::BitDepth::Eight)
+    } else {
+        (png::ColorType::Grayscale, png::BitDepth::Sixteen)
+    };
+    if (info.color_type, info.bit_depth) != want {
+        bail!(
+            "{}: {:?} {:?}, expected {:?} {:?}",
+            path.display(),
+            info.color_type,
+            info.bit_depth,
+            want.0,
+            want.1
+        );
+    }
+    buf.truncate(info.buffer_size());
+    Ok((info.width, info.height, buf))
+}
+
+/// Runs `glance vvs track`.
+pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
+    let cam_path = args.input.join("camera.toml");
+    let text = std::fs::read_to_string(&cam_path)
+        .with_context(|| format!("reading {}", cam_path.display()))?;
+    let c: CameraToml = toml::from_str(&text)
+        .with_context(|| format!("{}: bad camera file", cam_path.display()))?;
+    let camera = PinholeCamera {
+        fx: c.fx as f32,
+        fy: c.fy as f32,
+        cx: c.cx as f32,
+        cy: c.cy as f32,
+        width: c.width,
+        height: c.height,
+        ..PinholeCamera::kinect_640x480()
+    };
+    camera
+        .validate()
+        .with_context(|| format!("{}", cam_path.display()))?;
+    let robot = match &args.urdf {
+        Some(p) => load_urdf(p, &args.package_path)?,
+        None => embedded_robot(),
+    };
+    let q = if args.joints.is_empty() {
+        robot.home()
+    } else if args.joints.len() == robot.dof() {
+        args.joints.clone()
+    } else {
+        bail!(
+            "--joints has {} values; {} has {} joints",
+            args.joints.len(),
+            robot.name,
+            robot.dof()
+        )
+    };
+    let [ex, ey, ez] = args.eye[..] else {
+        bail!("--eye takes x,y,z")
+    };
+    let [tx, ty, tz] = args.target[..] else {
+        bail!("--target takes x,y,z")
+    };
+    let mut pose = look_at(DVec3::new(ex, ey, ez), DVec3::new(tx, ty, tz))?;
+    let mut scene = RenderScene::from_robot(&robot);
+    if args.simplify_mm > 0.0 {
+        scene = scene.simplified(args.simplify_mm * 1e-3).0;
+    }
+    let params = ServoParams {
+        max_iterations: args.max_iterations,
+        surface_points: if args.no_depth { 0 } else { 400 },
+        estimate_joints: args.estimate_joints,
+        ..ServoParams::default()
+    };
+    let mut tracker = Tracker::new(robot, scene, camera, params);
+    let index = args.input.join("frames.csv");
+    let mut rows =
+        csv::Reader::from_path(&index).with_context(|| format!("reading {}", index.display()))?;
+    let mut out = Vec::new();
+    for (line, row) in rows.deserialize::<FrameRow>().enumerate() {
+        let row = row.with_context(|| format!("{}: row {}", index.display(), line + 2))?;
+        let (w, h, rgb) = read_png(&args.input.join(&row.color), true)?;
+        let (dw, dh, depth_be) = read_png(&args.input.join(&row.depth), false)?;
+        if (w, h) != (c.width, c.height) || (dw, dh) != (c.width, c.height) {
+            bail!(
+                "frame {}: images are {w}×{h} and {dw}×{dh}, camera.toml says {}×{}",
+                row.frame,
+                c.width,
+                c.height
+            );
+        }
+        let depth: Vec<u16> = depth_be
+            .chunks_exact(2)
+            .map(|b| u16::from_be_bytes([b[0], b[1]]))
+            .collect();
+        tracker.set_image(TrackerInput {
+            rgb: &rgb,
+            depth: &depth,
+            depth_scale: c.depth_scale as f32,
+        })?;
+        let est = tracker.estimate(pose, &q)?;
+        // Each frame starts from the last estimate, unless it was lost.
+        if est.converged {
+            pose = est.camera_from_base;
+        }
+        let (_, r, p) = est
+            .camera_from_base
+            .inverse()
+            .to_scale_rotation_translation();
+        let r: DQuat = r;
+        tracing::info!(
+            frame = row.frame,
+            converged = est.converged,
+            iterations = est.iterations,
+            residual_px = est.residual_px,
+            "tracked"
+        );
+        out.push(PoseRow {
+            frame: row.frame,
+            seq: row.seq,
+            source_stamp_ns: row.source_stamp_ns,
+            x: p.x,
+            y: p.y,
+            z: p.z,
+            qx: r.x,
+            qy: r.y,
+            qz: r.z,
+            qw: r.w,
+            residual_px: est.residual_px,
+            iterations: est.iterations,
+            converged: est.converged,
+            inlier_ratio: est.inlier_ratio,
+            edge_matches: est.matches.0,
+            depth_matches: est.matches.1,
+        });
+    }
+    let mut w = csv::Writer::from_path(&args.out)
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    for r in &out {
+        w.serialize(r)?;
+    }
+    w.flush()?;
+    let json = args.out.with_extension("json");
+    let mut f =
+        std::fs::File::create(&json).with_context(|| format!("writing {}", json.display()))?;
+    serde_json::to_writer_pretty(&mut f, &out)?;
+    f.write_all(b"\n")?;
+    let ok = out.iter().filter(|r| r.converged).count();
+    println!(
+        "tracked {} frames ({ok} converged): {} and {}",
+        out.len(),
+        args.out.display(),
+        json.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,127 @@
+//! `glance vvs track` on an RGB-D folder written from the simulated Kinect (noise, table and
+//! object included), starting from a guess a few centimetres off.
+
+use std::io::BufWriter;
+use std::path::Path;
+use std::process::Command;
+
+use glance_ipc::RgbdFrame;
+use glance_sim::camera_sim::CameraSim;
+
+fn write_png(path: &Path, w: u32, h: u32, colour: bool, data: &[u8]) {
+    let f = std::fs::File::create(path).unwrap();
+    let mut enc = png::Encoder::new(BufWriter::new(f), w, h);
+    if colour {
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+    } else {
+        enc.set_color(png::ColorType::Grayscale);
+        enc.set_depth(png::BitDepth::Sixteen);
+    }
+    enc.write_header().unwrap().write_image_data(data).unwrap();
+}
+
+#[test]
+fn tracks_a_simulated_sequence_from_an_offset_guess() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let mut sim = CameraSim::new(7);
+    // A bent arm: straight up, the arm is symmetric about its base axis and the yaw of the
+    // camera around it is unobservable.
+    let mut q = sim.robot().home();
+    q[0] = 0.3;
+    q[1] = 0.4;
+    q[3] = 1.1;
+    let mut frame = RgbdFrame::boxed_zeroed();
+    let (w, h) = (640u32, 480u32);
+    let mut index = String::from("frame,seq,source_stamp_ns,color,depth\n");
+    for i in 0..2 {
+        sim.render_into(&q, &mut frame);
+        let n = (w * h) as usize;
+        let (c, d) = (format!("c{i}.png"), format!("d{i}.png"));
+        write_png(&dir.join(&c), w, h, true, &frame.rgb[..3 * n]);
+        let be: Vec<u8> = frame.depth[..n]
+            .iter()
+            .flat_map(|x| x.to_be_bytes())
+            .collect();
+        write_png(&dir.join(&d), w, h, false, &be);
+        index += &format!("{i},{i},{},{c},{d}\n", i * 33_333_333);
+    }
+    std::fs::write(dir.join("frames.csv"), index).unwrap();
+    let k = sim.camera();
+    std::fs::write(
+        dir.join("camera.toml"),
+        format!(
+            "fx = {}\nfy = {}\ncx = {}\ncy = {}\nwidth = {w}\nheight = {h}\ndepth_scale = 0.001\n",
+            k.fx, k.fy, k.cx, k.cy
+        ),
+    )
+    .unwrap();
+    let truth = sim.camera_in_base();
+    let pose = |p: [f64; 3], q: [f64; 4]| {
+        glam::DAffine3::from_rotation_translation(
+            glam::DQuat::from_xyzw(q[0], q[1], q[2], q[3]),
+            glam::DVec3::from_array(p),
+        )
+    };
+    // The paper's errors are of the robot in the camera frame: invert camera-in-base.
+    let truth = pose(truth.position, truth.orientation).inverse();
+    let out = dir.join("poses.csv");
+    let joints: Vec<String> = q.iter().map(|v| v.to_string()).collect();
+    let run = Command::new(env!("CARGO_BIN_EXE_glance"))
+        .args(["vvs", "track", "--input"])
+        .arg(dir)
+        .args(["--joints", &joints.join(",")])
+        // Truth: eye (1.5, 0.9, 1.1) looking at (0.1, 0, 0.55).
+        .args(["--eye", "1.53,0.88,1.12", "--target", "0.12,0.01,0.54"])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let mut rows = csv::Reader::from_path(&out).unwrap();
+    let header = rows.headers().unwrap().clone();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let mut n = 0;
+    for r in rows.records() {
+        let r = r.unwrap();
+        let v = |c: &str| -> f64 { r[col(c)].parse().unwrap() };
+        let est = pose(
+            [v("x"), v("y"), v("z")],
+            [v("qx"), v("qy"), v("qz"), v("qw")],
+        )
+        .inverse();
+        let t_err = (est.translation - truth.translation).length();
+        let (_, dr, _) = (est * truth.inverse()).to_scale_rotation_translation();
+        let r_err = dr.to_axis_angle().1.abs().to_degrees();
+        assert_eq!(&r[col("converged")], "true", "{r:?}");
+        // Kinect noise, missing depth at edges, a table and an object that the model lacks.
+        assert!(
+            t_err < 0.01 && r_err < 1.0,
+            "robot base off by {:.1} mm and {r_err:.2}°: {r:?}",
+            t_err * 1e3
+        );
+        n += 1;
+    }
+    assert_eq!(n, 2);
+    assert!(out.with_extension("json").is_file());
+}
+
+#[test]
+fn a_malformed_folder_names_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("camera.toml"), "fx = 525\nfy = \"x\"\n").unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_glance"))
+        .args(["vvs", "track", "--input"])
+        .arg(dir.path())
+        .args(["--eye", "1,1,1", "--target", "0,0,0"])
+        .output()
+        .unwrap();
+    assert!(!run.status.success());
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("camera.toml"), "{err}");
+}

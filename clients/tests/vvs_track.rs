@@ -24,7 +24,15 @@ fn write_png(path: &Path, w: u32, h: u32, colour: bool, data: &[u8]) {
 #[test]
 fn tracks_a_simulated_sequence_from_an_offset_guess() {
     let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path();
+    // GLANCE_KEEP_TEST_DATA=1 keeps the folder for a look (its path is printed).
+    let dir = if std::env::var_os("GLANCE_KEEP_TEST_DATA").is_some() {
+        let kept = tmp.keep();
+        eprintln!("test data kept in {}", kept.display());
+        kept
+    } else {
+        tmp.path().to_path_buf()
+    };
+    let dir = dir.as_path();
     let mut sim = CameraSim::new(7);
     // A bent arm: straight up, the arm is symmetric about its base axis and the yaw of the
     // camera around it is unobservable.
@@ -98,6 +106,10 @@ fn tracks_a_simulated_sequence_from_an_offset_guess() {
         let t_err = (est.translation - truth.translation).length();
         let (_, dr, _) = (est * truth.inverse()).to_scale_rotation_translation();
         let r_err = dr.to_axis_angle().1.abs().to_degrees();
+        eprintln!(
+            "frame {n}: robot base off by {:.1} mm and {r_err:.2}°",
+            t_err * 1e3
+        );
         assert_eq!(&r[col("converged")], "true", "{r:?}");
         // Kinect noise, missing depth at edges, a table and an object that the model lacks.
         assert!(

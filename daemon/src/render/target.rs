@@ -49,6 +49,22 @@ impl RenderTarget {
         }
     }
 
+    /// A bounding box `[first column, last column, first row, last row]` of everything drawn
+    /// since the last clear (conservative: triangle boxes), or `None` when nothing was.
+    pub fn drawn_bounds(&self) -> Option<[u32; 4]> {
+        let mut out: Option<[u32; 4]> = None;
+        for (v, &[a, b]) in self.dirty.iter().enumerate() {
+            if a <= b {
+                let v = v as u32;
+                out = Some(match out {
+                    None => [a as u32, b as u32, v, v],
+                    Some([u0, u1, v0, _]) => [u0.min(a as u32), u1.max(b as u32), v0, v],
+                });
+            }
+        }
+        out
+    }
+
     /// Records that columns `first..=last` of rows `top..=bottom` may have been drawn.
     #[inline]
     pub(crate) fn mark_dirty(&mut self, first: u16, last: u16, top: usize, bottom: usize) {

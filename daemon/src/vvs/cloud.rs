@@ -129,28 +129,61 @@ impl PointGrid {
         (c(z, self.dims[2]) * self.dims[1] + c(y, self.dims[1])) * self.dims[0] + c(x, self.dims[0])
     }
 
-    /// The nearest observed point to `p` within `max_dist` metres (searching the cells that
-    /// distance can reach).
+    /// The nearest observed point to `p` within `max_dist` metres: cells are visited in
+    /// rings of growing distance, stopping once no farther ring can hold a closer point.
     pub fn nearest(&self, p: Vec3, max_dist: f32) -> Option<Vec3> {
         if self.sorted.is_empty() {
             return None;
         }
         let r = (max_dist / self.cell).ceil() as i64;
-        let [cx, cy, cz] = self.coords(p);
+        let c = self.coords(p);
         let mut best = None;
         let mut best_d = max_dist * max_dist;
-        for z in (cz - r).max(0)..=(cz + r).min(self.dims[2] as i64 - 1) {
-            for y in (cy - r).max(0)..=(cy + r).min(self.dims[1] as i64 - 1) {
-                for x in (cx - r).max(0)..=(cx + r).min(self.dims[0] as i64 - 1) {
-                    let k = (z as usize * self.dims[1] + y as usize) * self.dims[0] + x as usize;
-                    for q in &self.sorted[self.start[k] as usize..self.start[k + 1] as usize] {
-                        let d = q.distance_squared(p);
-                        if d <= best_d {
-                            best_d = d;
-                            best = Some(*q);
+        let dims = self.dims.map(|d| d as i64);
+        for ring in 0..=r {
+            for z in c[2] - ring..=c[2] + ring {
+                if z < 0 || z >= dims[2] {
+                    continue;
+                }
+                for y in c[1] - ring..=c[1] + ring {
+                    if y < 0 || y >= dims[1] {
+                        continue;
+                    }
+                    // On the ring's shell only: all x when z or y is on it, else its two ends.
+                    let shell = (z - c[2]).abs() == ring || (y - c[1]).abs() == ring;
+                    let xs: &[i64] = if shell {
+                        &[]
+                    } else {
+                        &[c[0] - ring, c[0] + ring]
+                    };
+                    let mut visit = |x: i64| {
+                        if x < 0 || x >= dims[0] {
+                            return;
+                        }
+                        let k = ((z * dims[1] + y) * dims[0] + x) as usize;
+                        for q in &self.sorted[self.start[k] as usize..self.start[k + 1] as usize] {
+                            let d = q.distance_squared(p);
+                            if d <= best_d {
+                                best_d = d;
+                                best = Some(*q);
+                            }
+                        }
+                    };
+                    if shell {
+                        for x in c[0] - ring..=c[0] + ring {
+                            visit(x);
+                        }
+                    } else {
+                        for &x in xs {
+                            visit(x);
                         }
                     }
                 }
+            }
+            // Every point beyond this ring is at least `ring · cell` away.
+            let reach = ring as f32 * self.cell;
+            if best.is_some() && best_d <= reach * reach {
+                break;
             }
         }
         best

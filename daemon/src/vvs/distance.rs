@@ -15,6 +15,8 @@ const FAR: i64 = 1 << 40;
 pub struct OrientedDistance {
     width: u32,
     height: u32,
+    /// The region computed: columns and rows, inclusive.
+    roi: [u32; 4],
     /// `ORIENTATION_BINS` maps of the nearest edge pixel's index (`NONE` when the bin is
     /// empty).
     nearest: Vec<u32>,
@@ -33,6 +35,7 @@ impl OrientedDistance {
         Self {
             width,
             height,
+            roi: [1, 0, 1, 0],
             nearest: vec![NONE; n * ORIENTATION_BINS],
             seeds: vec![false; n],
             col_d: vec![0; n],
@@ -45,27 +48,53 @@ impl OrientedDistance {
     /// Builds the maps from `edges`. An edge of bin b seeds maps b − 1, b and b + 1, so a
     /// model edge matches image edges within about ±30° of its orientation.
     pub fn compute(&mut self, edges: &EdgeMap) {
+        self.compute_in(edges, [0, self.width - 1, 0, self.height - 1]);
+    }
+
+    /// The region last computed (first and last column, first and last row).
+    pub fn region(&self) -> [u32; 4] {
+        self.roi
+    }
+
+    /// As [`Self::compute`], over the region `[u0, u1, v0, v1]` (inclusive) only — the robot's
+    /// neighbourhood — with only the edges inside it; lookups outside find nothing.
+    pub fn compute_in(&mut self, edges: &EdgeMap, roi: [u32; 4]) {
         assert_eq!((edges.width, edges.height), (self.width, self.height));
+        let roi = [
+            roi[0].min(self.width - 1),
+            roi[1].min(self.width - 1),
+            roi[2].min(self.height - 1),
+            roi[3].min(self.height - 1),
+        ];
+        self.roi = roi;
+        if roi[0] > roi[1] || roi[2] > roi[3] {
+            return;
+        }
         let n = (self.width * self.height) as usize;
         for b in 0..ORIENTATION_BINS {
             let (prev, next) = (
                 (b + ORIENTATION_BINS - 1) % ORIENTATION_BINS,
                 (b + 1) % ORIENTATION_BINS,
             );
-            for (s, &e) in self.seeds.iter_mut().zip(&edges.bins) {
-                let e = e as usize;
-                *s = e != 0 && (e - 1 == b || e - 1 == prev || e - 1 == next);
+            let w = self.width as usize;
+            for v in roi[2] as usize..=roi[3] as usize {
+                for u in roi[0] as usize..=roi[1] as usize {
+                    let i = v * w + u;
+                    let e = edges.bins[i] as usize;
+                    self.seeds[i] = e != 0 && (e - 1 == b || e - 1 == prev || e - 1 == next);
+                }
             }
             self.transform(b * n);
         }
     }
 
     fn transform(&mut self, offset: usize) {
-        let (w, h) = (self.width as usize, self.height as usize);
+        let w = self.width as usize;
+        let [u0, u1, v0, v1] = self.roi.map(|x| x as usize);
         // Columns: distance to the nearest seed in the same column, two sweeps.
-        for u in 0..w {
+        for u in u0..=u1 {
             let mut last: Option<usize> = None;
-            for v in 0..h {
+            for v in v0..=v1 {
                 let i = v * w + u;
                 if self.seeds[i] {
                     last = Some(v);
@@ -76,7 +105,7 @@ impl OrientedDistance {
                 };
             }
             let mut last: Option<usize> = None;
-            for v in (0..h).rev() {
+            for v in (v0..=v1).rev() {
                 let i = v * w + u;
                 if self.seeds[i] {
                     last = Some(v);
@@ -91,12 +120,12 @@ impl OrientedDistance {
             }
         }
         // Rows: lower envelope of the parabolas (x − q)² + col_d(q).
-        for v in 0..h {
+        for v in v0..=v1 {
             let row = v * w;
             let f = |q: usize| self.col_d[row + q] as f64;
             let mut k = 0usize;
             let mut found = false;
-            for q in 0..w {
+            for q in u0..=u1 {
                 if self.col_d[row + q] >= FAR {
                     continue;
                 }
@@ -123,13 +152,13 @@ impl OrientedDistance {
                     break;
                 }
             }
-            let out = &mut self.nearest[offset + row..offset + row + w];
+            let out = &mut self.nearest[offset + row + u0..=offset + row + u1];
             if !found {
                 out.fill(NONE);
                 continue;
             }
             let mut j = 0usize;
-            for (x, o) in out.iter_mut().enumerate() {
+            for (x, o) in (u0..).zip(out.iter_mut()) {
                 while self.env_z[j + 1] < x as f64 {
                     j += 1;
                 }
@@ -142,6 +171,10 @@ impl OrientedDistance {
     /// The nearest edge pixel of orientation bin `bin` to pixel (u, v), if the bin has any.
     #[inline]
     pub fn nearest(&self, bin: usize, u: u32, v: u32) -> Option<(u32, u32)> {
+        let [u0, u1, v0, v1] = self.roi;
+        if u < u0 || u > u1 || v < v0 || v > v1 {
+            return None;
+        }
         let n = (self.width * self.height) as usize;
         let i = self.nearest[bin * n + (v * self.width + u) as usize];
         (i != NONE).then(|| (i % self.width, i / self.width))
@@ -182,6 +215,15 @@ mod tests {
         // Bin 5 only sees its own seed (and neighbours 4, 6: none).
         assert_eq!(d.nearest(5, 0, 0), Some((9, 15)));
         assert_eq!(d.nearest(2, 0, 0), None);
+    }
+
+    #[test]
+    fn a_region_sees_only_its_own_edges() {
+        let (w, h) = (40u32, 30u32);
+        let mut d = OrientedDistance::new(w, h);
+        d.compute_in(&edges_at(w, h, &[(5, 5, 0), (30, 20, 0)]), [20, 39, 10, 29]);
+        assert_eq!(d.nearest(0, 25, 15), Some((30, 20)));
+        assert_eq!(d.nearest(0, 5, 6), None, "outside the region");
     }
 
     #[test]

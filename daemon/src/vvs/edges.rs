@@ -1,8 +1,6 @@
 //! Canny edges with their orientation (paper C, Section III-C.1: the image edges the rendered
 //! model's edges are matched against).
 
-use std::f32::consts::PI;
-
 use super::GrayImage;
 
 /// Orientation bins over [0, π): edge directions are compared modulo π, since the contrast
@@ -28,14 +26,27 @@ impl Default for CannyParams {
     }
 }
 
-/// The orientation bin of a gradient (gx, gy).
+/// tan(k·π/8) for k = 1, 2, 3: the bin boundaries in the first quadrant.
+const TAN_BOUNDS: [f32; 3] = [0.414_213_57, 1.0, 2.414_213_6];
+
+/// The orientation bin (angle modulo π, in π/8 steps) of a gradient (gx, gy), by comparing
+/// slopes rather than calling atan2.
 #[inline]
 pub fn orientation_bin(gx: f32, gy: f32) -> u8 {
-    let mut a = gy.atan2(gx);
-    if a < 0.0 {
-        a += PI;
+    // Fold into the upper half-plane: angle in [0, π].
+    let (x, y) = if gy < 0.0 || (gy == 0.0 && gx < 0.0) {
+        (-gx, -gy)
+    } else {
+        (gx, gy)
+    };
+    let ax = x.abs();
+    if ax == 0.0 {
+        return if y == 0.0 { 0 } else { 4 };
     }
-    ((a / PI * ORIENTATION_BINS as f32) as usize % ORIENTATION_BINS) as u8
+    // Bins within the quadrant: how many boundaries the slope y/|x| reaches.
+    let k = TAN_BOUNDS.iter().filter(|&&t| y >= t * ax).count() as u8;
+    // The second quadrant mirrors the first (angle π − α).
+    if x > 0.0 { k } else { 7 - k }
 }
 
 /// Edge pixels with orientation bins, and the scratch buffers of the detector.
@@ -88,8 +99,12 @@ impl EdgeMap {
             for u in 0..w {
                 let (gx, gy) = self.blurred.sobel(u, v);
                 let i = (v * w + u) as usize;
-                self.magnitude[i] = (gx * gx + gy * gy).sqrt();
-                self.direction[i] = orientation_bin(gx, gy);
+                let m = (gx * gx + gy * gy).sqrt();
+                self.magnitude[i] = m;
+                // Orientation only where an edge can be (flat pixels are most of a frame).
+                if m >= params.low {
+                    self.direction[i] = orientation_bin(gx, gy);
+                }
             }
         }
         self.bins.fill(0);
@@ -192,6 +207,20 @@ mod tests {
         let mut e = EdgeMap::new(32, 32);
         e.detect(&step_image(32, 32, -1.0), CannyParams::default());
         assert_eq!(e.count(), 0);
+    }
+
+    #[test]
+    fn orientation_bins_match_atan2() {
+        for k in 0..720 {
+            let a = (k as f32 + 0.37) * std::f32::consts::PI / 360.0;
+            let (gx, gy) = (a.cos(), a.sin());
+            let mut m = gy.atan2(gx);
+            if m < 0.0 {
+                m += std::f32::consts::PI;
+            }
+            let want = ((m / std::f32::consts::PI * 8.0) as usize % 8) as u8;
+            assert_eq!(orientation_bin(gx, gy), want, "angle {a}");
+        }
     }
 
     #[test]

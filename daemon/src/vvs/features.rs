@@ -50,7 +50,7 @@ pub struct ModelFeatures {
 
 impl ModelFeatures {
     /// Samples up to `max_edges` edge points and `max_surface` surface points from `target`
-    /// (rendered with links at `camera_from_link`, after `compute_edges`).
+    /// (rendered with links at `camera_from_link`).
     pub fn sample(
         &mut self,
         target: &RenderTarget,
@@ -62,6 +62,10 @@ impl ModelFeatures {
         self.points.clear();
         let w = target.width as usize;
         let h = target.height as usize;
+        let Some([u0, u1, v0, v1]) = target.drawn_bounds() else {
+            return;
+        };
+        let (u0, u1, v0, v1) = (u0 as usize, u1 as usize, v0 as usize, v1 as usize);
         let back = |i: usize| -> Option<(usize, Vec3)> {
             let link = target.link[i].checked_sub(1)? as usize;
             let z = 1.0 / target.inv_depth[i];
@@ -75,8 +79,8 @@ impl ModelFeatures {
         // budget. (Boundaries between touching links are not used: they need not show.)
         const CONTOUR_STEP: f32 = 0.02;
         self.candidates.clear();
-        for v in 2..h.saturating_sub(2) {
-            for u in 2..w.saturating_sub(2) {
+        for v in v0.max(2)..=v1.min(h.saturating_sub(3)) {
+            for u in u0.max(2)..=u1.min(w.saturating_sub(3)) {
                 let i = v * w + u;
                 let d = target.inv_depth[i];
                 if target.link[i] == 0 {
@@ -120,28 +124,42 @@ impl ModelFeatures {
             }
         }
         // Surface pixels on a grid fine enough for the budget.
-        let covered = target.link.iter().filter(|&&l| l != 0).count();
+        let covered: usize = (v0..=v1)
+            .map(|v| {
+                target.link[v * w + u0..=v * w + u1]
+                    .iter()
+                    .filter(|&&l| l != 0)
+                    .count()
+            })
+            .sum();
         let stride = ((covered as f64 / max_surface.max(1) as f64).sqrt().ceil() as usize).max(1);
-        for v in (0..h).step_by(stride) {
-            for u in (0..w).step_by(stride) {
+        for v in (v0.max(1)..=v1.min(h.saturating_sub(2))).step_by(stride) {
+            for u in (u0.max(1)..=u1.min(w.saturating_sub(2))).step_by(stride) {
                 let i = v * w + u;
-                if u == 0 || v == 0 || u + 1 >= w || v + 1 >= h || target.edges[i] != 0 {
+                if target.link[i] == 0 {
                     continue;
                 }
-                // Normal from the neighbours' back-projections (all on the same surface:
-                // the pixel is not on an edge).
+                // Normal from the neighbours' back-projections (all of the same link and
+                // depth within a few centimetres: one surface).
                 let p = |j: usize| {
                     let z = 1.0 / target.inv_depth[j];
                     camera.back_project((j % w) as u32, (j / w) as u32, z)
                 };
-                if [i - 1, i + 1, i - w, i + w]
-                    .iter()
-                    .any(|&j| target.link[j] != target.link[i])
-                {
+                let z = 1.0 / target.inv_depth[i];
+                if [i - 1, i + 1, i - w, i + w].iter().any(|&j| {
+                    target.link[j] != target.link[i] || (1.0 / target.inv_depth[j] - z).abs() > 0.02
+                }) {
                     continue;
                 }
                 let n = (p(i + 1) - p(i - 1)).cross(p(i + w) - p(i - w));
                 if n.length_squared() < 1e-16 {
+                    continue;
+                }
+                // Grazing surfaces are left out: a depth sensor loses them first (missing and
+                // noisy depth at silhouettes), so their nearest observed points lie inwards
+                // and would bias the fit.
+                let ray = p(i).normalize();
+                if n.normalize().dot(ray).abs() < 0.5 {
                     continue;
                 }
                 if let Some((link, in_link)) = back(i) {

@@ -44,29 +44,80 @@ impl GrayImage {
     }
 
     /// Separable Gaussian blur with σ = 1 px (5 taps), into `out` using `tmp` as scratch.
+    /// Borders are clamped; the interior is indexed directly.
     pub fn blur_into(&self, tmp: &mut GrayImage, out: &mut GrayImage) {
         const K: [f32; 5] = [0.054_488, 0.244_201, 0.402_620, 0.244_201, 0.054_488];
-        let (w, h) = (self.width as i64, self.height as i64);
+        let (w, h) = (self.width as usize, self.height as usize);
         for v in 0..h {
+            let row = &self.data[v * w..(v + 1) * w];
+            let dst = &mut tmp.data[v * w..(v + 1) * w];
             for u in 0..w {
-                let s: f32 = (0..5).map(|k| K[k] * self.at(u + k as i64 - 2, v)).sum();
-                tmp.data[(v * w + u) as usize] = s;
+                dst[u] = if u >= 2 && u + 2 < w {
+                    K[0] * row[u - 2]
+                        + K[1] * row[u - 1]
+                        + K[2] * row[u]
+                        + K[3] * row[u + 1]
+                        + K[4] * row[u + 2]
+                } else {
+                    (0..5)
+                        .map(|k| K[k] * row[(u + k).saturating_sub(2).min(w - 1)])
+                        .sum()
+                };
             }
         }
         for v in 0..h {
-            for u in 0..w {
-                let s: f32 = (0..5).map(|k| K[k] * tmp.at(u, v + k as i64 - 2)).sum();
-                out.data[(v * w + u) as usize] = s;
+            let r = |k: usize| (v + k).saturating_sub(2).min(h - 1) * w;
+            let rows = [r(0), r(1), r(2), r(3), r(4)];
+            let dst = &mut out.data[v * w..(v + 1) * w];
+            for (u, d) in dst.iter_mut().enumerate() {
+                *d = K[0] * tmp.data[rows[0] + u]
+                    + K[1] * tmp.data[rows[1] + u]
+                    + K[2] * tmp.data[rows[2] + u]
+                    + K[3] * tmp.data[rows[3] + u]
+                    + K[4] * tmp.data[rows[4] + u];
             }
         }
     }
 
-    /// Sobel gradient (gx, gy) at (u, v).
+    /// Sobel gradient (gx, gy) at (u, v), clamped at the border.
     #[inline]
     pub fn sobel(&self, u: i64, v: i64) -> (f32, f32) {
+        let (w, h) = (self.width as i64, self.height as i64);
+        if u >= 1 && v >= 1 && u + 1 < w && v + 1 < h {
+            let i = (v * w + u) as usize;
+            let w = w as usize;
+            let d = &self.data;
+            let gx = (d[i + 1 - w] + 2.0 * d[i + 1] + d[i + 1 + w])
+                - (d[i - 1 - w] + 2.0 * d[i - 1] + d[i - 1 + w]);
+            let gy = (d[i + w - 1] + 2.0 * d[i + w] + d[i + w + 1])
+                - (d[i - w - 1] + 2.0 * d[i - w] + d[i - w + 1]);
+            return (gx, gy);
+        }
         let p = |du: i64, dv: i64| self.at(u + du, v + dv);
         let gx = (p(1, -1) + 2.0 * p(1, 0) + p(1, 1)) - (p(-1, -1) + 2.0 * p(-1, 0) + p(-1, 1));
         let gy = (p(-1, 1) + 2.0 * p(0, 1) + p(1, 1)) - (p(-1, -1) + 2.0 * p(0, -1) + p(1, -1));
         (gx, gy)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn blur_keeps_a_constant_image_and_sobel_measures_a_ramp() {
+        let mut g = GrayImage::new(9, 7);
+        g.data.fill(100.0);
+        let (mut t, mut o) = (GrayImage::new(9, 7), GrayImage::new(9, 7));
+        g.blur_into(&mut t, &mut o);
+        assert!(o.data.iter().all(|&x| (x - 100.0).abs() < 1e-3));
+        for v in 0..7u32 {
+            for u in 0..9u32 {
+                g.data[(v * 9 + u) as usize] = 3.0 * u as f32;
+            }
+        }
+        // Sobel gains 8 over a unit step per pixel: 2 px × 3 × (1 + 2 + 1).
+        assert_eq!(g.sobel(4, 3), (24.0, 0.0));
+        assert_eq!(g.sobel(0, 0).1, 0.0);
     }
 }

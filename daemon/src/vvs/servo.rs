@@ -120,6 +120,7 @@ pub struct Tracker {
     gray: GrayImage,
     edges: EdgeMap,
     distance: OrientedDistance,
+    distance_valid: bool,
     grid: PointGrid,
     depth: Vec<u16>,
     depth_scale: f32,
@@ -161,6 +162,7 @@ impl Tracker {
             gray: GrayImage::new(w, h),
             edges: EdgeMap::new(w, h),
             distance: OrientedDistance::new(w, h),
+            distance_valid: false,
             grid: PointGrid::new(),
             depth: vec![0; (w * h) as usize],
             depth_scale: 0.001,
@@ -227,7 +229,8 @@ impl Tracker {
         }
         self.gray.set_from_rgb(input.rgb);
         self.edges.detect(&self.gray, self.params.canny);
-        self.distance.compute(&self.edges);
+        // The distance transforms wait for the first rendering, which says where to look.
+        self.distance_valid = false;
         self.depth.copy_from_slice(input.depth);
         self.depth_scale = input.depth_scale;
         Ok(())
@@ -270,6 +273,10 @@ impl Tracker {
         };
         self.build_grid(pose, &joints);
         let mut lambda = 1e-3;
+        // With noisy data the matches shift by a pixel from one rendering to the next, and the
+        // steps stay small without falling below tolerance: count such iterations.
+        let mut stalled = 0;
+        let mut last_residual = f64::INFINITY;
         for it in 0..self.params.max_iterations {
             out.iterations = it + 1;
             for (j, d) in joints.iter_mut().zip(q.iter().zip(&dq)) {
@@ -345,10 +352,30 @@ impl Tracker {
             let rot = DVec3::new(delta[0], delta[1], delta[2]).length();
             let tr = DVec3::new(delta[3], delta[4], delta[5]).length();
             let jmax = delta[6..].iter().fold(0.0f64, |a, b| a.max(b.abs()));
-            if rot < self.params.tol_rotation
-                && tr < self.params.tol_translation
-                && jmax < self.params.tol_rotation
-            {
+            let small = |k: f64| {
+                rot < k * self.params.tol_rotation
+                    && tr < k * self.params.tol_translation
+                    && jmax < k * self.params.tol_rotation
+            };
+            // Three small steps in a row whose residual barely moves (< 5 %): converged to
+            // the noise level of the data.
+            stalled =
+                if small(10.0) && (out.residual_px - last_residual).abs() < 0.05 * last_residual {
+                    stalled + 1
+                } else {
+                    0
+                };
+            last_residual = out.residual_px;
+            tracing::debug!(
+                iteration = it,
+                residual_px = out.residual_px,
+                rotation = rot,
+                translation = tr,
+                edges = out.matches.0,
+                depth = out.matches.1,
+                "vvs step"
+            );
+            if small(1.0) || stalled >= 3 {
                 out.converged = true;
                 break;
             }
@@ -366,7 +393,7 @@ impl Tracker {
     }
 
     /// The observed cloud around the robot as rendered at the starting estimate (its camera
-    /// frame bounding box grown by 25 cm).
+    /// frame bounding box grown by 12 cm; every second pixel of every second row).
     fn build_grid(&mut self, pose: DAffine3, q: &[f64]) {
         self.robot
             .forward_kinematics_into(q, DAffine3::IDENTITY, &mut self.poses);
@@ -386,14 +413,14 @@ impl Tracker {
                 }
             }
         }
-        let margin = Vec3::splat(0.25);
+        let margin = Vec3::splat(0.12);
         self.grid.build(
             &self.camera,
             &self.depth,
             self.depth_scale,
             1,
             (lo - margin, hi + margin),
-            0.02,
+            0.015,
         );
     }
 
@@ -410,7 +437,7 @@ impl Tracker {
             &self.camera,
             &mut self.target,
         );
-        self.target.compute_edges(0.02);
+        self.update_distance();
         let surface = self.params.surface_points;
         self.features.sample(
             &self.target,
@@ -463,6 +490,33 @@ impl Tracker {
                 }
             }
         }
+    }
+
+    /// Computes the distance transforms over the rendered robot's box grown by the search
+    /// radius and a margin for motion, unless the current ones already cover it.
+    fn update_distance(&mut self) {
+        let Some([u0, u1, v0, v1]) = self.target.drawn_bounds() else {
+            return;
+        };
+        let r = self.params.edge_search_px.ceil() as u32 + 2;
+        let (w, h) = (self.camera.width - 1, self.camera.height - 1);
+        let [a0, a1, b0, b1] = self.distance.region();
+        // Whether the region already holds the box grown by the search radius (clamped to
+        // the image, as the region is).
+        let covered = self.distance_valid
+            && u0.saturating_sub(r) >= a0
+            && (u1 + r).min(w) <= a1
+            && v0.saturating_sub(r) >= b0
+            && (v1 + r).min(h) <= b1;
+        if covered {
+            return;
+        }
+        let m = r + 16; // room for the estimate to move before recomputing
+        self.distance.compute_in(
+            &self.edges,
+            [u0.saturating_sub(m), u1 + m, v0.saturating_sub(m), v1 + m],
+        );
+        self.distance_valid = true;
     }
 
     fn residual_count(&self) -> usize {

@@ -11,6 +11,7 @@
 
 mod camera;
 mod header;
+mod pose;
 pub mod qos;
 mod service;
 mod slip;
@@ -22,6 +23,7 @@ pub use camera::{
     RgbdFrame,
 };
 pub use header::{Header, SCHEMA_VERSION};
+pub use pose::{PoseEstimate, PoseStatus};
 pub use service::{DEFAULT_PREFIX, ServiceNames, ServicePrefix, ServicePrefixError};
 pub use slip::{
     GraspState, MAX_GRASP_FEATURES, Pose, SlipMode, SlipState, SlipStatus, WrenchSample,

@@ -133,6 +133,11 @@ impl ServiceNames {
         self.name("sim/camera_truth")
     }
 
+    /// Camera-to-robot pose estimates, [`crate::PoseEstimate`], one per processed frame.
+    pub fn pose(&self) -> ServiceName {
+        self.name("pose/estimate")
+    }
+
     /// Every service name with the message type it carries, for tools that list services.
     pub fn all(&self) -> Vec<(ServiceName, &'static str)> {
         vec![
@@ -143,6 +148,7 @@ impl ServiceNames {
             (self.joints(), "glance::JointState"),
             (self.rgbd(), "glance::RgbdFrame"),
             (self.camera_truth(), "glance::CameraPoseTruth"),
+            (self.pose(), "glance::PoseEstimate"),
         ]
     }
 }

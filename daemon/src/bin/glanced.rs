@@ -1,4 +1,4 @@
-//! `glanced`: the glance perception daemon (slip-boundary loop at 650 Hz).
+//! `glanced`: the glance perception daemon (slip-boundary loop at 650 Hz, robot pose tracker).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -41,6 +41,9 @@ struct Args {
     /// Write the final loop statistics as JSON to this file.
     #[arg(long)]
     stats_json: Option<PathBuf>,
+    /// Run the robot pose tracker on the camera stream (`pose.enabled`).
+    #[arg(long)]
+    pose: bool,
     /// Print the default configuration and exit.
     #[arg(long)]
     print_config: bool,
@@ -62,6 +65,9 @@ fn real_main() -> anyhow::Result<()> {
     };
     if let Some(p) = args.prefix {
         config.ipc.prefix = p;
+    }
+    if args.pose {
+        config.pose.enabled = true;
     }
     if let Some(r) = args.rate {
         config.slip.rate_hz = r;

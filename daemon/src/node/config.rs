@@ -115,6 +115,50 @@ impl Default for SlipSection {
     }
 }
 
+/// `[pose]`: the robot pose tracker (virtual visual servoing on the camera stream).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PoseSection {
+    /// Run the tracker on `camera/rgbd`, publishing `pose/estimate`.
+    pub enabled: bool,
+    /// Robot description (default: the embedded robot); relative to the config file.
+    pub urdf: Option<PathBuf>,
+    /// Folders holding ROS packages, for `package://` mesh paths.
+    pub package_path: Vec<PathBuf>,
+    /// Track with a mesh simplified to within this many millimetres (0: the full mesh).
+    pub simplify_mm: f64,
+    /// Initial guess of the camera position in the robot base frame, m (default: the built-in
+    /// simulator's nominal mount).
+    pub camera_eye: [f64; 3],
+    /// Initial guess of the point the camera looks at, m.
+    pub camera_target: [f64; 3],
+    /// Servoing iterations at most per frame.
+    pub max_iterations: u32,
+    /// Use depth (3-D) features as well as edges.
+    pub use_depth: bool,
+    /// Estimate joint-angle corrections as well.
+    pub estimate_joints: bool,
+    /// Frames in a row without convergence before the estimate is reset to the guess.
+    pub reinit_after: u32,
+}
+
+impl Default for PoseSection {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            urdf: None,
+            package_path: Vec::new(),
+            simplify_mm: 1.0,
+            camera_eye: [1.5, 0.9, 1.1],
+            camera_target: [0.1, 0.0, 0.55],
+            max_iterations: 30,
+            use_depth: true,
+            estimate_joints: false,
+            reinit_after: 5,
+        }
+    }
+}
+
 /// The whole `glanced` configuration, with documented defaults for every key.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -125,6 +169,8 @@ pub struct GlancedConfig {
     pub slip: SlipSection,
     /// `[rt]`: real-time set-up of the slip loop.
     pub rt: RtRequest,
+    /// `[pose]`.
+    pub pose: PoseSection,
 }
 
 impl GlancedConfig {
@@ -140,6 +186,12 @@ impl GlancedConfig {
         {
             let base = path.parent().unwrap_or(Path::new("."));
             cfg.slip.model = Some(base.join(m));
+        }
+        if let Some(u) = &cfg.pose.urdf
+            && u.is_relative()
+        {
+            let base = path.parent().unwrap_or(Path::new("."));
+            cfg.pose.urdf = Some(base.join(u));
         }
         Ok(cfg)
     }
@@ -208,6 +260,33 @@ impl GlancedConfig {
         }
         if s.sensor.sensor_in_hand.iter().any(|v| !v.is_finite()) {
             return bad("slip.sensor.sensor_in_hand", "must be finite".into());
+        }
+        let p = &self.pose;
+        if p.camera_eye
+            .iter()
+            .chain(&p.camera_target)
+            .any(|v| !v.is_finite())
+            || p.camera_eye == p.camera_target
+        {
+            return bad(
+                "pose.camera_eye",
+                "camera_eye and camera_target must be finite and distinct".into(),
+            );
+        }
+        if !(p.simplify_mm.is_finite() && p.simplify_mm >= 0.0) {
+            return bad(
+                "pose.simplify_mm",
+                format!("must be ≥ 0, found {}", p.simplify_mm),
+            );
+        }
+        if !(1..=500).contains(&p.max_iterations) {
+            return bad(
+                "pose.max_iterations",
+                format!("must be 1..=500, found {}", p.max_iterations),
+            );
+        }
+        if p.reinit_after == 0 {
+            return bad("pose.reinit_after", "must be ≥ 1".into());
         }
         if let Some(p) = self.rt.priority
             && !(1..=99).contains(&p)
@@ -292,5 +371,12 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("hand_from_sensor"), "{e}");
+        let e = GlancedConfig::parse(
+            "[pose]\ncamera_eye = [0, 0, 0]\ncamera_target = [0, 0, 0]\n",
+            p,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("`pose.camera_eye`"), "{e}");
     }
 }

@@ -1,10 +1,13 @@
 //! `glanced`: builds the slip loop from a configuration and runs it until SIGINT/SIGTERM.
 
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use glance_ipc::{LoopStatistics, ServiceNames};
 use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
 
+use super::pose_loop::run_pose_loop;
 use super::{GlancedConfig, SlipLoop, SlipLoopError, SlipLoopSettings, signals};
 use crate::rt::{FixedRate, LoopRecorder, LoopSummary, RtRequest, apply_rt, monotonic_ns};
 use crate::slip::{ModelError, SlipModel, SlipMonitor};
@@ -22,6 +25,9 @@ pub enum DaemonError {
     /// The slip loop failed.
     #[error(transparent)]
     Loop(#[from] SlipLoopError),
+    /// The pose loop failed.
+    #[error(transparent)]
+    Pose(#[from] super::pose_loop::PoseLoopError),
 }
 
 /// Options of one daemon run beyond the configuration file.
@@ -89,6 +95,24 @@ pub fn run(config: &GlancedConfig, options: &RunOptions) -> Result<LoopStatistic
     tracing::info!(prefix = %config.prefix(), rate_hz = config.slip.rate_hz, "real-time set-up: {}", rt.summary());
     let recorder = LoopRecorder::new(period_ns, rt.grant, rt.cpu);
     let mut slip_loop = SlipLoop::new(&node, settings, monitor, recorder)?;
+    // The pose tracker runs beside the slip loop in its own thread (and iceoryx2 node), so a
+    // slow frame never delays a slip tick.
+    let pose_stop = Arc::new(AtomicBool::new(false));
+    let pose_thread = if config.pose.enabled {
+        let (names, cfg, stop) = (
+            ServiceNames::new(config.prefix()),
+            config.pose.clone(),
+            pose_stop.clone(),
+        );
+        Some(
+            std::thread::Builder::new()
+                .name("glanced-pose".into())
+                .spawn(move || run_pose_loop(names, cfg, stop))
+                .map_err(|e| DaemonError::Node(format!("pose thread: {e}")))?,
+        )
+    } else {
+        None
+    };
     let mut timer = FixedRate::new(period_ns);
     let stop_at = options
         .duration_s
@@ -103,5 +127,14 @@ pub fn run(config: &GlancedConfig, options: &RunOptions) -> Result<LoopStatistic
     }
     let stats = slip_loop.statistics();
     tracing::info!("slip loop stopped: {}", LoopSummary::of(&stats));
+    pose_stop.store(true, Ordering::Relaxed);
+    if let Some(t) = pose_thread {
+        match t.join() {
+            Ok(r) => {
+                r?;
+            }
+            Err(_) => return Err(DaemonError::Node("the pose thread panicked".into())),
+        }
+    }
     Ok(stats)
 }

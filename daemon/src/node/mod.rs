@@ -3,11 +3,12 @@
 
 pub mod config;
 pub mod daemon;
+pub mod pose_loop;
 pub mod process;
 pub mod publication;
 pub mod signals;
 pub mod slip_loop;
 
-pub use config::{ConfigError, GlancedConfig};
+pub use config::{ConfigError, GlancedConfig, PoseSection};
 pub use publication::{Publication, PublicationError};
 pub use slip_loop::{SlipLoop, SlipLoopError, SlipLoopSettings};

@@ -137,3 +137,30 @@ fn a_malformed_folder_names_the_file() {
     let err = String::from_utf8_lossy(&run.stderr);
     assert!(err.contains("camera.toml"), "{err}");
 }
+
+#[test]
+fn experiment_vvs_writes_the_table_and_mostly_succeeds_with_depth() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_glance"))
+        .args(["experiment", "vvs", "--offsets", "2", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let table = std::fs::read_to_string(dir.path().join("table.md")).unwrap();
+    let row = table
+        .lines()
+        .find(|l| l.starts_with("| embedded | 2-D + 3-D"))
+        .unwrap();
+    let success = row.split('|').nth(3).unwrap().trim();
+    let (ok, all) = success.split_once('/').unwrap();
+    let (ok, all): (usize, usize) = (ok.parse().unwrap(), all.parse().unwrap());
+    assert_eq!(all, 10);
+    assert!(ok >= 8, "{row}");
+    assert!(dir.path().join("trials.csv").is_file());
+    assert!(dir.path().join("outlines_embedded.png").is_file());
+}

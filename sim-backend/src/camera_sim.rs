@@ -90,7 +90,14 @@ pub struct CameraSim {
 impl CameraSim {
     /// The Kinect 1.5 m from the robot, looking at its workspace; `seed` drives the noise.
     pub fn new(seed: u64) -> Self {
-        let robot = embedded_robot_fine();
+        let camera_from_world = look_at(DVec3::new(1.5, 0.9, 1.1), DVec3::new(0.1, 0.0, 0.55))
+            .expect("distinct points");
+        Self::with_robot(embedded_robot_fine(), camera_from_world, seed)
+    }
+
+    /// Any robot (e.g. a URDF's) on the same table with the same object, seen by a Kinect at
+    /// `camera_from_world` (the robot base is the world frame).
+    pub fn with_robot(robot: RobotModel, camera_from_world: DAffine3, seed: u64) -> Self {
         let mut scene = RenderScene::from_robot(&robot);
         let n = robot.links.len();
         // Table (its top at the robot base, z = 0) and a box-shaped object on it.
@@ -107,8 +114,6 @@ impl CameraSim {
             mesh: object,
         });
         let camera = PinholeCamera::kinect_640x480();
-        let camera_from_world = look_at(DVec3::new(1.5, 0.9, 1.1), DVec3::new(0.1, 0.0, 0.55))
-            .expect("distinct points");
         let mut poses = vec![DAffine3::IDENTITY; n + 2];
         poses[n] = DAffine3::from_translation(DVec3::new(0.3, 0.0, -0.025));
         poses[n + 1] = DAffine3::from_rotation_translation(

@@ -5,6 +5,7 @@ pub mod bench_render;
 pub mod camera;
 pub mod demo;
 pub mod experiment_slip;
+pub mod experiment_vvs;
 pub mod monitor;
 pub mod plot;
 pub mod procs;
@@ -113,6 +114,8 @@ pub enum BenchWhat {
 pub enum ExperimentWhat {
     /// Paper B, Section V: GPs of f_slip and τ_slip, test points, Fig. 10–12.
     Slip(experiment_slip::ExperimentSlipArgs),
+    /// Paper C, Table I: VVS accuracy from random initial offsets, 2-D vs 2-D + 3-D.
+    Vvs(experiment_vvs::ExperimentVvsArgs),
 }
 
 /// Runs a parsed command line.
@@ -144,5 +147,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Experiment {
             what: ExperimentWhat::Slip(a),
         } => experiment_slip::run(&a),
+        Command::Experiment {
+            what: ExperimentWhat::Vvs(a),
+        } => experiment_vvs::run(&a),
     }
 }

@@ -1,82 +1,106 @@
-//! Virtual visual servoing, one core, 640×480 (paper C): the real image's features (Canny +
-//! eight distance transforms), one servoing iteration, and a whole frame from a 2 cm / 1°
-//! offset, on the embedded robot (synthetic frame from its fine model).
+//! Virtual visual servoing, one core, 640×480 (paper C): the real image's features (Canny),
+//! one servoing iteration (render, match, numeric Jacobian, step; the first of a frame also
+//! builds the distance transforms and the point grid), and a whole frame from a 2 cm / 1°
+//! offset, on frames of the simulated Kinect (noise, missing depth, table, object): the
+//! embedded robot and, when `../shared` is present, the KUKA iiwa (tracking mesh, 1 mm).
 //!
 //! `cargo bench -p glance-benches --bench vvs`
 
 #![allow(missing_docs)] // criterion_group! generates undocumented functions
 
+use std::path::Path;
+
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::{DAffine3, DQuat, DVec3};
-use glance::model::{embedded_robot, embedded_robot_fine};
-use glance::render::{PinholeCamera, Rasterizer, RenderScene, RenderTarget, look_at};
+use glance::model::{RobotModel, embedded_robot, embedded_robot_fine, load_urdf};
+use glance::render::{RenderScene, look_at};
 use glance::vvs::{ServoParams, Tracker, TrackerInput};
+use glance_ipc::RgbdFrame;
+use glance_sim::camera_sim::CameraSim;
 
-/// Shaded grey RGB and depth (mm) of the fine robot: the "real" frame.
-fn frame(q: &[f64], cam: DAffine3, camera: &PinholeCamera) -> (Vec<u8>, Vec<u16>) {
-    let robot = embedded_robot_fine();
-    let scene = RenderScene::from_robot(&robot);
-    let mut t = RenderTarget::new(camera);
-    Rasterizer::new(&scene).render(&scene, &robot.forward_kinematics(q), &cam, camera, &mut t);
-    let n = (camera.width * camera.height) as usize;
-    let mut rgb = vec![0u8; 3 * n];
-    let mut depth = vec![0u16; n];
-    for i in 0..n {
-        let g = if t.link[i] == 0 {
-            80
-        } else {
-            depth[i] = (1000.0 / t.inv_depth[i]).round() as u16;
-            150 + (t.link[i] as u8 % 5) * 20
-        };
-        rgb[3 * i..3 * i + 3].fill(g);
-    }
-    (rgb, depth)
+struct Case {
+    name: &'static str,
+    sim_robot: RobotModel,
+    model: RobotModel,
+    simplify: Option<f32>,
 }
 
 fn bench(c: &mut Criterion) {
-    let camera = PinholeCamera::kinect_640x480();
     let cam = look_at(DVec3::new(1.5, 0.9, 1.1), DVec3::new(0.1, 0.0, 0.55)).unwrap();
-    let robot = embedded_robot();
-    let mut q = robot.home();
-    q[0] = 0.3;
-    q[1] = 0.4;
-    q[3] = 1.1;
-    let (rgb, depth) = frame(&q, cam, &camera);
-    let input = TrackerInput {
-        rgb: &rgb,
-        depth: &depth,
-        depth_scale: 0.001,
-    };
-    let scene = RenderScene::from_robot(&robot);
-    let mut tracker = Tracker::new(robot.clone(), scene, camera, ServoParams::default());
+    let mut cases = vec![Case {
+        name: "embedded",
+        sim_robot: embedded_robot_fine(),
+        model: embedded_robot(),
+        simplify: None,
+    }];
+    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/robots");
+    if shared.is_dir() {
+        let kuka = load_urdf(&shared.join("kuka_iiwa/model.urdf"), &[]).unwrap();
+        cases.push(Case {
+            name: "kuka",
+            sim_robot: kuka.clone(),
+            model: kuka,
+            simplify: Some(0.001),
+        });
+    }
     let mut group = c.benchmark_group("vvs");
-    group.bench_function("image_features_640x480", |b| {
-        b.iter(|| tracker.set_image(input).unwrap())
-    });
-    let start = DAffine3::from_rotation_translation(
-        DQuat::from_scaled_axis(DVec3::new(0.01, -0.01, 0.005)),
-        DVec3::new(0.015, -0.01, 0.01),
-    ) * cam;
-    let one = ServoParams {
-        max_iterations: 1,
-        ..ServoParams::default()
-    };
-    tracker.set_params(one);
-    group.bench_function("one_iteration_embedded", |b| {
-        b.iter(|| tracker.estimate(start, &q).unwrap())
-    });
-    tracker.set_params(ServoParams::default());
-    let est = tracker.estimate(start, &q).unwrap();
-    eprintln!(
-        "whole frame: {} iterations, converged {}, residual {:.2} px",
-        est.iterations, est.converged, est.residual_px
-    );
-    group.bench_function("whole_frame_embedded", |b| {
-        b.iter(|| {
-            tracker.set_image(input).unwrap();
-            tracker.estimate(start, &q).unwrap()
-        })
-    });
+    for case in cases {
+        let mut sim = CameraSim::with_robot(case.sim_robot.clone(), cam, 3);
+        let mut q = case.model.home();
+        q[0] = 0.3;
+        q[1] = 0.4;
+        q[3] = if case.name == "kuka" { -1.1 } else { 1.1 };
+        let mut frame = RgbdFrame::boxed_zeroed();
+        sim.render_into(&q, &mut frame);
+        let camera = *sim.camera();
+        let n = (camera.width * camera.height) as usize;
+        let input = TrackerInput {
+            rgb: &frame.rgb[..3 * n],
+            depth: &frame.depth[..n],
+            depth_scale: frame.depth_scale as f32,
+        };
+        let mut scene = RenderScene::from_robot(&case.model);
+        if let Some(e) = case.simplify {
+            scene = scene.simplified(e).0;
+        }
+        let mut tracker = Tracker::new(case.model.clone(), scene, camera, ServoParams::default());
+        group.bench_function(format!("image_features_640x480/{}", case.name), |b| {
+            b.iter(|| tracker.set_image(input).unwrap())
+        });
+        let start = DAffine3::from_rotation_translation(
+            DQuat::from_scaled_axis(DVec3::new(0.01, -0.01, 0.005)),
+            DVec3::new(0.015, -0.01, 0.01),
+        ) * cam;
+        // One iteration of a frame already under way: run the frame's first iteration
+        // (distance transforms, point grid) outside the timing, then time a second one.
+        let one = ServoParams {
+            max_iterations: 1,
+            ..ServoParams::default()
+        };
+        tracker.set_params(one);
+        tracker.estimate(start, &q).unwrap();
+        group.bench_function(format!("first_iteration/{}", case.name), |b| {
+            b.iter(|| {
+                tracker.set_image(input).unwrap();
+                tracker.estimate(start, &q).unwrap()
+            })
+        });
+        group.bench_function(format!("one_iteration/{}", case.name), |b| {
+            b.iter(|| tracker.estimate(start, &q).unwrap())
+        });
+        tracker.set_params(ServoParams::default());
+        let est = tracker.estimate(start, &q).unwrap();
+        eprintln!(
+            "{}: whole frame: {} iterations, converged {}, residual {:.2} px",
+            case.name, est.iterations, est.converged, est.residual_px
+        );
+        group.bench_function(format!("whole_frame/{}", case.name), |b| {
+            b.iter(|| {
+                tracker.set_image(input).unwrap();
+                tracker.estimate(start, &q).unwrap()
+            })
+        });
+    }
     group.finish();
 }
 

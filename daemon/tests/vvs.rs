@@ -172,3 +172,53 @@ fn bad_frames_are_errors_or_flagged_estimates() {
     // Wrong joint count.
     assert!(tracker.estimate(cam, &q[..3]).is_err());
 }
+
+#[test]
+fn the_jacobian_agrees_with_central_differences_of_the_full_error() {
+    // The Jacobian holds the matches fixed (paper C, III-E); the full error re-renders and
+    // re-matches. Near the optimum, for steps that leave the matches mostly alone, the
+    // gradient of the cost must point the same way in both.
+    let camera = PinholeCamera::kinect_640x480();
+    let (cam, q) = truth();
+    let (rgb, depth) = synthetic_frame(&embedded_robot_fine(), &q, cam, &camera);
+    let robot = embedded_robot();
+    let scene = RenderScene::from_robot(&robot);
+    let mut tracker = Tracker::new(robot, scene, camera, ServoParams::default());
+    tracker
+        .set_image(TrackerInput {
+            rgb: &rgb,
+            depth: &depth,
+            depth_scale: 0.001,
+        })
+        .unwrap();
+    let at = DAffine3::from_rotation_translation(
+        DQuat::from_scaled_axis(DVec3::new(0.004, -0.003, 0.002)),
+        DVec3::new(0.006, -0.004, 0.005),
+    ) * cam;
+    let (_, grad) = tracker.cost_gradient(at, &q).unwrap();
+    let h = 1.5e-3;
+    let fd: Vec<f64> = (0..6)
+        .map(|k| {
+            let step = |s: f64| {
+                let mut v = [0.0; 6];
+                v[k] = s;
+                DAffine3::from_rotation_translation(
+                    DQuat::from_scaled_axis(DVec3::new(v[0], v[1], v[2])),
+                    DVec3::new(v[3], v[4], v[5]),
+                ) * at
+            };
+            let plus = tracker.cost_at(step(h), &q).unwrap();
+            let minus = tracker.cost_at(step(-h), &q).unwrap();
+            (plus - minus) / (2.0 * h)
+        })
+        .collect();
+    let dot: f64 = grad.iter().zip(&fd).map(|(a, b)| a * b).sum();
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let cosine = dot / (norm(&grad) * norm(&fd));
+    let ratio = norm(&grad) / norm(&fd);
+    eprintln!("cosine {cosine:.3}, ratio {ratio:.2}");
+    assert!(
+        cosine > 0.9 && (0.5..2.0).contains(&ratio),
+        "cosine {cosine:.3}, ratio {ratio:.2}: fixed-match gradient {grad:.3?} vs full {fd:.3?}"
+    );
+}

@@ -292,18 +292,7 @@ impl Tracker {
             // Residuals and the numeric Jacobian (central differences) with the matches fixed.
             self.residuals_at(pose, &joints);
             let r = self.residuals.clone();
-            let mut jac = Mat::<f64>::zeros(m, np);
-            for k in 0..np {
-                let h = 1e-4;
-                let mut step = vec![0.0; np];
-                step[k] = h;
-                let plus = self.perturbed_residuals(pose, q, &dq, &step);
-                step[k] = -h;
-                let minus = self.perturbed_residuals(pose, q, &dq, &step);
-                for i in 0..m {
-                    jac[(i, k)] = (plus[i] - minus[i]) / (2.0 * h);
-                }
-            }
+            let jac = self.jacobian(pose, q, &dq, np, m);
             let weights: Vec<f64> = r
                 .iter()
                 .map(|&e| huber_weight(e, self.params.huber_px))
@@ -390,6 +379,74 @@ impl Tracker {
             out.converged = false;
         }
         Ok(out)
+    }
+
+    /// The numeric Jacobian (central differences, paper C Section III-E) of the current
+    /// matches' residuals with respect to the pose twist and the joint corrections.
+    fn jacobian(&mut self, pose: DAffine3, q: &[f64], dq: &[f64], np: usize, m: usize) -> Mat<f64> {
+        let mut jac = Mat::<f64>::zeros(m, np);
+        let h = 1e-4;
+        let mut step = vec![0.0; np];
+        for k in 0..np {
+            step[k] = h;
+            let plus = self.perturbed_residuals(pose, q, dq, &step);
+            step[k] = -h;
+            let minus = self.perturbed_residuals(pose, q, dq, &step);
+            step[k] = 0.0;
+            for i in 0..m {
+                jac[(i, k)] = (plus[i] - minus[i]) / (2.0 * h);
+            }
+        }
+        jac
+    }
+
+    /// One iteration's linearisation at `camera_from_base` and joints `q`, for checks and
+    /// tuning: renders and matches there, and returns the robust cost ½Σρ(r) per match and
+    /// its gradient with respect to the parameters (pose twist in the camera frame, then
+    /// joints if estimated), from the numeric Jacobian with the matches fixed. `None` with too
+    /// few matches. Call [`Self::set_image`] first.
+    pub fn cost_gradient(
+        &mut self,
+        camera_from_base: DAffine3,
+        q: &[f64],
+    ) -> Option<(f64, Vec<f64>)> {
+        let np = self.parameter_count();
+        self.build_grid(camera_from_base, q);
+        self.render_and_match(camera_from_base, q);
+        let m = self.residual_count();
+        if m < 3 * np {
+            return None;
+        }
+        self.residuals_at(camera_from_base, q);
+        let r = self.residuals.clone();
+        let dq = vec![0.0; q.len()];
+        let jac = self.jacobian(camera_from_base, q, &dq, np, m);
+        let k = self.params.huber_px;
+        let cost = r.iter().map(|&e| huber_rho(e, k)).sum::<f64>() / m as f64;
+        // dρ/dr = w(r)·r for the Huber function.
+        let grad = (0..np)
+            .map(|p| {
+                (0..m)
+                    .map(|i| huber_weight(r[i], k) * r[i] * jac[(i, p)])
+                    .sum::<f64>()
+                    / m as f64
+            })
+            .collect();
+        Some((cost, grad))
+    }
+
+    /// The robust cost ½Σρ(r) after rendering and matching afresh at `camera_from_base`,
+    /// normalised per match (so that it does not jump when a match appears or goes).
+    pub fn cost_at(&mut self, camera_from_base: DAffine3, q: &[f64]) -> Option<f64> {
+        self.build_grid(camera_from_base, q);
+        self.render_and_match(camera_from_base, q);
+        let m = self.residual_count();
+        if m == 0 {
+            return None;
+        }
+        self.residuals_at(camera_from_base, q);
+        let k = self.params.huber_px;
+        Some(self.residuals.iter().map(|&e| huber_rho(e, k)).sum::<f64>() / m as f64)
     }
 
     /// The observed cloud around the robot as rendered at the starting estimate (its camera

@@ -142,7 +142,15 @@ fn a_malformed_folder_names_the_file() {
 fn experiment_vvs_writes_the_table_and_mostly_succeeds_with_depth() {
     let dir = tempfile::tempdir().unwrap();
     let run = Command::new(env!("CARGO_BIN_EXE_glance"))
-        .args(["experiment", "vvs", "--offsets", "2", "--out"])
+        .args([
+            "experiment",
+            "vvs",
+            "--offsets",
+            "2",
+            "--convergence-runs",
+            "1",
+            "--out",
+        ])
         .arg(dir.path())
         .output()
         .unwrap();
@@ -163,4 +171,8 @@ fn experiment_vvs_writes_the_table_and_mostly_succeeds_with_depth() {
     assert!(ok >= 8, "{row}");
     assert!(dir.path().join("trials.csv").is_file());
     assert!(dir.path().join("outlines_embedded.png").is_file());
+    assert!(dir.path().join("convergence_embedded.png").is_file());
+    let levels = std::fs::read_to_string(dir.path().join("convergence.csv")).unwrap();
+    assert_eq!(levels.lines().count(), 1 + 15, "3 kinds × 5 sizes");
+    assert!(table.contains("## Convergence"));
 }

@@ -2,8 +2,9 @@
 //! one, and any `--urdf`), five joint configurations × N initial offsets, tracked with 2-D
 //! features only and with 2-D + 3-D features from the simulated Kinect (noise, missing depth,
 //! a table and an object the model lacks). Writes `trials.csv`, `table.md` next to the
-//! paper's numbers, and `outlines_<robot>.png` (initial outline red, final green, over the
-//! camera image, as in the paper's Fig. 3–4).
+//! paper's numbers, `outlines_<robot>.png` (initial outline red, final green, over the
+//! camera image, as in the paper's Fig. 3–4), and the convergence study of Fig. 5
+//! (`convergence.csv`, `convergence_<robot>.png`).
 
 use std::fmt::Write as _;
 use std::io::BufWriter;
@@ -40,6 +41,78 @@ pub struct ExperimentVvsArgs {
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Runs per level of the convergence study (paper C, Fig. 5: rotation only,
+    /// translation only and both, 2–10 cm and 2–10°); 0 skips it.
+    #[arg(long, default_value_t = 10)]
+    pub convergence_runs: usize,
+}
+
+/// One level of the convergence study.
+#[derive(Debug, Serialize)]
+struct Level {
+    robot: String,
+    kind: &'static str,
+    translation_mm: f64,
+    rotation_deg: f64,
+    runs: usize,
+    converged: usize,
+}
+
+/// Paper C, Fig. 5 as lines: the share of converged runs against the initial error.
+fn convergence_plot(path: &std::path::Path, robot: &str, levels: &[&Level]) -> anyhow::Result<()> {
+    use plotters::prelude::*;
+    super::plot::register_font();
+    let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("{robot}: convergence from initial errors (2-D + 3-D)"),
+            ("sans-serif", 22),
+        )
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..11.0, 0.0..105.0)?;
+    chart
+        .configure_mesh()
+        .x_desc("initial error: cm (translation) and degrees (rotation)")
+        .y_desc("converged, %")
+        .label_style(("sans-serif", 15))
+        .draw()?;
+    for (kind, colour) in [
+        ("rotation", RGBColor(200, 40, 40)),
+        ("translation", RGBColor(40, 90, 200)),
+        ("both", RGBColor(30, 150, 60)),
+    ] {
+        let pts: Vec<(f64, f64)> = levels
+            .iter()
+            .filter(|l| l.kind == kind)
+            .map(|l| {
+                let x = if kind == "translation" {
+                    l.translation_mm / 10.0
+                } else {
+                    l.rotation_deg
+                };
+                (x, 100.0 * l.converged as f64 / l.runs.max(1) as f64)
+            })
+            .collect();
+        chart
+            .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))?
+            .label(kind)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
+        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .position(SeriesLabelPosition::LowerLeft)
+        .draw()?;
+    root.present()?;
+    Ok(())
 }
 
 /// One trial.
@@ -162,6 +235,7 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
     }
     let mut rng = SmallRng::seed_from_u64(args.seed);
     let mut trials = Vec::new();
+    let mut levels: Vec<Level> = Vec::new();
     let mut frame = RgbdFrame::boxed_zeroed();
     let cam = look_at(DVec3::new(1.5, 0.9, 1.1), DVec3::new(0.1, 0.0, 0.55))
         .context("camera placement")?;
@@ -185,8 +259,12 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                 )
             })
             .collect();
+        let mut first_q = Vec::new();
         for c in 0..5 {
             let q = configuration(model, &mut rng, *arm);
+            if c == 0 {
+                first_q = q.clone();
+            }
             sim.render_into(&q, &mut frame);
             let n = (camera.width * camera.height) as usize;
             let input = TrackerInput {
@@ -234,6 +312,64 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                 }
             }
             eprintln!("{name}: configuration {} of 5 done", c + 1);
+        }
+        if args.convergence_runs > 0 {
+            // Fig. 5: the first configuration (the one of the outline figure), offsets of
+            // growing size in random directions.
+            let q = first_q.clone();
+            sim.render_into(&q, &mut frame);
+            let n = (camera.width * camera.height) as usize;
+            let input = TrackerInput {
+                rgb: &frame.rgb[..3 * n],
+                depth: &frame.depth[..n],
+                depth_scale: frame.depth_scale as f32,
+            };
+            let tracker = &mut trackers[1].1;
+            tracker.set_image(input)?;
+            for kind in ["rotation", "translation", "both"] {
+                for step in 1..=5 {
+                    let size = 2.0 * step as f64; // cm and degrees
+                    let (t, r) = match kind {
+                        "rotation" => (0.0, size),
+                        "translation" => (size * 10.0, 0.0),
+                        _ => (size * 10.0, size),
+                    };
+                    let mut ok = 0;
+                    for _ in 0..args.convergence_runs {
+                        // Exactly this size, random directions.
+                        let dir = |rng: &mut SmallRng| {
+                            DVec3::new(
+                                rng.random_range(-1.0..1.0),
+                                rng.random_range(-1.0..1.0),
+                                rng.random_range(-1.0..1.0),
+                            )
+                            .normalize_or(DVec3::X)
+                        };
+                        let start = DAffine3::from_rotation_translation(
+                            DQuat::from_axis_angle(dir(&mut rng), r.to_radians()),
+                            dir(&mut rng) * t * 1e-3,
+                        ) * cam;
+                        let e = tracker.estimate(start, &q)?;
+                        let (par, perp, rot) = errors(&e.camera_from_base, &cam);
+                        ok += usize::from((par * par + perp * perp).sqrt() < 0.02 && rot < 2.0);
+                    }
+                    levels.push(Level {
+                        robot: name.clone(),
+                        kind,
+                        translation_mm: t,
+                        rotation_deg: r,
+                        runs: args.convergence_runs,
+                        converged: ok,
+                    });
+                }
+            }
+            let mine: Vec<&Level> = levels.iter().filter(|l| &l.robot == name).collect();
+            convergence_plot(
+                &args.out.join(format!("convergence_{name}.png")),
+                name,
+                &mine,
+            )?;
+            eprintln!("{name}: convergence study done");
         }
     }
     let mut w = csv::Writer::from_path(args.out.join("trials.csv"))?;
@@ -293,6 +429,39 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
         "\nInitial offsets: translation up to {} mm, rotation up to {}°, uniform in magnitude, random directions; seed {}.",
         args.max_offset_mm, args.max_offset_deg, args.seed
     )?;
+    if !levels.is_empty() {
+        let mut w = csv::Writer::from_path(args.out.join("convergence.csv"))?;
+        for l in &levels {
+            w.serialize(l)?;
+        }
+        w.flush()?;
+        md.push_str(
+            "\n## Convergence (paper C, Fig. 5), 2-D + 3-D\n\n\
+             Share of runs ending within 20 mm and 2° from initial errors of exactly the given \
+             size in random directions (`convergence_<robot>.png`). The paper: \"for \
+             translational errors of less than 10 cm and rotational errors of less than 10 \
+             degrees, the method converges with high probability\".\n\n\
+             | robot | error | 2 | 4 | 6 | 8 | 10 |\n|---|---|---|---|---|---|---|\n",
+        );
+        for (name, ..) in &robots {
+            for (kind, unit) in [
+                ("rotation", "°"),
+                ("translation", " cm"),
+                ("both", " cm and °"),
+            ] {
+                let cells: Vec<String> = levels
+                    .iter()
+                    .filter(|l| &l.robot == name && l.kind == kind)
+                    .map(|l| format!("{}/{}", l.converged, l.runs))
+                    .collect();
+                writeln!(
+                    md,
+                    "| {name} | {kind} (2–10{unit}) | {} |",
+                    cells.join(" | ")
+                )?;
+            }
+        }
+    }
     std::fs::write(args.out.join("table.md"), &md)?;
     print!("{md}");
     println!("wrote {}", args.out.display());

@@ -175,4 +175,6 @@ fn experiment_vvs_writes_the_table_and_mostly_succeeds_with_depth() {
     let levels = std::fs::read_to_string(dir.path().join("convergence.csv")).unwrap();
     assert_eq!(levels.lines().count(), 1 + 15, "3 kinds × 5 sizes");
     assert!(table.contains("## Convergence"));
+    assert!(table.contains("## Joint estimation"));
+    assert!(dir.path().join("joints.csv").is_file());
 }

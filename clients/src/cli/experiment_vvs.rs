@@ -45,6 +45,22 @@ pub struct ExperimentVvsArgs {
     /// translation only and both, 2–10 cm and 2–10°); 0 skips it.
     #[arg(long, default_value_t = 10)]
     pub convergence_runs: usize,
+    /// Runs per joint configuration of the joint study (paper C: camera pose known, every
+    /// arm joint off by up to ±5°, the joints estimated); 0 skips it.
+    #[arg(long, default_value_t = 4)]
+    pub joint_runs: usize,
+}
+
+/// One run of the joint study.
+#[derive(Debug, Serialize)]
+struct JointRun {
+    robot: String,
+    config: usize,
+    initial_rms_deg: f64,
+    final_rms_deg: f64,
+    iterations: u32,
+    /// Final RMS error of the arm joints below 1°.
+    success: bool,
 }
 
 /// One level of the convergence study.
@@ -233,13 +249,16 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
         let n = r.dof();
         robots.push((r.name.clone(), r.clone(), r, n));
     }
-    let mut rng = SmallRng::seed_from_u64(args.seed);
     let mut trials = Vec::new();
     let mut levels: Vec<Level> = Vec::new();
+    let mut joint_runs: Vec<JointRun> = Vec::new();
     let mut frame = RgbdFrame::boxed_zeroed();
     let cam = look_at(DVec3::new(1.5, 0.9, 1.1), DVec3::new(0.1, 0.0, 0.55))
         .context("camera placement")?;
-    for (name, sim_robot, model, arm) in &robots {
+    for (index, (name, sim_robot, model, arm)) in robots.iter().enumerate() {
+        // One random stream per robot: adding a robot leaves the others' runs unchanged.
+        let mut rng =
+            SmallRng::seed_from_u64(args.seed ^ (index as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
         let mut sim = CameraSim::with_robot(sim_robot.clone(), cam, args.seed);
         let mut scene = RenderScene::from_robot(model);
         if model.visual_triangle_count() > 20_000 {
@@ -259,12 +278,10 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                 )
             })
             .collect();
-        let mut first_q = Vec::new();
+        let mut configs = Vec::new();
         for c in 0..5 {
             let q = configuration(model, &mut rng, *arm);
-            if c == 0 {
-                first_q = q.clone();
-            }
+            configs.push(q.clone());
             sim.render_into(&q, &mut frame);
             let n = (camera.width * camera.height) as usize;
             let input = TrackerInput {
@@ -314,18 +331,11 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
             eprintln!("{name}: configuration {} of 5 done", c + 1);
         }
         if args.convergence_runs > 0 {
-            // Fig. 5: the first configuration (the one of the outline figure), offsets of
-            // growing size in random directions.
-            let q = first_q.clone();
-            sim.render_into(&q, &mut frame);
+            // Fig. 5: offsets of growing size in random directions, the runs spread over the
+            // five configurations (tracking quality depends on the configuration).
             let n = (camera.width * camera.height) as usize;
-            let input = TrackerInput {
-                rgb: &frame.rgb[..3 * n],
-                depth: &frame.depth[..n],
-                depth_scale: frame.depth_scale as f32,
-            };
             let tracker = &mut trackers[1].1;
-            tracker.set_image(input)?;
+            let mut current = usize::MAX;
             for kind in ["rotation", "translation", "both"] {
                 for step in 1..=5 {
                     let size = 2.0 * step as f64; // cm and degrees
@@ -335,7 +345,18 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                         _ => (size * 10.0, size),
                     };
                     let mut ok = 0;
-                    for _ in 0..args.convergence_runs {
+                    for run in 0..args.convergence_runs {
+                        let c = run % configs.len();
+                        if c != current {
+                            sim.render_into(&configs[c], &mut frame);
+                            tracker.set_image(TrackerInput {
+                                rgb: &frame.rgb[..3 * n],
+                                depth: &frame.depth[..n],
+                                depth_scale: frame.depth_scale as f32,
+                            })?;
+                            current = c;
+                        }
+                        let q = &configs[c];
                         // Exactly this size, random directions.
                         let dir = |rng: &mut SmallRng| {
                             DVec3::new(
@@ -349,7 +370,7 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                             DQuat::from_axis_angle(dir(&mut rng), r.to_radians()),
                             dir(&mut rng) * t * 1e-3,
                         ) * cam;
-                        let e = tracker.estimate(start, &q)?;
+                        let e = tracker.estimate(start, q)?;
                         let (par, perp, rot) = errors(&e.camera_from_base, &cam);
                         ok += usize::from((par * par + perp * perp).sqrt() < 0.02 && rot < 2.0);
                     }
@@ -370,6 +391,51 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                 &mine,
             )?;
             eprintln!("{name}: convergence study done");
+        }
+        if args.joint_runs > 0 {
+            let params = ServoParams {
+                estimate_joints: true,
+                estimated_joints: Some(*arm),
+                estimate_pose: false,
+                ..ServoParams::default()
+            };
+            let mut tracker = Tracker::new(model.clone(), scene.clone(), camera, params);
+            for (c, q) in configs.iter().enumerate() {
+                sim.render_into(q, &mut frame);
+                let n = (camera.width * camera.height) as usize;
+                tracker.set_image(TrackerInput {
+                    rgb: &frame.rgb[..3 * n],
+                    depth: &frame.depth[..n],
+                    depth_scale: frame.depth_scale as f32,
+                })?;
+                for _ in 0..args.joint_runs {
+                    let mut start = q.clone();
+                    for s in start.iter_mut().take(*arm) {
+                        *s += rng.random_range(-5.0f64..5.0).to_radians();
+                    }
+                    let rms = |v: &[f64]| {
+                        (v.iter()
+                            .zip(q)
+                            .take(*arm)
+                            .map(|(a, b)| (a - b).powi(2))
+                            .sum::<f64>()
+                            / *arm as f64)
+                            .sqrt()
+                            .to_degrees()
+                    };
+                    let e = tracker.estimate(cam, &start)?;
+                    let fin = rms(&e.joints);
+                    joint_runs.push(JointRun {
+                        robot: name.clone(),
+                        config: c,
+                        initial_rms_deg: rms(&start),
+                        final_rms_deg: fin,
+                        iterations: e.iterations,
+                        success: fin < 1.0,
+                    });
+                }
+            }
+            eprintln!("{name}: joint study done");
         }
     }
     let mut w = csv::Writer::from_path(args.out.join("trials.csv"))?;
@@ -438,7 +504,7 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
         md.push_str(
             "\n## Convergence (paper C, Fig. 5), 2-D + 3-D\n\n\
              Share of runs ending within 20 mm and 2° from initial errors of exactly the given \
-             size in random directions (`convergence_<robot>.png`). The paper: \"for \
+             size in random directions, spread over the five configurations (`convergence_<robot>.png`). The paper: \"for \
              translational errors of less than 10 cm and rotational errors of less than 10 \
              degrees, the method converges with high probability\".\n\n\
              | robot | error | 2 | 4 | 6 | 8 | 10 |\n|---|---|---|---|---|---|---|\n",
@@ -460,6 +526,37 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                     cells.join(" | ")
                 )?;
             }
+        }
+    }
+    if !joint_runs.is_empty() {
+        let mut w = csv::Writer::from_path(args.out.join("joints.csv"))?;
+        for r in &joint_runs {
+            w.serialize(r)?;
+        }
+        w.flush()?;
+        md.push_str(
+            "\n## Joint estimation, 2-D + 3-D\n\n\
+             Camera pose known, every arm joint off by up to ±5° (uniform), the arm joints \
+             estimated; success = final RMS joint error below 1°. The paper (KUKA, real \
+             images, 6 joints): 91 % converged, 0.83° mean-square error.\n\n\
+             | robot | success | final RMS error of successes | initial RMS |\n|---|---|---|---|\n",
+        );
+        for (name, ..) in &robots {
+            let all: Vec<&JointRun> = joint_runs.iter().filter(|r| &r.robot == name).collect();
+            let ok: Vec<&&JointRun> = all.iter().filter(|r| r.success).collect();
+            let rms = if ok.is_empty() {
+                "—".to_string()
+            } else {
+                let v = ok.iter().map(|r| r.final_rms_deg.powi(2)).sum::<f64>() / ok.len() as f64;
+                format!("{:.2}°", v.sqrt())
+            };
+            let init = all.iter().map(|r| r.initial_rms_deg).sum::<f64>() / all.len().max(1) as f64;
+            writeln!(
+                md,
+                "| {name} | {}/{} | {rms} | {init:.2}° |",
+                ok.len(),
+                all.len()
+            )?;
         }
     }
     std::fs::write(args.out.join("table.md"), &md)?;

@@ -37,6 +37,12 @@ pub struct ServoParams {
     pub surface_points: usize,
     /// Estimate the joint angles too (one correction per joint).
     pub estimate_joints: bool,
+    /// With `estimate_joints`: how many leading joints (e.g. the arm, not the fingers);
+    /// `None` for all.
+    pub estimated_joints: Option<usize>,
+    /// Correct the camera-to-robot pose (off: the pose is known, only joints are estimated,
+    /// as in paper C's joint experiment).
+    pub estimate_pose: bool,
     /// Edge matches farther than this are ignored, px.
     pub edge_search_px: f32,
     /// Depth matches farther than this are ignored, m.
@@ -62,6 +68,8 @@ impl Default for ServoParams {
             edge_points: 400,
             surface_points: 400,
             estimate_joints: false,
+            estimated_joints: None,
+            estimate_pose: true,
             edge_search_px: 40.0,
             depth_search_m: 0.08,
             depth_weight: 1.0,
@@ -237,8 +245,9 @@ impl Tracker {
     }
 
     fn parameter_count(&self) -> usize {
+        let dof = self.robot.dof();
         6 + if self.params.estimate_joints {
-            self.robot.dof()
+            self.params.estimated_joints.unwrap_or(dof).min(dof)
         } else {
             0
         }
@@ -307,12 +316,15 @@ impl Tracker {
             let delta = match self.params.solver {
                 Solver::PseudoInverse { gain } => {
                     let ones = vec![1.0; m];
-                    solve_normal(&jac, &r, &ones, 0.0).map(|d| d.iter().map(|x| gain * x).collect())
+                    solve_normal(&jac, &r, &ones, 0.0, !self.params.estimate_pose)
+                        .map(|d| d.iter().map(|x| gain * x).collect())
                 }
                 Solver::LevenbergMarquardt => {
                     let mut accepted = None;
                     for _ in 0..6 {
-                        let Some(d) = solve_normal(&jac, &r, &weights, lambda) else {
+                        let Some(d) =
+                            solve_normal(&jac, &r, &weights, lambda, !self.params.estimate_pose)
+                        else {
                             lambda *= 10.0;
                             continue;
                         };
@@ -697,8 +709,15 @@ fn huber_rho(e: f64, k: f64) -> f64 {
     }
 }
 
-/// Solves (JᵀWJ + λ·diag(JᵀWJ)) δ = −JᵀW r.
-fn solve_normal(j: &Mat<f64>, r: &[f64], w: &[f64], lambda: f64) -> Option<Vec<f64>> {
+/// Solves (JᵀWJ + λ·diag(JᵀWJ)) δ = −JᵀW r; with `pose_fixed`, the six pose parameters are
+/// held at zero.
+fn solve_normal(
+    j: &Mat<f64>,
+    r: &[f64],
+    w: &[f64],
+    lambda: f64,
+    pose_fixed: bool,
+) -> Option<Vec<f64>> {
     let (m, n) = (j.nrows(), j.ncols());
     let mut a = Mat::<f64>::zeros(n, n);
     let mut b = Mat::<f64>::zeros(n, 1);
@@ -716,6 +735,16 @@ fn solve_normal(j: &Mat<f64>, r: &[f64], w: &[f64], lambda: f64) -> Option<Vec<f
             a[(q, p)] = a[(p, q)];
         }
         a[(p, p)] += lambda * a[(p, p)].max(1e-9) + 1e-12;
+    }
+    if pose_fixed {
+        for p in 0..6.min(n) {
+            for q in 0..n {
+                a[(p, q)] = 0.0;
+                a[(q, p)] = 0.0;
+            }
+            a[(p, p)] = 1.0;
+            b[(p, 0)] = 0.0;
+        }
     }
     let llt = a.llt(Side::Lower).ok()?;
     let x = llt.solve(&b);

@@ -58,6 +58,8 @@ struct JointRun {
     config: usize,
     initial_rms_deg: f64,
     final_rms_deg: f64,
+    /// Final RMS error of the first four joints (shoulder and elbow), degrees.
+    final_rms_proximal_deg: f64,
     iterations: u32,
     /// Final RMS error of the arm joints below 1°.
     success: bool,
@@ -413,16 +415,17 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                     for s in start.iter_mut().take(*arm) {
                         *s += rng.random_range(-5.0f64..5.0).to_radians();
                     }
-                    let rms = |v: &[f64]| {
+                    let rms_of = |v: &[f64], k: usize| {
                         (v.iter()
                             .zip(q)
-                            .take(*arm)
+                            .take(k)
                             .map(|(a, b)| (a - b).powi(2))
                             .sum::<f64>()
-                            / *arm as f64)
+                            / k as f64)
                             .sqrt()
                             .to_degrees()
                     };
+                    let rms = |v: &[f64]| rms_of(v, *arm);
                     let e = tracker.estimate(cam, &start)?;
                     let fin = rms(&e.joints);
                     joint_runs.push(JointRun {
@@ -430,6 +433,7 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                         config: c,
                         initial_rms_deg: rms(&start),
                         final_rms_deg: fin,
+                        final_rms_proximal_deg: rms_of(&e.joints, (*arm).min(4)),
                         iterations: e.iterations,
                         success: fin < 1.0,
                     });
@@ -539,7 +543,7 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
              Camera pose known, every arm joint off by up to ±5° (uniform), the arm joints \
              estimated; success = final RMS joint error below 1°. The paper (KUKA, real \
              images, 6 joints): 91 % converged, 0.83° mean-square error.\n\n\
-             | robot | success | final RMS error of successes | initial RMS |\n|---|---|---|---|\n",
+             | robot | success | final RMS error of successes | initial RMS | median final RMS, all joints / joints 1–4 |\n|---|---|---|---|---|\n",
         );
         for (name, ..) in &robots {
             let all: Vec<&JointRun> = joint_runs.iter().filter(|r| &r.robot == name).collect();
@@ -551,11 +555,18 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                 format!("{:.2}°", v.sqrt())
             };
             let init = all.iter().map(|r| r.initial_rms_deg).sum::<f64>() / all.len().max(1) as f64;
+            let median = |f: &dyn Fn(&JointRun) -> f64| {
+                let mut v: Vec<f64> = all.iter().map(|r| f(r)).collect();
+                v.sort_by(f64::total_cmp);
+                v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+            };
             writeln!(
                 md,
-                "| {name} | {}/{} | {rms} | {init:.2}° |",
+                "| {name} | {}/{} | {rms} | {init:.2}° | {:.2}° / {:.2}° |",
                 ok.len(),
-                all.len()
+                all.len(),
+                median(&|r| r.final_rms_deg),
+                median(&|r| r.final_rms_proximal_deg),
             )?;
         }
     }

@@ -43,6 +43,10 @@ pub struct ServoParams {
     /// Correct the camera-to-robot pose (off: the pose is known, only joints are estimated,
     /// as in paper C's joint experiment).
     pub estimate_pose: bool,
+    /// Prior on the joint corrections: a correction of this many degrees costs as much as a
+    /// one-pixel error on every match. Keeps joints the image cannot see (a roll about a
+    /// symmetric link, aligned wrist axes) at their measured values.
+    pub joint_prior_deg: f64,
     /// Edge matches farther than this are ignored, px.
     pub edge_search_px: f32,
     /// Depth matches farther than this are ignored, m.
@@ -70,6 +74,7 @@ impl Default for ServoParams {
             estimate_joints: false,
             estimated_joints: None,
             estimate_pose: true,
+            joint_prior_deg: 10.0,
             edge_search_px: 40.0,
             depth_search_m: 0.08,
             depth_weight: 1.0,
@@ -316,20 +321,33 @@ impl Tracker {
             let delta = match self.params.solver {
                 Solver::PseudoInverse { gain } => {
                     let ones = vec![1.0; m];
-                    solve_normal(&jac, &r, &ones, 0.0, !self.params.estimate_pose)
+                    let prior = Prior {
+                        weight: 0.0,
+                        dq: &dq,
+                    };
+                    solve_normal(&jac, &r, &ones, 0.0, !self.params.estimate_pose, &prior)
                         .map(|d| d.iter().map(|x| gain * x).collect())
                 }
                 Solver::LevenbergMarquardt => {
+                    // μ: one pixel² per match for a correction of `joint_prior_deg`.
+                    let weight = m as f64 / self.params.joint_prior_deg.to_radians().powi(2);
+                    let prior = Prior { weight, dq: &dq };
+                    let c0 = c0 + prior.cost(&[]);
                     let mut accepted = None;
                     for _ in 0..6 {
-                        let Some(d) =
-                            solve_normal(&jac, &r, &weights, lambda, !self.params.estimate_pose)
-                        else {
+                        let Some(d) = solve_normal(
+                            &jac,
+                            &r,
+                            &weights,
+                            lambda,
+                            !self.params.estimate_pose,
+                            &prior,
+                        ) else {
                             lambda *= 10.0;
                             continue;
                         };
                         let trial = self.perturbed_residuals(pose, q, &dq, &d);
-                        if cost(&trial) < c0 {
+                        if cost(&trial) + prior.cost(&d[6..]) < c0 {
                             lambda = (lambda / 3.0).max(1e-7);
                             accepted = Some(d);
                             break;
@@ -709,14 +727,31 @@ fn huber_rho(e: f64, k: f64) -> f64 {
     }
 }
 
-/// Solves (JᵀWJ + λ·diag(JᵀWJ)) δ = −JᵀW r; with `pose_fixed`, the six pose parameters are
-/// held at zero.
+/// A quadratic prior ½μ·|dq + δ|² on the joint corrections.
+struct Prior<'a> {
+    weight: f64,
+    dq: &'a [f64],
+}
+
+impl Prior<'_> {
+    /// The prior's cost after the joint steps `step` (empty: none).
+    fn cost(&self, step: &[f64]) -> f64 {
+        let s =
+            |j: usize| self.dq.get(j).copied().unwrap_or(0.0) + step.get(j).copied().unwrap_or(0.0);
+        let n = step.len().max(self.dq.len());
+        0.5 * self.weight * (0..n).map(|j| s(j).powi(2)).sum::<f64>()
+    }
+}
+
+/// Solves (JᵀWJ + μI_q + λ·diag(JᵀWJ)) δ = −JᵀW r − μ·dq (the joint prior on the joint
+/// parameters); with `pose_fixed`, the six pose parameters are held at zero.
 fn solve_normal(
     j: &Mat<f64>,
     r: &[f64],
     w: &[f64],
     lambda: f64,
     pose_fixed: bool,
+    prior: &Prior<'_>,
 ) -> Option<Vec<f64>> {
     let (m, n) = (j.nrows(), j.ncols());
     let mut a = Mat::<f64>::zeros(n, n);
@@ -729,6 +764,10 @@ fn solve_normal(
                 a[(p, q)] += jp * j[(i, q)];
             }
         }
+    }
+    for p in 6..n {
+        a[(p, p)] += prior.weight;
+        b[(p, 0)] -= prior.weight * prior.dq.get(p - 6).copied().unwrap_or(0.0);
     }
     for p in 0..n {
         for q in 0..p {

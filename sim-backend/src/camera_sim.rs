@@ -5,7 +5,7 @@
 use glam::{DAffine3, DQuat, DVec3, Vec3};
 use glance::model::{RobotModel, box_mesh, embedded_robot_fine};
 use glance::render::{Part, PinholeCamera, Rasterizer, RenderScene, RenderTarget, look_at};
-use glance_ipc::{CameraIntrinsics, Pose, RgbdFrame};
+use glance_ipc::{Pose, RgbdFrame};
 use rand::{Rng, SeedableRng, rngs::SmallRng};
 
 use crate::depth_noise::{DepthNoiseModel, DepthSensor};
@@ -173,14 +173,7 @@ impl CameraSim {
         );
         self.target.compute_edges(0.03);
         let c = self.camera;
-        frame.intrinsics = CameraIntrinsics {
-            fx: c.fx as f64,
-            fy: c.fy as f64,
-            cx: c.cx as f64,
-            cy: c.cy as f64,
-            width: c.width,
-            height: c.height,
-        };
+        frame.intrinsics = c.intrinsics();
         frame.depth_scale = 0.001;
         let (w, h) = (c.width, c.height);
         for v in 0..h {

@@ -10,6 +10,7 @@ pub mod monitor;
 pub mod plot;
 pub mod procs;
 pub mod render;
+pub mod robot_args;
 pub mod slip_add;
 pub mod slip_fit;
 pub mod slip_train;

@@ -5,25 +5,19 @@ use std::path::PathBuf;
 
 use anyhow::{Context, bail};
 use glam::{DAffine3, DVec3};
-use glance::model::{RobotModel, embedded_robot, load_urdf};
+use glance::model::RobotModel;
 use glance::render::{PinholeCamera, Rasterizer, RenderScene, RenderTarget};
 use plotters::prelude::*;
 
 use super::plot::register_font;
+use super::robot_args::RobotArgs;
 
 /// Arguments of `glance render`.
 #[derive(clap::Args, Debug)]
 pub struct RenderArgs {
-    /// Robot description (default: the embedded 7-DoF arm with a three-finger hand).
-    #[arg(long)]
-    pub urdf: Option<PathBuf>,
-    /// Extra folders holding ROS packages, for `package://` mesh paths.
-    #[arg(long, value_delimiter = ':')]
-    pub package_path: Vec<PathBuf>,
-    /// Joint values in joint order, rad or m, comma-separated (default: zero, clamped into
-    /// the limits). `glance render --list-joints` prints the order.
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
-    pub joints: Vec<f64>,
+    /// The robot and its joints.
+    #[command(flatten)]
+    pub robot: RobotArgs,
     /// Intrinsics and size: fx,fy,cx,cy,width,height (default: Kinect 525,525,319.5,239.5,640,480).
     #[arg(long, value_delimiter = ',')]
     pub camera: Vec<f64>,
@@ -98,10 +92,7 @@ fn link_colour(l: usize) -> RGBColor {
 
 /// Runs `glance render`.
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
-    let robot: RobotModel = match &args.urdf {
-        Some(p) => load_urdf(p, &args.package_path)?,
-        None => embedded_robot(),
-    };
+    let robot = args.robot.load()?;
     if args.list_joints {
         for j in robot.movable_joints() {
             let lim = j
@@ -116,20 +107,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         }
         return Ok(());
     }
-    let q = if args.joints.is_empty() {
-        robot.home()
-    } else {
-        args.joints.clone()
-    };
-    if q.len() != robot.dof() {
-        bail!(
-            "--joints has {} values, {} has {} joints: {}",
-            q.len(),
-            robot.name,
-            robot.dof(),
-            robot.joint_names().join(", ")
-        );
-    }
+    let q = args.robot.joints_for(&robot)?;
     let camera = match args.camera.as_slice() {
         [] => PinholeCamera::kinect_640x480(),
         [fx, fy, cx, cy, w, h] => PinholeCamera {

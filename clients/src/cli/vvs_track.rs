@@ -7,12 +7,12 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use glam::{DQuat, DVec3};
-use glance::model::{embedded_robot, load_urdf};
 use glance::render::{PinholeCamera, RenderScene};
 use glance::vvs::{ServoParams, Tracker, TrackerInput};
 use serde::{Deserialize, Serialize};
 
 use super::render::look_at;
+use super::robot_args::RobotArgs;
 
 /// Arguments of `glance vvs track`.
 #[derive(clap::Args, Debug)]
@@ -20,15 +20,9 @@ pub struct TrackArgs {
     /// RGB-D folder (camera.toml, frames.csv, PNGs).
     #[arg(long)]
     pub input: PathBuf,
-    /// Robot description (default: the embedded robot); a one-link URDF tracks a rigid object.
-    #[arg(long)]
-    pub urdf: Option<PathBuf>,
-    /// Extra folders holding ROS packages, for `package://` mesh paths.
-    #[arg(long, value_delimiter = ':')]
-    pub package_path: Vec<PathBuf>,
-    /// Joint values, rad or m, comma-separated (default: the robot's home).
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
-    pub joints: Vec<f64>,
+    /// The robot and its joints.
+    #[command(flatten)]
+    pub robot: RobotArgs,
     /// Initial guess: camera position in the robot base frame, m.
     #[arg(
         long,
@@ -145,34 +139,19 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         .with_context(|| format!("reading {}", cam_path.display()))?;
     let c: CameraToml = toml::from_str(&text)
         .with_context(|| format!("{}: bad camera file", cam_path.display()))?;
-    let camera = PinholeCamera {
-        fx: c.fx as f32,
-        fy: c.fy as f32,
-        cx: c.cx as f32,
-        cy: c.cy as f32,
+    let camera = PinholeCamera::from_intrinsics(&glance_ipc::CameraIntrinsics {
+        fx: c.fx,
+        fy: c.fy,
+        cx: c.cx,
+        cy: c.cy,
         width: c.width,
         height: c.height,
-        ..PinholeCamera::kinect_640x480()
-    };
+    });
     camera
         .validate()
         .with_context(|| format!("{}", cam_path.display()))?;
-    let robot = match &args.urdf {
-        Some(p) => load_urdf(p, &args.package_path)?,
-        None => embedded_robot(),
-    };
-    let q = if args.joints.is_empty() {
-        robot.home()
-    } else if args.joints.len() == robot.dof() {
-        args.joints.clone()
-    } else {
-        bail!(
-            "--joints has {} values; {} has {} joints",
-            args.joints.len(),
-            robot.name,
-            robot.dof()
-        )
-    };
+    let robot = args.robot.load()?;
+    let q = args.robot.joints_for(&robot)?;
     let [ex, ey, ez] = args.eye[..] else {
         bail!("--eye takes x,y,z")
     };

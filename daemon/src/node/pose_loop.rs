@@ -171,15 +171,7 @@ pub fn run_pose_loop(
             && (1..=MAX_IMAGE_HEIGHT as u32).contains(&k.height)
             && f.depth_scale.is_finite()
             && f.depth_scale > 0.0;
-        let camera = PinholeCamera {
-            fx: k.fx as f32,
-            fy: k.fy as f32,
-            cx: k.cx as f32,
-            cy: k.cy as f32,
-            width: k.width,
-            height: k.height,
-            ..PinholeCamera::kinect_640x480()
-        };
+        let camera = PinholeCamera::from_intrinsics(&k);
         let mut estimate = None;
         if usable && camera.validate().is_ok() {
             let t = match &mut tracker {

@@ -42,6 +42,31 @@ impl PinholeCamera {
         }
     }
 
+    /// The camera of a glance frame's intrinsics, with the Kinect's near and far planes.
+    pub fn from_intrinsics(k: &glance_ipc::CameraIntrinsics) -> Self {
+        Self {
+            fx: k.fx as f32,
+            fy: k.fy as f32,
+            cx: k.cx as f32,
+            cy: k.cy as f32,
+            width: k.width,
+            height: k.height,
+            ..Self::kinect_640x480()
+        }
+    }
+
+    /// The intrinsics as glance frames carry them.
+    pub fn intrinsics(&self) -> glance_ipc::CameraIntrinsics {
+        glance_ipc::CameraIntrinsics {
+            fx: self.fx as f64,
+            fy: self.fy as f64,
+            cx: self.cx as f64,
+            cy: self.cy as f64,
+            width: self.width,
+            height: self.height,
+        }
+    }
+
     /// The same camera at another resolution (intrinsics scaled).
     pub fn scaled(&self, width: u32, height: u32) -> Self {
         let (sx, sy) = (

@@ -24,6 +24,7 @@ pub struct OrientedDistance {
     col_d: Vec<i64>,
     col_arg: Vec<u32>,
     env_q: Vec<usize>,
+    last_seed: Vec<u32>,
     env_z: Vec<f64>,
 }
 
@@ -41,6 +42,7 @@ impl OrientedDistance {
             col_d: vec![0; n],
             col_arg: vec![0; n],
             env_q: vec![0; m],
+            last_seed: vec![NONE; width as usize],
             env_z: vec![0.0; m + 1],
         }
     }
@@ -91,30 +93,38 @@ impl OrientedDistance {
     fn transform(&mut self, offset: usize) {
         let w = self.width as usize;
         let [u0, u1, v0, v1] = self.roi.map(|x| x as usize);
-        // Columns: distance to the nearest seed in the same column, two sweeps.
-        for u in u0..=u1 {
-            let mut last: Option<usize> = None;
-            for v in v0..=v1 {
-                let i = v * w + u;
+        // Columns: distance to the nearest seed in the same column, two sweeps — row by row,
+        // with the last seed of every column kept aside, so memory is read in order.
+        let last = &mut self.last_seed[u0..=u1];
+        last.fill(NONE);
+        for v in v0..=v1 {
+            let row = v * w;
+            for (k, l) in last.iter_mut().enumerate() {
+                let i = row + u0 + k;
                 if self.seeds[i] {
-                    last = Some(v);
+                    *l = v as u32;
                 }
-                (self.col_d[i], self.col_arg[i]) = match last {
-                    Some(s) => (((v - s) * (v - s)) as i64, s as u32),
-                    None => (FAR, NONE),
+                (self.col_d[i], self.col_arg[i]) = if *l == NONE {
+                    (FAR, NONE)
+                } else {
+                    let d = (v - *l as usize) as i64;
+                    (d * d, *l)
                 };
             }
-            let mut last: Option<usize> = None;
-            for v in (v0..=v1).rev() {
-                let i = v * w + u;
+        }
+        last.fill(NONE);
+        for v in (v0..=v1).rev() {
+            let row = v * w;
+            for (k, l) in last.iter_mut().enumerate() {
+                let i = row + u0 + k;
                 if self.seeds[i] {
-                    last = Some(v);
+                    *l = v as u32;
                 }
-                if let Some(s) = last {
-                    let d = ((s - v) * (s - v)) as i64;
-                    if d < self.col_d[i] {
-                        self.col_d[i] = d;
-                        self.col_arg[i] = s as u32;
+                if *l != NONE {
+                    let d = (*l as usize - v) as i64;
+                    if d * d < self.col_d[i] {
+                        self.col_d[i] = d * d;
+                        self.col_arg[i] = *l;
                     }
                 }
             }

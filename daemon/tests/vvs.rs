@@ -66,6 +66,21 @@ fn pose_error(a: DAffine3, b: DAffine3) -> (f64, f64) {
     )
 }
 
+/// A tracker of the coarse embedded robot on a synthetic frame (depth in mm).
+fn tracker_on(params: ServoParams, rgb: &[u8], depth: &[u16]) -> Tracker {
+    let robot = embedded_robot();
+    let scene = RenderScene::from_robot(&robot);
+    let mut tracker = Tracker::new(robot, scene, PinholeCamera::kinect_640x480(), params);
+    tracker
+        .set_image(TrackerInput {
+            rgb,
+            depth,
+            depth_scale: 0.001,
+        })
+        .unwrap();
+    tracker
+}
+
 fn truth() -> (DAffine3, Vec<f64>) {
     let cam = look_at(DVec3::new(1.5, 0.9, 1.1), DVec3::new(0.1, 0.0, 0.55)).unwrap();
     let robot = embedded_robot();
@@ -81,8 +96,6 @@ fn from_a_small_offset_the_pose_converges_to_the_truth() {
     let camera = PinholeCamera::kinect_640x480();
     let (cam, q) = truth();
     let (rgb, depth) = synthetic_frame(&embedded_robot_fine(), &q, cam, &camera);
-    let robot = embedded_robot();
-    let scene = RenderScene::from_robot(&robot);
     // 2-D + 3-D from about 4 cm and 2°; 2-D only (depth along the optical axis is weakly
     // seen by edges, as in the paper's Table I) from a quarter of that, with a looser bound.
     for (params, scale, max_t) in [
@@ -96,14 +109,7 @@ fn from_a_small_offset_the_pose_converges_to_the_truth() {
             0.015,
         ),
     ] {
-        let mut tracker = Tracker::new(robot.clone(), scene.clone(), camera, params);
-        tracker
-            .set_image(TrackerInput {
-                rgb: &rgb,
-                depth: &depth,
-                depth_scale: 0.001,
-            })
-            .unwrap();
+        let mut tracker = tracker_on(params, &rgb, &depth);
         let offset = DAffine3::from_rotation_translation(
             DQuat::from_scaled_axis(DVec3::new(0.02, -0.03, 0.015) * scale),
             DVec3::new(0.02, -0.015, 0.03) * scale,
@@ -181,16 +187,7 @@ fn the_jacobian_agrees_with_central_differences_of_the_full_error() {
     let camera = PinholeCamera::kinect_640x480();
     let (cam, q) = truth();
     let (rgb, depth) = synthetic_frame(&embedded_robot_fine(), &q, cam, &camera);
-    let robot = embedded_robot();
-    let scene = RenderScene::from_robot(&robot);
-    let mut tracker = Tracker::new(robot, scene, camera, ServoParams::default());
-    tracker
-        .set_image(TrackerInput {
-            rgb: &rgb,
-            depth: &depth,
-            depth_scale: 0.001,
-        })
-        .unwrap();
+    let mut tracker = tracker_on(ServoParams::default(), &rgb, &depth);
     let at = DAffine3::from_rotation_translation(
         DQuat::from_scaled_axis(DVec3::new(0.004, -0.003, 0.002)),
         DVec3::new(0.006, -0.004, 0.005),

@@ -141,11 +141,8 @@ pub struct Tracker {
     poses: Vec<DAffine3>,
     camera_from_link: Vec<DAffine3>,
     matches: Vec<(usize, usize, Target)>,
-    base_points: Vec<DVec3>,
     moved: Vec<DVec3>,
     moved_normals: Vec<DVec3>,
-    residuals: Vec<f64>,
-    perturbed: Vec<f64>,
 }
 
 /// The real image a frame is matched against.
@@ -183,11 +180,8 @@ impl Tracker {
             poses: vec![DAffine3::IDENTITY; n],
             camera_from_link: vec![DAffine3::IDENTITY; n],
             matches: Vec::new(),
-            base_points: Vec::new(),
             moved: Vec::new(),
             moved_normals: Vec::new(),
-            residuals: Vec::new(),
-            perturbed: Vec::new(),
             robot,
             scene,
             camera,
@@ -304,8 +298,7 @@ impl Tracker {
                 break; // too few matches: the estimate is lost
             }
             // Residuals and the numeric Jacobian (central differences) with the matches fixed.
-            self.residuals_at(pose, &joints);
-            let r = self.residuals.clone();
+            let r = self.residuals(pose, q, &dq, &NO_STEP);
             let jac = self.jacobian(pose, q, &dq, np, m);
             let weights: Vec<f64> = r
                 .iter()
@@ -346,7 +339,7 @@ impl Tracker {
                             lambda *= 10.0;
                             continue;
                         };
-                        let trial = self.perturbed_residuals(pose, q, &dq, &d);
+                        let trial = self.residuals(pose, q, &dq, &d);
                         if cost(&trial) + prior.cost(&d[6..]) < c0 {
                             lambda = (lambda / 3.0).max(1e-7);
                             accepted = Some(d);
@@ -419,9 +412,9 @@ impl Tracker {
         let mut step = vec![0.0; np];
         for k in 0..np {
             step[k] = h;
-            let plus = self.perturbed_residuals(pose, q, dq, &step);
+            let plus = self.residuals(pose, q, dq, &step);
             step[k] = -h;
-            let minus = self.perturbed_residuals(pose, q, dq, &step);
+            let minus = self.residuals(pose, q, dq, &step);
             step[k] = 0.0;
             for i in 0..m {
                 jac[(i, k)] = (plus[i] - minus[i]) / (2.0 * h);
@@ -447,9 +440,8 @@ impl Tracker {
         if m < 3 * np {
             return None;
         }
-        self.residuals_at(camera_from_base, q);
-        let r = self.residuals.clone();
         let dq = vec![0.0; q.len()];
+        let r = self.residuals(camera_from_base, q, &dq, &NO_STEP);
         let jac = self.jacobian(camera_from_base, q, &dq, np, m);
         let k = self.params.huber_px;
         let cost = r.iter().map(|&e| huber_rho(e, k)).sum::<f64>() / m as f64;
@@ -474,9 +466,9 @@ impl Tracker {
         if m == 0 {
             return None;
         }
-        self.residuals_at(camera_from_base, q);
+        let r = self.residuals(camera_from_base, q, &vec![0.0; q.len()], &NO_STEP);
         let k = self.params.huber_px;
-        Some(self.residuals.iter().map(|&e| huber_rho(e, k)).sum::<f64>() / m as f64)
+        Some(r.iter().map(|&e| huber_rho(e, k)).sum::<f64>() / m as f64)
     }
 
     /// The observed cloud around the robot as rendered at the starting estimate (its camera
@@ -619,38 +611,9 @@ impl Tracker {
         (e, self.matches.len() - e)
     }
 
-    /// Residuals of the current matches with the model points at `pose` and joints `q`.
-    fn residuals_at(&mut self, pose: DAffine3, q: &[f64]) {
-        self.robot
-            .forward_kinematics_into(q, DAffine3::IDENTITY, &mut self.poses);
-        self.base_points.clear();
-        self.moved_normals.clear();
-        for &(k, _, ref t) in &self.matches {
-            let f = &self.features.points[k];
-            let m = pose * self.poses[f.link];
-            self.base_points
-                .push(m.transform_point3(f.in_link.as_dvec3()));
-            if let Target::Point(_, n) = t {
-                self.moved_normals.push(m.transform_vector3(*n));
-            }
-        }
-        let mut res = std::mem::take(&mut self.residuals);
-        res.clear();
-        let base = std::mem::take(&mut self.base_points);
-        self.push_residuals(&base, &mut res);
-        self.base_points = base;
-        self.residuals = res;
-    }
-
-    /// Residuals after a parameter step `step` (pose twist, then joint corrections) from
-    /// `pose` and joints `q + dq`.
-    fn perturbed_residuals(
-        &mut self,
-        pose: DAffine3,
-        q: &[f64],
-        dq: &[f64],
-        step: &[f64],
-    ) -> Vec<f64> {
+    /// Residuals of the current matches after a parameter step `step` (pose twist, then
+    /// joint corrections; [`NO_STEP`] for none) from `pose` and joints `q + dq`.
+    fn residuals(&mut self, pose: DAffine3, q: &[f64], dq: &[f64], step: &[f64]) -> Vec<f64> {
         let moved_pose = apply_pose_step(step, pose);
         let joints: Vec<f64> = (0..q.len())
             .map(|j| q[j] + dq[j] + step.get(6 + j).copied().unwrap_or(0.0))
@@ -667,13 +630,10 @@ impl Tracker {
                 self.moved_normals.push(m.transform_vector3(*n));
             }
         }
-        let mut res = std::mem::take(&mut self.perturbed);
-        res.clear();
+        let mut out = Vec::with_capacity(self.moved.len());
         let moved = std::mem::take(&mut self.moved);
-        self.push_residuals(&moved, &mut res);
+        self.push_residuals(&moved, &mut out);
         self.moved = moved;
-        let out = res.clone();
-        self.perturbed = res;
         out
     }
 
@@ -697,6 +657,9 @@ impl Tracker {
         }
     }
 }
+
+/// A parameter step that moves nothing.
+const NO_STEP: [f64; 6] = [0.0; 6];
 
 /// Pixel coordinates (continuous) of a camera-frame point.
 fn project(c: &PinholeCamera, x: DVec3) -> (f64, f64) {

@@ -13,6 +13,6 @@ mod regression;
 
 pub use error::GpError;
 pub use hyper::{FitOptions, fit_hyperparameters};
-pub use kernel::SquaredExponential;
+pub use kernel::{Covariance, SquaredExponential, ThinPlate};
 pub use optimize::{Minimizer, MinimizerReport};
 pub use regression::{GpRegression, Prediction};

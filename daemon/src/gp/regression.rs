@@ -1,7 +1,7 @@
 use faer::linalg::solvers::{DenseSolveCore, Solve};
 use faer::{Mat, Side};
 
-use super::{GpError, SquaredExponential};
+use super::{Covariance, GpError, SquaredExponential};
 
 /// Predictive distribution at one input.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -32,18 +32,30 @@ impl Prediction {
     }
 }
 
-/// A fitted zero-mean GP regressor (Rasmussen & Williams, Alg. 2.1), as in paper B Eq. 5–6.
+/// A fitted zero-mean GP regressor (Rasmussen & Williams, Alg. 2.1), as in paper B Eq. 5–6
+/// with the squared exponential kernel and paper A Section III-B with the thin-plate one.
+///
+/// The factor of K + σ_n² I is kept dense, column-major, with room to grow, so that new
+/// points are appended by a block update of the factor (O(n²m) for m points) instead of a
+/// refit, and prediction is a plain forward substitution with no dispatch or allocation.
 #[derive(Debug, Clone)]
-pub struct GpRegression {
-    kernel: SquaredExponential,
+pub struct GpRegression<K: Covariance = SquaredExponential> {
+    kernel: K,
     /// Training inputs, row-major n × D.
     x: Vec<f64>,
     y: Vec<f64>,
-    /// Lower Cholesky factor of K + σ_n² I, dense row-major n × n. Kept dense and small so that
-    /// prediction is a plain forward substitution with no dispatch or allocation.
-    l: Vec<f64>,
+    factor: Factor,
     alpha: Vec<f64>,
     lml: f64,
+}
+
+/// How K + σ_n² I is factorised.
+#[derive(Debug, Clone)]
+enum Factor {
+    /// Lower Cholesky factor, column-major with leading dimension `stride` ≥ n.
+    Cholesky { l: Vec<f64>, stride: usize },
+    /// Bunch–Kaufman LBLᵀ of an indefinite matrix (a thin-plate covariance can be one).
+    Indefinite(Box<faer::linalg::solvers::Lblt<f64>>),
 }
 
 fn check_data(x: &[Vec<f64>], y: &[f64], dim: usize) -> Result<(), GpError> {
@@ -129,85 +141,211 @@ pub fn log_marginal_likelihood_with_gradient(
     Ok((lml, grad))
 }
 
-impl GpRegression {
+impl<K: Covariance> GpRegression<K> {
     /// Fits a GP with fixed hyperparameters to inputs `x` (each of the kernel's dimension) and
     /// outputs `y`.
-    pub fn fit(kernel: SquaredExponential, x: &[Vec<f64>], y: &[f64]) -> Result<Self, GpError> {
+    pub fn fit(kernel: K, x: &[Vec<f64>], y: &[f64]) -> Result<Self, GpError> {
+        Self::fit_with_capacity(kernel, x, y, x.len())
+    }
+
+    /// As [`Self::fit`], reserving room for `capacity` points so that appends up to that
+    /// count never reallocate the factor.
+    pub fn fit_with_capacity(
+        kernel: K,
+        x: &[Vec<f64>],
+        y: &[f64],
+        capacity: usize,
+    ) -> Result<Self, GpError> {
         kernel.validate()?;
         check_data(x, y, kernel.dim())?;
-        let n = x.len();
-        let k = covariance(&kernel, x);
-        let llt = k.llt(Side::Lower).map_err(
-            |faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }| {
-                GpError::NotPositiveDefinite { index }
-            },
-        )?;
-        let lm = llt.L();
-        let mut l = vec![0.0; n * n];
-        for i in 0..n {
-            for j in 0..=i {
-                l[i * n + j] = lm[(i, j)];
-            }
-        }
         let mut gp = Self {
             kernel,
             x: x.iter().flatten().copied().collect(),
             y: y.to_vec(),
-            l,
-            alpha: vec![0.0; n],
+            factor: Factor::Cholesky {
+                l: Vec::new(),
+                stride: 0,
+            },
+            alpha: Vec::new(),
             lml: 0.0,
         };
+        gp.refactor(capacity.max(x.len()));
         gp.update_alpha();
         Ok(gp)
     }
 
-    /// Solves `L Lᵀ α = y` and the log marginal likelihood from the current factor.
-    fn update_alpha(&mut self) {
-        let n = self.y.len();
-        let mut z = self.y.clone();
-        forward_substitute(&self.l, n, &mut z);
-        let data_fit: f64 = z.iter().map(|v| v * v).sum();
-        backward_substitute_transposed(&self.l, n, &mut z);
-        self.alpha = z;
-        let log_det: f64 = (0..n).map(|i| self.l[i * n + i].ln()).sum();
-        self.lml = -0.5 * data_fit - log_det - 0.5 * n as f64 * (2.0 * std::f64::consts::PI).ln();
+    /// Factorises K + σ_n² I from scratch: Cholesky, or LBLᵀ if the matrix is not
+    /// numerically positive definite.
+    fn refactor(&mut self, capacity: usize) {
+        let n = self.len();
+        let d = self.kernel.dim();
+        let s2 = self.kernel.noise_variance();
+        let k = Mat::from_fn(n, n, |i, j| {
+            self.kernel
+                .k(&self.x[i * d..(i + 1) * d], &self.x[j * d..(j + 1) * d])
+                + if i == j { s2 } else { 0.0 }
+        });
+        self.factor = match k.llt(Side::Lower) {
+            Ok(llt) => {
+                let lm = llt.L();
+                let stride = capacity.max(n);
+                let mut l = vec![0.0; stride * stride];
+                for j in 0..n {
+                    for i in j..n {
+                        l[i + j * stride] = lm[(i, j)];
+                    }
+                }
+                Factor::Cholesky { l, stride }
+            }
+            Err(_) => Factor::Indefinite(Box::new(k.lblt(Side::Lower))),
+        };
     }
 
-    /// Appends one training point with an O(n²) update of the Cholesky factor, keeping the
-    /// hyperparameters. Equals a full refit up to rounding.
+    /// Solves for α = (K + σ_n² I)⁻¹ y and the log marginal likelihood from the factor.
+    fn update_alpha(&mut self) {
+        let n = self.y.len();
+        match &self.factor {
+            Factor::Cholesky { l, stride } => {
+                let mut z = self.y.clone();
+                forward_substitute(l, *stride, n, &mut z);
+                let data_fit: f64 = z.iter().map(|v| v * v).sum();
+                backward_substitute_transposed(l, *stride, n, &mut z);
+                self.alpha = z;
+                let log_det: f64 = (0..n).map(|i| l[i + i * stride].ln()).sum();
+                self.lml =
+                    -0.5 * data_fit - log_det - 0.5 * n as f64 * (2.0 * std::f64::consts::PI).ln();
+            }
+            Factor::Indefinite(lblt) => {
+                let yv = Mat::from_fn(n, 1, |i, _| self.y[i]);
+                let a = lblt.solve(&yv);
+                self.alpha = (0..n).map(|i| a[(i, 0)]).collect();
+                // No Gaussian likelihood exists for an indefinite covariance.
+                self.lml = f64::NAN;
+            }
+        }
+    }
+
+    /// Whether the covariance matrix was indefinite, so the LBLᵀ fallback is in use: the
+    /// mean is still exact, variances are clamped at zero, the likelihood is NaN and appends
+    /// refactorise in O(n³).
+    pub fn is_indefinite(&self) -> bool {
+        matches!(self.factor, Factor::Indefinite(_))
+    }
+
+    /// Appends one training point, keeping the hyperparameters (see [`Self::append_batch`]).
     pub fn append(&mut self, x: &[f64], y: f64) -> Result<(), GpError> {
+        self.append_batch(&[x.to_vec()], &[y])
+    }
+
+    /// Appends training points with a block update of the Cholesky factor, O(n²m) for m new
+    /// points, keeping the hyperparameters: with L₁₁ the old factor, L₂₁ = K₂₁ L₁₁⁻ᵀ and
+    /// L₂₂ = chol(K₂₂ + σ_n² I − L₂₁ L₂₁ᵀ). Equals a full refit up to rounding. If the
+    /// update meets a non-positive pivot (or the indefinite fallback is already in use) the
+    /// whole matrix is refactorised instead.
+    pub fn append_batch(&mut self, x: &[Vec<f64>], y: &[f64]) -> Result<(), GpError> {
         let d = self.kernel.dim();
-        if x.len() != d {
+        if x.is_empty() && y.is_empty() {
+            return Ok(());
+        }
+        if x.len() != y.len() {
             return Err(GpError::Shape(format!(
-                "input has {} features, expected {d}",
-                x.len()
+                "{} inputs but {} outputs",
+                x.len(),
+                y.len()
             )));
         }
-        if !y.is_finite() || x.iter().any(|v| !v.is_finite()) {
-            return Err(GpError::NotFinite { index: self.len() });
+        for (i, (xi, yi)) in x.iter().zip(y).enumerate() {
+            if xi.len() != d {
+                return Err(GpError::Shape(format!(
+                    "input has {} features, expected {d}",
+                    xi.len()
+                )));
+            }
+            if !yi.is_finite() || xi.iter().any(|v| !v.is_finite()) {
+                return Err(GpError::NotFinite {
+                    index: self.len() + i,
+                });
+            }
         }
         let n = self.len();
-        let mut row: Vec<f64> = (0..n)
-            .map(|i| self.kernel.k(&self.x[i * d..(i + 1) * d], x))
-            .collect();
-        forward_substitute(&self.l, n, &mut row);
-        let kxx = self.kernel.k(x, x) + self.kernel.noise_std * self.kernel.noise_std;
-        let pivot = kxx - row.iter().map(|v| v * v).sum::<f64>();
-        if pivot <= 0.0 || !pivot.is_finite() {
-            return Err(GpError::NotPositiveDefinite { index: n });
+        let m = x.len();
+        self.x.extend(x.iter().flatten());
+        self.y.extend_from_slice(y);
+        if !self.block_update(n, m) {
+            let cap = self.capacity().max(n + m);
+            self.refactor(cap);
         }
-        let m = n + 1;
-        let mut l = vec![0.0; m * m];
-        for i in 0..n {
-            l[i * m..i * m + i + 1].copy_from_slice(&self.l[i * n..i * n + i + 1]);
-        }
-        l[n * m..n * m + n].copy_from_slice(&row);
-        l[n * m + n] = pivot.sqrt();
-        self.l = l;
-        self.x.extend_from_slice(x);
-        self.y.push(y);
         self.update_alpha();
         Ok(())
+    }
+
+    /// Room in the factor before it must grow.
+    pub fn capacity(&self) -> usize {
+        match &self.factor {
+            Factor::Cholesky { stride, .. } => *stride,
+            Factor::Indefinite(_) => self.len(),
+        }
+    }
+
+    /// The block Cholesky update for the last `m` of `n + m` points; false if it cannot be
+    /// done (indefinite fallback in use, or a non-positive pivot).
+    fn block_update(&mut self, n: usize, m: usize) -> bool {
+        let d = self.kernel.dim();
+        let s2 = self.kernel.noise_variance();
+        let Factor::Cholesky { l, stride } = &mut self.factor else {
+            return false;
+        };
+        if n + m > *stride {
+            // Grow geometrically so that a run of appends costs amortised O(n²) copying.
+            let new_stride = (*stride * 3 / 2).max(n + m);
+            let mut grown = vec![0.0; new_stride * new_stride];
+            for j in 0..n {
+                grown[j * new_stride..j * new_stride + n]
+                    .copy_from_slice(&l[j * *stride..j * *stride + n]);
+            }
+            *l = grown;
+            *stride = new_stride;
+        }
+        let st = *stride;
+        let xs = &self.x;
+        let point = |i: usize| &xs[i * d..(i + 1) * d];
+        // B = K(old, new), n × m, then L₁₁ B' = B.
+        let mut b = Mat::from_fn(n, m, |i, j| self.kernel.k(point(i), point(n + j)));
+        if n > 0 {
+            let l11 = faer::MatRef::from_column_major_slice_with_stride(&l[..], n, n, st);
+            faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+                l11,
+                b.as_mut(),
+                faer::Par::Seq,
+            );
+        }
+        // Schur complement S = K₂₂ + σ² I − B'ᵀ B'.
+        let mut schur = Mat::from_fn(m, m, |i, j| {
+            self.kernel.k(point(n + i), point(n + j)) + if i == j { s2 } else { 0.0 }
+        });
+        if n > 0 {
+            faer::linalg::matmul::matmul(
+                schur.as_mut(),
+                faer::Accum::Add,
+                b.transpose(),
+                b.as_ref(),
+                -1.0,
+                faer::Par::Seq,
+            );
+        }
+        let Ok(llt) = schur.llt(Side::Lower) else {
+            return false;
+        };
+        let l22 = llt.L();
+        for r in 0..m {
+            for c in 0..n {
+                l[n + r + c * st] = b[(c, r)];
+            }
+            for c in 0..=r {
+                l[n + r + (n + c) * st] = l22[(r, c)];
+            }
+        }
+        true
     }
 
     /// Number of training points.
@@ -221,11 +359,11 @@ impl GpRegression {
     }
 
     /// The kernel and its hyperparameters.
-    pub fn kernel(&self) -> &SquaredExponential {
+    pub fn kernel(&self) -> &K {
         &self.kernel
     }
 
-    /// Log marginal likelihood of the training data.
+    /// Log marginal likelihood of the training data (NaN with the indefinite fallback).
     pub fn log_marginal_likelihood(&self) -> f64 {
         self.lml
     }
@@ -238,9 +376,19 @@ impl GpRegression {
             .collect()
     }
 
+    /// Training inputs, row-major n × D.
+    pub fn inputs_flat(&self) -> &[f64] {
+        &self.x
+    }
+
     /// Training outputs.
     pub fn outputs(&self) -> &[f64] {
         &self.y
+    }
+
+    /// The weights α = (K + σ_n² I)⁻¹ y: the mean at x is Σ α_i k(x_i, x).
+    pub fn alpha(&self) -> &[f64] {
+        &self.alpha
     }
 
     /// Scratch length [`Self::predict_into`] needs.
@@ -248,8 +396,8 @@ impl GpRegression {
         self.len()
     }
 
-    /// Predictive distribution at `x`, allocation-free: `scratch` must hold at least
-    /// [`Self::scratch_len`] values.
+    /// Predictive distribution at `x`, allocation-free with the Cholesky factor: `scratch`
+    /// must hold at least [`Self::scratch_len`] values. (The indefinite fallback allocates.)
     #[track_caller]
     pub fn predict_into(&self, x: &[f64], scratch: &mut [f64]) -> Prediction {
         let n = self.len();
@@ -261,14 +409,23 @@ impl GpRegression {
             *k = self.kernel.k(&self.x[i * d..(i + 1) * d], x);
             mean += *k * a;
         }
-        forward_substitute(&self.l, n, ks);
-        let explained: f64 = ks.iter().map(|v| v * v).sum();
-        let prior = self.kernel.signal_std * self.kernel.signal_std;
+        let explained = match &self.factor {
+            Factor::Cholesky { l, stride } => {
+                forward_substitute(l, *stride, n, ks);
+                ks.iter().map(|v| v * v).sum::<f64>()
+            }
+            Factor::Indefinite(lblt) => {
+                let kv = Mat::from_fn(n, 1, |i, _| ks[i]);
+                let w = lblt.solve(&kv);
+                (0..n).map(|i| ks[i] * w[(i, 0)]).sum::<f64>()
+            }
+        };
+        let prior = self.kernel.k(x, x);
         let var_latent = (prior - explained).max(0.0);
         Prediction {
             mean,
             var_latent,
-            var_observed: var_latent + self.kernel.noise_std * self.kernel.noise_std,
+            var_observed: var_latent + self.kernel.noise_variance(),
         }
     }
 
@@ -277,31 +434,70 @@ impl GpRegression {
         let mut scratch = vec![0.0; self.scratch_len()];
         self.predict_into(x, &mut scratch)
     }
-}
 
-/// Solves `L z = b` in place; `l` dense row-major lower triangular n × n.
-fn forward_substitute(l: &[f64], n: usize, b: &mut [f64]) {
-    for i in 0..n {
-        let row = &l[i * n..i * n + i];
-        let s: f64 = row.iter().zip(&b[..i]).map(|(a, c)| a * c).sum();
-        b[i] = (b[i] - s) / l[i * n + i];
+    /// Latent variances at many inputs at once: one blocked triangular solve for all of
+    /// them, much faster than one [`Self::predict_into`] per input when there are many.
+    pub fn latent_variances(&self, xs: &[Vec<f64>]) -> Vec<f64> {
+        let n = self.len();
+        let d = self.kernel.dim();
+        let point = |i: usize| &self.x[i * d..(i + 1) * d];
+        let mut ks = Mat::from_fn(n, xs.len(), |i, j| self.kernel.k(point(i), &xs[j]));
+        let explained: Vec<f64> = match &self.factor {
+            Factor::Cholesky { l, stride } => {
+                let l11 = faer::MatRef::from_column_major_slice_with_stride(&l[..], n, n, *stride);
+                faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+                    l11,
+                    ks.as_mut(),
+                    faer::Par::Seq,
+                );
+                (0..xs.len())
+                    .map(|j| ks.col(j).iter().map(|v| v * v).sum())
+                    .collect()
+            }
+            Factor::Indefinite(lblt) => {
+                let w = lblt.solve(&ks);
+                (0..xs.len())
+                    .map(|j| (0..n).map(|i| ks[(i, j)] * w[(i, j)]).sum())
+                    .collect()
+            }
+        };
+        xs.iter()
+            .zip(explained)
+            .map(|(x, e)| (self.kernel.k(x, x) - e).max(0.0))
+            .collect()
     }
 }
 
-/// Solves `Lᵀ z = b` in place.
-fn backward_substitute_transposed(l: &[f64], n: usize, b: &mut [f64]) {
-    for i in (0..n).rev() {
-        let mut s = 0.0;
-        for (j, bj) in b.iter().enumerate().take(n).skip(i + 1) {
-            s += l[j * n + i] * bj;
+/// Solves `L z = b` in place; `l` dense column-major lower triangular n × n, leading
+/// dimension `stride`. Column-oriented so the inner loop runs over contiguous memory.
+fn forward_substitute(l: &[f64], stride: usize, n: usize, b: &mut [f64]) {
+    for j in 0..n {
+        let col = &l[j * stride..j * stride + n];
+        let bj = b[j] / col[j];
+        b[j] = bj;
+        for (bi, lij) in b[j + 1..n].iter_mut().zip(&col[j + 1..]) {
+            *bi -= bj * lij;
         }
-        b[i] = (b[i] - s) / l[i * n + i];
+    }
+}
+
+/// Solves `Lᵀ z = b` in place (column i of L is row i of Lᵀ: contiguous dot products).
+fn backward_substitute_transposed(l: &[f64], stride: usize, n: usize, b: &mut [f64]) {
+    for i in (0..n).rev() {
+        let col = &l[i * stride..i * stride + n];
+        let s: f64 = col[i + 1..]
+            .iter()
+            .zip(&b[i + 1..n])
+            .map(|(a, c)| a * c)
+            .sum();
+        b[i] = (b[i] - s) / col[i];
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::gp::ThinPlate;
 
     fn kernel(sf: f64, l: f64, sn: f64) -> SquaredExponential {
         SquaredExponential {
@@ -432,5 +628,121 @@ mod tests {
             GpRegression::fit(bad, &[vec![1.0]], &[1.0]),
             Err(GpError::BadHyperparameter { .. })
         ));
+    }
+
+    fn thin_plate_data(n: usize) -> (Vec<Vec<f64>>, Vec<f64>) {
+        // Points on and around a sphere of radius 5 (cm), with implicit-surface targets.
+        let x: Vec<Vec<f64>> = (0..n)
+            .map(|i| {
+                let t = i as f64 * 2.399_963;
+                let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+                let r = (1.0 - z * z).sqrt();
+                let scale = [5.0, 7.0, 3.0][i % 3];
+                vec![scale * r * t.cos(), scale * r * t.sin(), scale * z]
+            })
+            .collect();
+        let y = (0..n).map(|i| [0.0, 1.0, -1.0][i % 3]).collect();
+        (x, y)
+    }
+
+    #[test]
+    fn block_append_equals_full_refit_with_the_thin_plate_kernel() {
+        let (x, y) = thin_plate_data(60);
+        let k = ThinPlate {
+            max_distance: 30.0,
+            noise_variance: 0.1,
+        };
+        let mut gp = GpRegression::fit_with_capacity(k, &x[..20], &y[..20], 25).unwrap();
+        gp.append_batch(&x[20..45], &y[20..45]).unwrap(); // grows past the capacity
+        gp.append(&x[45], y[45]).unwrap();
+        gp.append_batch(&x[46..], &y[46..]).unwrap();
+        let full = GpRegression::fit(k, &x, &y).unwrap();
+        assert!(!full.is_indefinite());
+        let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1.0);
+        assert!(rel(gp.log_marginal_likelihood(), full.log_marginal_likelihood()) < 1e-9);
+        let probes = [[0.5, 1.0, -2.0], [6.0, 0.0, 0.0], [-3.0, 4.0, 2.0]];
+        let ps: Vec<Vec<f64>> = probes.iter().map(|p| p.to_vec()).collect();
+        let batch = full.latent_variances(&ps);
+        for (p, vb) in ps.iter().zip(batch) {
+            let (a, b) = (gp.predict(p), full.predict(p));
+            assert!(rel(a.mean, b.mean) < 1e-9, "{} vs {}", a.mean, b.mean);
+            assert!(rel(a.var_latent, b.var_latent) < 1e-9);
+            assert!(rel(vb, b.var_latent) < 1e-9);
+            assert!(b.var_latent >= 0.0);
+        }
+    }
+
+    #[test]
+    fn thin_plate_posterior_matches_a_dense_direct_solve() {
+        let (x, y) = thin_plate_data(12);
+        let k = ThinPlate {
+            max_distance: 20.0,
+            noise_variance: 0.1,
+        };
+        let gp = GpRegression::fit(k, &x, &y).unwrap();
+        // Dense solve by Gaussian elimination, independent of the Cholesky path.
+        let n = x.len();
+        let a: Vec<Vec<f64>> = (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| Covariance::k(&k, &x[i], &x[j]) + if i == j { 0.1 } else { 0.0 })
+                    .collect()
+            })
+            .collect();
+        let solve = |rhs: &[f64]| -> Vec<f64> {
+            let mut m: Vec<Vec<f64>> = a.clone();
+            let mut b = rhs.to_vec();
+            for c in 0..n {
+                let p = (c..n)
+                    .max_by(|&i, &j| m[i][c].abs().total_cmp(&m[j][c].abs()))
+                    .unwrap();
+                m.swap(c, p);
+                b.swap(c, p);
+                for r in c + 1..n {
+                    let f = m[r][c] / m[c][c];
+                    for cc in c..n {
+                        m[r][cc] -= f * m[c][cc];
+                    }
+                    b[r] -= f * b[c];
+                }
+            }
+            let mut z = vec![0.0; n];
+            for r in (0..n).rev() {
+                let s: f64 = (r + 1..n).map(|cc| m[r][cc] * z[cc]).sum();
+                z[r] = (b[r] - s) / m[r][r];
+            }
+            z
+        };
+        let p = [1.0, -2.0, 0.5];
+        let ks: Vec<f64> = x.iter().map(|xi| Covariance::k(&k, xi, &p)).collect();
+        let alpha = solve(&y);
+        let w = solve(&ks);
+        let mean: f64 = ks.iter().zip(&alpha).map(|(a, b)| a * b).sum();
+        let var = k.prior_variance() - ks.iter().zip(&w).map(|(a, b)| a * b).sum::<f64>();
+        let pred = gp.predict(&p);
+        assert!((pred.mean - mean).abs() < 1e-9 * mean.abs().max(1.0));
+        assert!((pred.var_latent - var).abs() < 1e-7 * k.prior_variance());
+    }
+
+    #[test]
+    fn an_indefinite_thin_plate_covariance_falls_back_to_lblt() {
+        // Without noise, points spread over a range comparable to R make the thin-plate
+        // matrix indefinite; the fit must still interpolate the data.
+        let (x, y) = thin_plate_data(40);
+        let k = ThinPlate {
+            max_distance: 8.0,
+            noise_variance: 0.0,
+        };
+        let gp = GpRegression::fit(k, &x, &y).unwrap();
+        assert!(gp.is_indefinite(), "expected the fallback to be exercised");
+        assert!(gp.log_marginal_likelihood().is_nan());
+        for (xi, yi) in x.iter().zip(&y) {
+            let p = gp.predict(xi);
+            assert!((p.mean - yi).abs() < 1e-6, "{} vs {yi}", p.mean);
+            assert!(p.var_latent >= 0.0);
+        }
+        let mut grown = gp.clone();
+        grown.append(&[0.0, 0.0, 0.0], -1.0).unwrap();
+        assert!((grown.predict(&[0.0, 0.0, 0.0]).mean + 1.0).abs() < 1e-6);
     }
 }

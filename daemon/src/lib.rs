@@ -11,4 +11,5 @@ pub mod node;
 pub mod render;
 pub mod rt;
 pub mod slip;
+pub mod touch;
 pub mod vvs;

@@ -29,7 +29,11 @@ fn back_touch() -> Vec<DVec3> {
         for r in 0..6 {
             for c in 0..13 {
                 let a = 0.35 * (r as f64 / 5.0 - 0.5) + pad as f64 * 0.2;
-                pts.push(DVec3::new(0.8 + 0.04 * a.cos(), 0.04 * a.sin(), 0.05 + 0.0034 * c as f64));
+                pts.push(DVec3::new(
+                    0.8 + 0.04 * a.cos(),
+                    0.04 * a.sin(),
+                    0.05 + 0.0034 * c as f64,
+                ));
             }
         }
     }

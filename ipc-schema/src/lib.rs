@@ -16,6 +16,7 @@ pub mod qos;
 mod service;
 mod slip;
 mod stats;
+mod touch;
 mod validate;
 
 pub use camera::{
@@ -29,4 +30,8 @@ pub use slip::{
     GraspState, MAX_GRASP_FEATURES, Pose, SlipMode, SlipState, SlipStatus, WrenchSample,
 };
 pub use stats::{HISTOGRAM_BIN_NS, HISTOGRAM_BINS, LatenessHistogram, LoopStatistics, RtGrant};
+pub use touch::{
+    MAX_CATEGORIES, MAX_CLOUD_POINTS, MAX_TACTILE_CELLS, ObjectCloud, ShapeStatus, ShapeSummary,
+    TactileCell, TactileContacts, TouchAction, TouchActionStatus, TouchStrategy, ZERNIKE_NORMS,
+};
 pub use validate::{InvalidSample, WrenchLimits};

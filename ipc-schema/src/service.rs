@@ -138,6 +138,26 @@ impl ServiceNames {
         self.name("pose/estimate")
     }
 
+    /// Segmented object point clouds, [`crate::ObjectCloud`], one per view.
+    pub fn object_cloud(&self) -> ServiceName {
+        self.name("touch/cloud")
+    }
+
+    /// Tactile contacts of each touch, [`crate::TactileContacts`].
+    pub fn tactile(&self) -> ServiceName {
+        self.name("tactile/contacts")
+    }
+
+    /// The next touch, [`crate::TouchAction`], after each model update.
+    pub fn touch_action(&self) -> ServiceName {
+        self.name("touch/action")
+    }
+
+    /// The object model's summary, [`crate::ShapeSummary`], after each model update.
+    pub fn touch_shape(&self) -> ServiceName {
+        self.name("touch/shape")
+    }
+
     /// Every service name with the message type it carries, for tools that list services.
     pub fn all(&self) -> Vec<(ServiceName, &'static str)> {
         vec![
@@ -149,6 +169,10 @@ impl ServiceNames {
             (self.rgbd(), "glance::RgbdFrame"),
             (self.camera_truth(), "glance::CameraPoseTruth"),
             (self.pose(), "glance::PoseEstimate"),
+            (self.object_cloud(), "glance::ObjectCloud"),
+            (self.tactile(), "glance::TactileContacts"),
+            (self.touch_action(), "glance::TouchAction"),
+            (self.touch_shape(), "glance::ShapeSummary"),
         ]
     }
 }

@@ -65,7 +65,7 @@ impl Default for WrenchLimits {
     }
 }
 
-fn check_header(h: &Header) -> Result<(), InvalidSample> {
+pub(crate) fn check_header(h: &Header) -> Result<(), InvalidSample> {
     if h.schema_version != SCHEMA_VERSION {
         return Err(InvalidSample::SchemaVersion {
             found: h.schema_version,
@@ -75,7 +75,11 @@ fn check_header(h: &Header) -> Result<(), InvalidSample> {
     Ok(())
 }
 
-fn check_value(field: &'static str, value: f64, limit: f64) -> Result<(), InvalidSample> {
+pub(crate) fn check_value(
+    field: &'static str,
+    value: f64,
+    limit: f64,
+) -> Result<(), InvalidSample> {
     if !value.is_finite() {
         return Err(InvalidSample::NotFinite { field, value });
     }

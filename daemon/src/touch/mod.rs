@@ -4,10 +4,15 @@
 //! shape descriptors (curvatures with a kernel two-sample test, 3-D Zernike moments) that
 //! group objects into categories by spectral embedding and k-means.
 
+pub mod curvature;
+pub mod descriptor;
 mod error;
+pub mod hand;
 pub mod icp;
 pub mod marching;
+mod marching_tables;
 pub mod mmd;
+// pub mod planner;
 pub mod spectral;
 pub mod surface;
 pub mod zernike;

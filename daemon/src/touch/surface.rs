@@ -352,7 +352,10 @@ impl ImplicitSurface {
         if thinned.is_empty() {
             return Ok(0);
         }
-        let x: Vec<Vec<f64>> = thinned.iter().map(|p| self.to_gp(*p).to_array().to_vec()).collect();
+        let x: Vec<Vec<f64>> = thinned
+            .iter()
+            .map(|p| self.to_gp(*p).to_array().to_vec())
+            .collect();
         self.gp.append_batch(&x, &vec![0.0; x.len()])?;
         self.tactile.extend_from_slice(&thinned);
         self.soa = MeanTerms::new(&self.gp);
@@ -416,7 +419,10 @@ impl ImplicitSurface {
 
     /// Posterior latent variances of f at many points (one blocked solve).
     pub fn variances(&self, points: &[DVec3]) -> Vec<f64> {
-        let xs: Vec<Vec<f64>> = points.iter().map(|p| self.to_gp(*p).to_array().to_vec()).collect();
+        let xs: Vec<Vec<f64>> = points
+            .iter()
+            .map(|p| self.to_gp(*p).to_array().to_vec())
+            .collect();
         self.gp.latent_variances(&xs)
     }
 
@@ -436,7 +442,9 @@ impl ImplicitSurface {
         let big_r = self.params.max_distance();
         let unit = self.params.length_unit_m;
         let gp_origin = self.to_gp(origin);
-        let xs: Vec<f64> = (0..n).map(|i| gp_origin.x + i as f64 * spacing / unit).collect();
+        let xs: Vec<f64> = (0..n)
+            .map(|i| gp_origin.x + i as f64 * spacing / unit)
+            .collect();
         let mut e = vec![0.0; self.gp.len()];
         for k in 0..n {
             for j in 0..n {
@@ -531,9 +539,14 @@ mod tests {
     fn the_posterior_passes_through_training_points_and_variance_is_bounded() {
         let c = DVec3::new(0.0, 0.0, 0.1);
         let cloud = half_sphere(c, 0.04, 800);
-        let s = ImplicitSurface::from_visual(&cloud, DVec3::NEG_X, SurfaceParams::default()).unwrap();
+        let s =
+            ImplicitSurface::from_visual(&cloud, DVec3::NEG_X, SurfaceParams::default()).unwrap();
         for p in s.visual_points().iter().step_by(17) {
-            assert!(s.mean(*p).abs() < 0.05, "mean {} at a surface point", s.mean(*p));
+            assert!(
+                s.mean(*p).abs() < 0.05,
+                "mean {} at a surface point",
+                s.mean(*p)
+            );
         }
         let probes: Vec<DVec3> = (0..50)
             .map(|i| c + 0.003 * i as f64 * DVec3::new(-1.0, 0.3, 0.1))
@@ -548,10 +561,17 @@ mod tests {
     fn a_touch_on_the_unseen_side_pulls_the_surface_there_and_lowers_its_variance() {
         let c = DVec3::new(0.0, 0.0, 0.1);
         let cloud = half_sphere(c, 0.04, 1500);
-        let mut s = ImplicitSurface::from_visual(&cloud, DVec3::NEG_X, SurfaceParams::default()).unwrap();
+        let mut s =
+            ImplicitSurface::from_visual(&cloud, DVec3::NEG_X, SurfaceParams::default()).unwrap();
         let back = c - DVec3::new(0.04, 0.0, 0.0);
         let touch: Vec<DVec3> = (0..40)
-            .map(|i| back + DVec3::new(0.0, (i % 8) as f64 * 0.003 - 0.012, (i / 8) as f64 * 0.003 - 0.006))
+            .map(|i| {
+                back + DVec3::new(
+                    0.0,
+                    (i % 8) as f64 * 0.003 - 0.012,
+                    (i / 8) as f64 * 0.003 - 0.006,
+                )
+            })
             .collect();
         let before = s.variances(&[back])[0];
         let added = s.add_touch(&touch).unwrap();
@@ -573,14 +593,19 @@ mod tests {
             Err(TouchError::TooFewPoints { .. })
         ));
         let cloud = half_sphere(DVec3::ZERO, 0.04, 500);
-        assert!(ImplicitSurface::from_visual(&cloud, DVec3::ZERO, SurfaceParams::default()).is_err());
+        assert!(
+            ImplicitSurface::from_visual(&cloud, DVec3::ZERO, SurfaceParams::default()).is_err()
+        );
         let bad = SurfaceParams {
             voxel_m: -1.0,
             ..SurfaceParams::default()
         };
         assert!(matches!(
             ImplicitSurface::from_visual(&cloud, DVec3::X, bad),
-            Err(TouchError::BadParameter { name: "voxel_m", .. })
+            Err(TouchError::BadParameter {
+                name: "voxel_m",
+                ..
+            })
         ));
     }
 
@@ -588,15 +613,25 @@ mod tests {
     fn the_grid_mean_equals_the_gp_mean() {
         let c = DVec3::new(0.1, -0.2, 0.07);
         let cloud = half_sphere(c, 0.05, 700);
-        let s = ImplicitSurface::from_visual(&cloud, DVec3::NEG_X, SurfaceParams::default()).unwrap();
+        let s =
+            ImplicitSurface::from_visual(&cloud, DVec3::NEG_X, SurfaceParams::default()).unwrap();
         let grid = s.mean_grid();
         assert_eq!(grid.dims, [41, 41, 41]);
         let n = grid.dims[0];
-        for (i, j, k) in [(0, 0, 0), (20, 20, 20), (3, 17, 40), (40, 1, 9), (25, 22, 19)] {
+        for (i, j, k) in [
+            (0, 0, 0),
+            (20, 20, 20),
+            (3, 17, 40),
+            (40, 1, 9),
+            (25, 22, 19),
+        ] {
             let p = grid.origin + grid.spacing * DVec3::new(i as f64, j as f64, k as f64);
             let direct = s.gp.predict(&s.to_gp(p).to_array()).mean;
             let v = grid.values[i + n * (j + n * k)];
-            assert!((v - direct).abs() < 1e-6 * direct.abs().max(1.0), "{v} vs {direct}");
+            assert!(
+                (v - direct).abs() < 1e-6 * direct.abs().max(1.0),
+                "{v} vs {direct}"
+            );
             assert!((s.mean(p) - direct).abs() < 1e-6 * direct.abs().max(1.0));
         }
     }

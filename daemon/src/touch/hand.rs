@@ -20,9 +20,10 @@
 //! one degree of freedom per finger, as the paper's "close until contact" needs: the distal
 //! angle relative to the proximal link is `distal_preshape + distal_coupling·(θ − open_angle)`,
 //! i.e. with the default coupling of 1 it turns by the same amount as the proximal joint.
-//! In the preshape (θ = `open_angle` = −25°) the proximal links splay outward and the distal
+//! In the preshape (θ = `open_angle` = −35°) the proximal links splay outward and the distal
 //! links are parallel to the approach, so thumb and finger distal pads face each other
-//! across an ≈ 11 cm aperture.
+//! across a 14 cm aperture; objects narrower than that are caught in the V of the proximal
+//! links, which is where most contacts happen.
 
 use glam::{DAffine3, DMat3, DQuat, DVec2, DVec3};
 
@@ -53,7 +54,9 @@ pub struct PadLayout {
 /// | proximal pad | 14 rows × 6 cols | paper A: "6x14" (Weiss DSA 9205) |
 /// | distal pad | 13 rows × 6 cols | paper A: "6x13" |
 /// | cell pitch | 3.4 mm | DSA 9205 (matrix 20.4 mm wide) |
-/// | preshape / closed | θ = −25° / +80° | chosen: ≈ 11 cm aperture |
+/// | proximal pad centre | 45 % of the link from the joint | pad spans 15–63 mm |
+/// | distal pad centre | 42 % of the link from the joint | pad spans 7–51 mm |
+/// | preshape / closed | θ = −35° / +80°, distal +35° | chosen: 14 cm aperture |
 #[derive(Debug, Clone, PartialEq)]
 pub struct HandModel {
     /// Palm box half extents in the hand frame (x across the grasp, y vertical in use, z approach).
@@ -180,16 +183,16 @@ impl HandModel {
             proximal_pad: PadLayout {
                 rows: 14,
                 cols: 6,
-                centre_along: 0.55,
+                centre_along: 0.45,
             },
             distal_pad: PadLayout {
                 rows: 13,
                 cols: 6,
                 centre_along: 0.42,
             },
-            open_angle: (-25.0f64).to_radians(),
+            open_angle: (-35.0f64).to_radians(),
             closed_angle: 80.0f64.to_radians(),
-            distal_preshape: 25.0f64.to_radians(),
+            distal_preshape: 35.0f64.to_radians(),
             distal_coupling: 1.0,
         }
     }
@@ -223,14 +226,24 @@ impl HandModel {
         self.distal_preshape + self.distal_coupling * (theta - self.open_angle)
     }
 
-    /// Upper bound on how far (m) any point of a finger moves per radian of its closing
-    /// angle: the proximal link turns about its joint, the distal one about a joint that
-    /// itself moves by the proximal length per radian.
-    pub fn finger_sweep_radius(&self) -> f64 {
+    /// Upper bounds on how far (m) any point of the proximal and of the distal link moves
+    /// per radian of the closing angle: the proximal link turns about its joint, the distal
+    /// one at `1 + distal_coupling` times the rate about a joint that itself moves by the
+    /// proximal length per radian.
+    pub fn link_sweep_radii(&self) -> [f64; LINKS_PER_FINGER] {
         let half = DVec2::new(0.5 * self.link_thickness, 0.5 * self.link_width);
         let r1 = (self.proximal_length.powi(2) + half.length_squared()).sqrt();
         let r2 = (self.distal_length.powi(2) + half.length_squared()).sqrt();
-        r1.max(self.proximal_length + (1.0 + self.distal_coupling.abs()) * r2)
+        [
+            r1,
+            self.proximal_length + (1.0 + self.distal_coupling.abs()) * r2,
+        ]
+    }
+
+    /// Upper bound on how far (m) any point of a finger moves per radian of its closing angle.
+    pub fn finger_sweep_radius(&self) -> f64 {
+        let [r1, r2] = self.link_sweep_radii();
+        r1.max(r2)
     }
 
     /// Furthest reach of the hand ahead of the palm centre (along +z) in any configuration.
@@ -394,131 +407,4 @@ impl HandModel {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn pad(pads: &[PadFrame; 6], finger: usize, link: usize) -> PadFrame {
-        pads[finger * LINKS_PER_FINGER + link]
-    }
-
-    #[test]
-    fn pads_face_each_other_in_the_preshape() {
-        let h = HandModel::sdh();
-        let pads = h.pads(&DAffine3::IDENTITY, h.preshape());
-        for f in [1, 2] {
-            let d = pad(&pads, 0, 1).normal.dot(pad(&pads, f, 1).normal);
-            assert!(d < -0.9, "distal thumb vs finger {f}: {d}");
-        }
-        // Proximal pads are parallel when the proximal links are (θ = 0).
-        let pads = h.pads(&DAffine3::IDENTITY, [0.0; 3]);
-        assert!(pad(&pads, 0, 0).normal.dot(pad(&pads, 1, 0).normal) < -0.9);
-        // Normals point into the grasp: toward the hand axis.
-        let pads = h.pads(&DAffine3::IDENTITY, h.preshape());
-        for p in &pads {
-            assert!(p.normal.x * p.centre.x < 0.0, "{p:?}");
-        }
-    }
-
-    #[test]
-    fn cell_count_is_486() {
-        let h = HandModel::sdh();
-        assert_eq!(h.cell_count(), 486);
-        let pads = h.pads(&DAffine3::IDENTITY, h.preshape());
-        assert_eq!(pads.iter().map(PadFrame::cell_count).sum::<usize>(), 486);
-    }
-
-    #[test]
-    fn closing_moves_pads_toward_the_axis() {
-        let h = HandModel::sdh();
-        let open = h.pads(&DAffine3::IDENTITY, h.preshape());
-        let half = h.pads(&DAffine3::IDENTITY, [0.0; 3]);
-        for (a, b) in open.iter().zip(&half) {
-            assert!(b.centre.x.abs() < a.centre.x.abs(), "{a:?} -> {b:?}");
-        }
-    }
-
-    #[test]
-    fn pads_lie_on_the_inner_faces_of_their_boxes() {
-        let h = HandModel::sdh();
-        let pose = h.approach_pose(
-            TouchAction {
-                angle: 0.7,
-                height: 0.1,
-            },
-            DVec2::new(0.2, -0.1),
-            0.3,
-        );
-        let angles = [0.1, -0.2, 0.4];
-        let pads = h.pads(&pose, angles);
-        let boxes = h.link_boxes(&pose, angles);
-        for p in &pads {
-            let b = boxes[1 + p.finger * 2 + p.link];
-            for (r, c) in [(0, 0), (p.rows - 1, p.cols - 1)] {
-                let local = b.rotation.inverse() * (p.cell_position(r, c) - b.centre);
-                assert!((local.x + b.half_extents.x).abs() < 1e-12, "{local}");
-                assert!(local.y.abs() <= b.half_extents.y + 1e-12);
-                assert!(local.z.abs() <= b.half_extents.z + 1e-12);
-            }
-            let n = b.rotation * DVec3::NEG_X;
-            assert!((n - p.normal).length() < 1e-12);
-        }
-    }
-
-    #[test]
-    fn approach_pose_points_z_at_the_axis() {
-        let h = HandModel::sdh();
-        let axis = DVec2::new(0.3, -0.2);
-        for a in [0.0, 0.5, 2.0, 3.1] {
-            let action = TouchAction {
-                angle: a,
-                height: 0.07,
-            };
-            let pose = h.approach_pose(action, axis, 0.25);
-            let palm = pose.translation;
-            assert!((palm.z - 0.07).abs() < 1e-12);
-            let to_axis = (axis.extend(0.07) - palm).normalize();
-            assert!((pose.transform_vector3(DVec3::Z) - to_axis).length() < 1e-12);
-            assert!((pose.transform_vector3(DVec3::Y) - DVec3::Z).length() < 1e-12);
-            assert!((pose.matrix3.determinant() - 1.0).abs() < 1e-12);
-            let back = axis + DVec2::new(a.cos(), a.sin()) * 0.25;
-            assert!((palm.truncate() - back).length() < 1e-12);
-        }
-    }
-
-    #[test]
-    fn action_grid_is_9_by_6_centred_on_the_centroid() {
-        let g =
-            HandModel::action_grid(DVec3::new(0.0, 0.0, 0.08), 9, 22.5f64.to_radians(), 6, 0.02);
-        assert_eq!(g.len(), 54);
-        assert!((g.last().map_or(0.0, |a| a.angle) - std::f64::consts::PI).abs() < 1e-12);
-        let hs: Vec<f64> = g[..6].iter().map(|a| a.height).collect();
-        for (h, e) in hs.iter().zip([0.03, 0.05, 0.07, 0.09, 0.11, 0.13]) {
-            assert!((h - e).abs() < 1e-12, "{hs:?}");
-        }
-    }
-
-    #[test]
-    fn sweep_radius_bounds_point_motion() {
-        let h = HandModel::sdh();
-        let r = h.finger_sweep_radius();
-        let dt = 1e-4;
-        for f in 0..3 {
-            for k in 0..20 {
-                let t = h.open_angle + k as f64 * 0.05;
-                let a = h.finger_boxes(&DAffine3::IDENTITY, f, t);
-                let b = h.finger_boxes(&DAffine3::IDENTITY, f, t + dt);
-                for (ba, bb) in a.iter().zip(&b) {
-                    for s in [
-                        DVec3::ONE,
-                        DVec3::new(-1.0, 1.0, 1.0),
-                        DVec3::new(1.0, -1.0, 1.0),
-                    ] {
-                        let pa = ba.centre + ba.rotation * (ba.half_extents * s);
-                        let pb = bb.centre + bb.rotation * (bb.half_extents * s);
-                        assert!((pb - pa).length() <= r * dt * 1.0001);
-                    }
-                }
-            }
-        }
-    }
-}
+mod tests;

@@ -12,7 +12,7 @@ pub mod icp;
 pub mod marching;
 mod marching_tables;
 pub mod mmd;
-// pub mod planner;
+pub mod planner;
 pub mod spectral;
 pub mod surface;
 pub mod zernike;

@@ -24,3 +24,4 @@ pub mod object;
 pub mod publisher;
 pub mod scenario;
 pub mod stick_slip;
+pub mod touch;

@@ -243,7 +243,12 @@ impl Planner {
         // Approach: the largest d at which some vertex enters some box of the preshape.
         let first_contact = local
             .iter()
-            .filter_map(|p| boxes.iter().filter_map(|b| entry_distance(b, *p)).reduce(f64::max))
+            .filter_map(|p| {
+                boxes
+                    .iter()
+                    .filter_map(|b| entry_distance(b, *p))
+                    .reduce(f64::max)
+            })
             .reduce(f64::max);
         let palm_distance = first_contact
             .map_or(0.0, |d| d + self.params.approach_clearance_m)
@@ -285,9 +290,10 @@ impl Planner {
         let back = hand.approach_pose(action, axis, palm_distance);
         let mut pad_points = Vec::new();
         for pad in pads.iter().filter(|p| touching[p.finger]) {
-            let closest = shifted
-                .iter()
-                .min_by(|a, b| a.distance_squared(pad.centre).total_cmp(&b.distance_squared(pad.centre)));
+            let closest = shifted.iter().min_by(|a, b| {
+                a.distance_squared(pad.centre)
+                    .total_cmp(&b.distance_squared(pad.centre))
+            });
             if let Some(c) = closest
                 && c.distance(pad.centre) <= self.params.contact_distance_m
             {
@@ -323,7 +329,11 @@ impl Planner {
         match strategy {
             Strategy::Ordered => open
                 .iter()
-                .max_by(|a, b| a.variance.total_cmp(&b.variance).then(b.index.cmp(&a.index)))
+                .max_by(|a, b| {
+                    a.variance
+                        .total_cmp(&b.variance)
+                        .then(b.index.cmp(&a.index))
+                })
                 .map(|p| p.index),
             Strategy::Random => Some(open[rng.random_range(0..open.len())].index),
             Strategy::Exhaustive => open.iter().map(|p| p.index).min(),
@@ -391,7 +401,8 @@ mod tests {
                 cloud.push(DVec3::new(0.8 + rr * a.cos(), rr * a.sin(), 0.15));
             }
         }
-        let s = ImplicitSurface::from_visual(&cloud, DVec3::NEG_X, SurfaceParams::default()).unwrap();
+        let s =
+            ImplicitSurface::from_visual(&cloud, DVec3::NEG_X, SurfaceParams::default()).unwrap();
         let grid = s.mean_grid();
         let mesh = crate::touch::marching::marching_cubes(&grid, 0.0);
         (s, grid, mesh)
@@ -416,14 +427,27 @@ mod tests {
             );
             assert!((p.palm_distance - preds[0].palm_distance).abs() < 0.003);
             if p.valid {
-                assert!(p.pad_points.len() >= 2, "action {} touches {:?}", p.index, p.pad_points);
+                assert!(
+                    p.pad_points.len() >= 2,
+                    "action {} touches {:?}",
+                    p.index,
+                    p.pad_points
+                );
                 for q in &p.pad_points {
                     // On the side or the top cap, or on the unobserved bottom (the model
                     // bulges below the table there, and the planner ignores the table).
                     let r = (q.truncate() - glam::DVec2::new(0.8, 0.0)).length();
                     let side = (r - 0.04).abs();
-                    let cap = if r <= 0.04 { (q.z - 0.15).abs() } else { f64::INFINITY };
-                    assert!(side.min(cap) < 0.006 || q.z < 0.01, "pad point at r {r}, z {}", q.z);
+                    let cap = if r <= 0.04 {
+                        (q.z - 0.15).abs()
+                    } else {
+                        f64::INFINITY
+                    };
+                    assert!(
+                        side.min(cap) < 0.006 || q.z < 0.01,
+                        "pad point at r {r}, z {}",
+                        q.z
+                    );
                 }
                 assert!(p.variance > 0.0);
             }
@@ -441,7 +465,10 @@ mod tests {
         let best = planner.choose(&preds, Strategy::Ordered, &mut rng).unwrap();
         let max = preds.iter().map(|p| p.variance).fold(0.0, f64::max);
         assert_eq!(preds[best].variance, max);
-        assert_eq!(planner.choose(&preds, Strategy::Exhaustive, &mut rng), Some(0));
+        assert_eq!(
+            planner.choose(&preds, Strategy::Exhaustive, &mut rng),
+            Some(0)
+        );
         for i in 0..54 {
             planner.mark_tried(i);
             if i < 53 {

@@ -101,6 +101,11 @@ pub struct TactileContacts {
     pub touch: u32,
     /// Cells in `cells`.
     pub count: u32,
+    /// Index of the executed action in the planner's grid ([`TouchAction::action_index`]);
+    /// −1 for a touch from outside the grid.
+    pub action_index: i32,
+    /// Reserved, zero.
+    pub reserved: u32,
     /// The executed action: approach angle about the vertical, rad.
     pub angle: f64,
     /// The executed action: palm height above the table, m.
@@ -115,6 +120,8 @@ impl Default for TactileContacts {
             header: Header::default(),
             touch: 0,
             count: 0,
+            action_index: -1,
+            reserved: 0,
             angle: 0.0,
             height: 0.0,
             cells: [TactileCell::default(); MAX_TACTILE_CELLS],

@@ -35,7 +35,8 @@ pub enum CameraCommand {
     Snapshot(SnapshotArgs),
 }
 
-fn write_png(
+/// Writes an 8- or 16-bit PNG.
+pub fn write_png(
     path: &Path,
     width: u32,
     height: u32,

@@ -6,6 +6,7 @@ pub mod camera;
 pub mod demo;
 pub mod experiment_slip;
 pub mod experiment_vvs;
+pub mod mesh_picture;
 pub mod monitor;
 pub mod plot;
 pub mod procs;
@@ -14,6 +15,7 @@ pub mod robot_args;
 pub mod slip_add;
 pub mod slip_fit;
 pub mod slip_train;
+pub mod touch_explore;
 pub mod vvs_track;
 
 use clap::{Parser, Subcommand};
@@ -64,6 +66,12 @@ pub enum Command {
         #[command(subcommand)]
         command: VvsCommand,
     },
+    /// Touch planning: explore an object with the simulated tactile hand.
+    Touch {
+        /// What to do.
+        #[command(subcommand)]
+        command: TouchCommand,
+    },
     /// Timing checks that the design depends on.
     Bench {
         /// What to time.
@@ -83,6 +91,14 @@ pub enum Command {
 pub enum VvsCommand {
     /// Track a recorded RGB-D folder offline; one pose per frame as CSV and JSON.
     Track(vvs_track::TrackArgs),
+}
+
+/// `glance touch …`.
+#[derive(Subcommand, Debug)]
+pub enum TouchCommand {
+    /// Explore one object by touch through glance-touchd; writes the model, the contacts and
+    /// a picture coloured by variance.
+    Explore(touch_explore::ExploreArgs),
 }
 
 /// `glance monitor …`.
@@ -127,6 +143,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Vvs {
             command: VvsCommand::Track(a),
         } => vvs_track::run(&a),
+        Command::Touch {
+            command: TouchCommand::Explore(a),
+        } => touch_explore::run(&cli.prefix, &a),
         Command::Camera {
             command: camera::CameraCommand::Snapshot(a),
         } => camera::snapshot(&cli.prefix, &a),

@@ -698,10 +698,11 @@ mod tests {
                     .unwrap();
                 m.swap(c, p);
                 b.swap(c, p);
+                let pivot = m[c].clone();
                 for r in c + 1..n {
-                    let f = m[r][c] / m[c][c];
-                    for cc in c..n {
-                        m[r][cc] -= f * m[c][cc];
+                    let f = m[r][c] / pivot[c];
+                    for (x, p) in m[r][c..].iter_mut().zip(&pivot[c..]) {
+                        *x -= f * p;
                     }
                     b[r] -= f * b[c];
                 }

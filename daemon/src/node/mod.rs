@@ -8,7 +8,10 @@ pub mod process;
 pub mod publication;
 pub mod signals;
 pub mod slip_loop;
+pub mod touch_config;
+pub mod touchd;
 
 pub use config::{ConfigError, GlancedConfig, PoseSection};
 pub use publication::{Publication, PublicationError};
 pub use slip_loop::{SlipLoop, SlipLoopError, SlipLoopSettings};
+pub use touch_config::{TouchSection, TouchdConfig};

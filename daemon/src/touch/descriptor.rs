@@ -10,8 +10,8 @@ use super::marching::{ScalarGrid, SurfaceMesh, marching_cubes};
 use super::mmd;
 use super::zernike::{VoxelGrid, Zernike3d, ZernikeDescriptor};
 
-/// Curvatures are compared in 1/cm: paper A's kernel width σ = 0.25 is meant for them (see
-/// [`super::surface::DEFAULT_LENGTH_UNIT_M`]).
+/// Curvatures are compared in 1/cm: paper A's kernel width σ = 0.25 only makes sense for
+/// them there (curvatures of 3–10 cm objects are 0.1–0.3 /cm, but 10–30 /m).
 pub const CURVATURE_PER_M_TO_PER_CM: f64 = 0.01;
 
 /// Parameters of the descriptors.

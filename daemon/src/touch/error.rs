@@ -27,6 +27,14 @@ pub enum TouchError {
     /// The GP could not be fitted or updated.
     #[error("GP implicit surface: {0}")]
     Gp(#[from] GpError),
+    /// A view could not be registered to the first one.
+    #[error("ICP registration of the view after touch {touch}: {source}")]
+    Registration {
+        /// Touches completed when the view was taken.
+        touch: u32,
+        /// What went wrong.
+        source: super::icp::IcpError,
+    },
     /// The model has no surface (the mean is positive everywhere on the grid).
     #[error("the implicit surface is empty: no voxel has a mean ≤ 0")]
     EmptySurface,

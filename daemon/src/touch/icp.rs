@@ -7,7 +7,8 @@ use glam::{DQuat, DVec3};
 use thiserror::Error;
 
 /// Parameters of [`icp`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct IcpParams {
     /// Maximum number of correspondence/fit iterations.
     pub max_iterations: usize,
@@ -143,9 +144,10 @@ pub fn icp(
     };
     for it in 1..=params.max_iterations {
         pairs.clear();
-        pairs.extend(source.iter().enumerate().map(|(i, &p)| {
-            let (nn, d2) = tree.nearest(q * p + t);
-            (d2, i, nn)
+        // The target has ≥ 3 points (checked above), so every query finds a neighbour.
+        pairs.extend(source.iter().enumerate().filter_map(|(i, &p)| {
+            let (nn, d2) = tree.nearest(q * p + t)?;
+            Some((d2, i, nn))
         }));
         // Trimmed ICP: keep the `keep` smallest residuals, then gate by distance.
         if keep < pairs.len() {
@@ -224,12 +226,14 @@ fn horn_fit(
 /// Static, implicit 3-D kd-tree (median split, axis cycling with depth): the points are
 /// reordered so that every subrange's middle element is its splitting node. Written here
 /// because no kd-tree crate is vendored and exact NN on ≤ 50k points needs ~50 lines.
-struct KdTree {
+#[derive(Debug, Clone)]
+pub struct KdTree {
     pts: Vec<DVec3>,
 }
 
 impl KdTree {
-    fn new(points: &[DVec3]) -> Self {
+    /// Builds the tree over a copy of `points`.
+    pub fn new(points: &[DVec3]) -> Self {
         let mut pts = points.to_vec();
         Self::build(&mut pts, 0);
         Self { pts }
@@ -246,11 +250,11 @@ impl KdTree {
         Self::build(&mut right[1..], depth + 1);
     }
 
-    /// Nearest stored point to `q` and its squared distance (tree is non-empty by construction).
-    fn nearest(&self, q: DVec3) -> (DVec3, f64) {
-        let mut best = (self.pts[0], f64::INFINITY);
+    /// Nearest stored point to `q` and its squared distance; `None` for an empty tree.
+    pub fn nearest(&self, q: DVec3) -> Option<(DVec3, f64)> {
+        let mut best = (*self.pts.first()?, f64::INFINITY);
         Self::search(&self.pts, q, 0, &mut best);
-        best
+        Some(best)
     }
 
     fn search(pts: &[DVec3], q: DVec3, depth: usize, best: &mut (DVec3, f64)) {
@@ -447,7 +451,7 @@ mod tests {
                 .iter()
                 .map(|p| p.distance_squared(q))
                 .fold(f64::INFINITY, f64::min);
-            assert_eq!(tree.nearest(q).1, bf);
+            assert_eq!(tree.nearest(q).unwrap().1, bf);
         }
     }
 }

@@ -7,12 +7,16 @@
 pub mod curvature;
 pub mod descriptor;
 mod error;
+pub mod exploration;
+pub mod export;
 pub mod hand;
 pub mod icp;
 pub mod marching;
 mod marching_tables;
+pub mod metrics;
 pub mod mmd;
 pub mod planner;
+pub mod references;
 pub mod spectral;
 pub mod surface;
 pub mod zernike;

@@ -36,14 +36,18 @@ pub struct SurfaceParams {
     pub voxel_m: f64,
 }
 
-/// GP input unit: centimetres, the unit paper A states every length in (L = 30 cm, voxels of
-/// 0.75 cm) and the one its curvature kernel implies: σ = 0.25 is a sensible width for
-/// curvatures of 3–10 cm objects only in 1/cm (0.1–0.3), not in 1/m (10–30). With
-/// R = √3·30 = 52 cm the prior variance R³ ≈ 1.4·10⁵ dominates σ_n² = 0.1, so the surface
-/// stays on consistent data; in metres (R³ = 0.14) the same σ_n² smooths a box into a blob
-/// (its seen face moves by more than a centimetre). The test
-/// `the_unit_choice_keeps_seen_faces_where_the_data_is` measures both.
-pub const DEFAULT_LENGTH_UNIT_M: f64 = 0.01;
+/// GP input unit: decimetres. Paper A gives σ_n² = 0.1 but no unit, and the thin-plate
+/// kernel scales with the cube of distance, so the unit decides how much σ_n² smooths:
+/// R = √3·30 cm is 52 in cm (R³ ≈ 1.4·10⁵: σ_n² does nothing, the surface interpolates
+/// the Kinect noise and is rough), 5.2 in dm (R³ ≈ 140: a mild smoothing, "a balance
+/// between the smoothness of the surfaces and the noise", as the paper says of its value)
+/// and 0.52 in m (R³ = 0.14: a box becomes a blob). Measured on the simulated box-3, cyl-1
+/// and spray-1 after 8 ordered touches (Chamfer distance to the true surface, mm): cm 4.4 /
+/// 5.2 / 10.2, 3 cm 5.6 / 7.4 / 8.2, dm 4.7 / 1.8 / 3.0, 2 dm 5.2 / 1.7 / 3.1, 4 dm 5.6 / 2.4 /
+/// 4.2, m 7.2 / 4.9 / 6.1 (`cargo test -p glance-sim --test touch_exploration unit_survey
+/// -- --ignored`). The test `the_unit_choice_keeps_seen_faces_where_the_data_is` checks the
+/// seen faces against metres.
+pub const DEFAULT_LENGTH_UNIT_M: f64 = 0.1;
 
 impl Default for SurfaceParams {
     fn default() -> Self {
@@ -520,12 +524,12 @@ mod tests {
             };
             ImplicitSurface::from_visual(&cloud, DVec3::NEG_X, params).unwrap()
         };
-        let cm = fit(0.01);
+        let cm = fit(DEFAULT_LENGTH_UNIT_M);
         // The cloud centroid is not the box centre: measure from the box centre.
         let front = zero_radius(&cm, c, DVec3::X);
         let side = zero_radius(&cm, c, DVec3::Y);
-        assert!((front - 0.03).abs() < 0.001, "cm: front at {front}");
-        assert!((side - 0.05).abs() < 0.001, "cm: side at {side}");
+        assert!((front - 0.03).abs() < 0.0015, "dm: front at {front}");
+        assert!((side - 0.05).abs() < 0.0015, "dm: side at {side}");
         // In metres σ_n² = 0.1 is comparable to R³ = 0.14 and smooths the box into a blob.
         let m = fit(1.0);
         let front_m = zero_radius(&m, c, DVec3::X);

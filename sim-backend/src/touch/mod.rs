@@ -3,3 +3,4 @@
 
 pub mod objects;
 pub mod touch_sim;
+pub mod world;

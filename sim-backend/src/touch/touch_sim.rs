@@ -57,11 +57,12 @@ impl ShiftNoise {
 }
 
 impl Default for ShiftNoise {
-    /// 2 mm and 1°: enough that ICP re-registration matters (paper A, Sec. III-C).
+    /// 1 mm and 0.5° per touch: "slightly" (paper A, Sec. III-C), yet a random walk of
+    /// several millimetres over a long sequence, so re-registration matters.
     fn default() -> Self {
         Self {
-            translation_std: 0.002,
-            yaw_std_deg: 1.0,
+            translation_std: 0.001,
+            yaw_std_deg: 0.5,
         }
     }
 }

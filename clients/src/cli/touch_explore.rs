@@ -1,0 +1,324 @@
+//! `glance touch explore`: the simulated hand explores one object by touch, driven over
+//! iceoryx2 by `glance-touchd` (spawned, or a running one with `--attach`). Writes the final
+//! model (PLY with variances, OBJ), the contact points, a picture like paper A's Fig. 2 and
+//! a per-touch table.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{Context, bail};
+use glam::DVec3;
+use glance::node::Publication;
+use glance::touch::export::{read_ply, write_obj, write_points_csv};
+use glance::touch::metrics::chamfer_distance;
+use glance::touch::planner::Strategy;
+use glance_ipc::{
+    Header, MAX_CLOUD_POINTS, MAX_TACTILE_CELLS, ObjectCloud, ServiceNames, ServicePrefix,
+    ShapeSummary, TactileCell, TactileContacts, TouchAction, TouchActionStatus, qos,
+};
+use glance_sim::touch::objects::{PAPER_OBJECTS, TouchObjectShape, paper_object};
+use glance_sim::touch::world::{SceneLayout, TouchWorld};
+use iceoryx2::prelude::ipc;
+
+use super::procs::{ChildGuard, sibling};
+use crate::attach::Glance;
+
+/// `glance touch explore`.
+#[derive(clap::Args, Debug)]
+pub struct ExploreArgs {
+    /// One of the paper's ten objects (cyl-1…4, box-1…3, spray-1…3).
+    #[arg(long, conflicts_with = "mesh")]
+    pub object: Option<String>,
+    /// Any closed OBJ or STL mesh (metres, or see --mesh-scale), placed on the table.
+    #[arg(long)]
+    pub mesh: Option<PathBuf>,
+    /// Scale applied to --mesh (e.g. 0.001 for millimetres).
+    #[arg(long, default_value_t = 1.0)]
+    pub mesh_scale: f32,
+    /// Touches to execute.
+    #[arg(long, default_value_t = 12)]
+    pub touches: usize,
+    /// Touch selection: ordered (maximum variance), random or exhaustive.
+    #[arg(long, default_value = "ordered")]
+    pub strategy: Strategy,
+    /// Seed of the simulator and of the random strategy.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// The object does not move when touched.
+    #[arg(long)]
+    pub no_shift: bool,
+    /// Use a running glance-touchd instead of starting one (it must write snapshots:
+    /// `--snapshot-dir` to this command's --out).
+    #[arg(long)]
+    pub attach: bool,
+    /// Reference library for category scores (from `glance experiment touch`).
+    #[arg(long)]
+    pub references: Option<PathBuf>,
+    /// Longest wait for one model update, s.
+    #[arg(long, default_value_t = 60.0)]
+    pub timeout_s: f64,
+    /// Output folder.
+    #[arg(long, default_value = "touch-explore")]
+    pub out: PathBuf,
+}
+
+fn object_shape(args: &ExploreArgs) -> anyhow::Result<TouchObjectShape> {
+    match (&args.object, &args.mesh) {
+        (Some(name), None) => paper_object(name).with_context(|| {
+            format!("unknown object {name:?}; the paper's objects are {PAPER_OBJECTS:?}")
+        }),
+        (None, Some(path)) => {
+            let mesh = glance::model::load_mesh(path, glam::Vec3::splat(args.mesh_scale), "object")
+                .with_context(|| format!("reading {}", path.display()))?;
+            let name = path
+                .file_stem()
+                .map_or("mesh".into(), |s| s.to_string_lossy().to_string());
+            TouchObjectShape::from_mesh(&name, mesh)
+                .with_context(|| format!("{} as a touch object", path.display()))
+        }
+        _ => bail!("give --object NAME or --mesh PATH"),
+    }
+}
+
+fn publish_cloud(
+    out: &Publication<ipc::Service, ObjectCloud>,
+    points: &[DVec3],
+    eye: DVec3,
+    after_touch: u32,
+    seq: u64,
+) -> anyhow::Result<()> {
+    let stamp = glance::rt::monotonic_ns();
+    out.publish_in_place(|c| {
+        c.header = Header::new(seq, stamp, stamp);
+        c.after_touch = after_touch;
+        c.eye = eye.to_array();
+        let n = points.len().min(MAX_CLOUD_POINTS);
+        c.count = n as u32;
+        for (o, p) in c.points.iter_mut().zip(points) {
+            *o = p.as_vec3().to_array();
+        }
+    })?;
+    Ok(())
+}
+
+/// Runs the command.
+pub fn run(prefix: &str, args: &ExploreArgs) -> anyhow::Result<()> {
+    let shape = object_shape(args)?;
+    let truth_name = shape.name().to_string();
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let snapshot = args.out.join("snapshot");
+    let _ = std::fs::remove_dir_all(&snapshot);
+    let mut world = TouchWorld::new(shape, SceneLayout::default(), args.seed);
+    if args.no_shift {
+        world = world.without_shift();
+    }
+    let mut daemon = if args.attach {
+        None
+    } else {
+        let exe = sibling("glance-touchd")?;
+        let mut a = vec![
+            "--prefix".to_string(),
+            prefix.to_string(),
+            "--strategy".into(),
+            format!("{:?}", args.strategy).to_lowercase(),
+            "--seed".into(),
+            args.seed.to_string(),
+            "--snapshot-dir".into(),
+            snapshot.display().to_string(),
+        ];
+        if let Some(r) = &args.references {
+            a.push("--references".into());
+            a.push(r.display().to_string());
+        }
+        Some(ChildGuard::spawn("glance-touchd", &exe, &a, false)?)
+    };
+    let glance = Glance::attach(prefix)?;
+    let names = ServiceNames::new(ServicePrefix::new(prefix)?);
+    let clouds = Publication::<ipc::Service, ObjectCloud>::open_with(
+        glance.node(),
+        names.object_cloud(),
+        qos::Qos::IMAGE,
+    )?;
+    let contacts =
+        Publication::<ipc::Service, TactileContacts>::open(glance.node(), names.tactile())?;
+    let mut actions = glance.subscribe::<TouchAction>(names.touch_action())?;
+    let mut shapes = glance.subscribe::<ShapeSummary>(names.touch_shape())?;
+    let timeout = Duration::from_secs_f64(args.timeout_s.max(0.1));
+    // Wait for the update that integrated `touches` touches.
+    let mut wait_update = |touches: u32,
+                           daemon: &mut Option<ChildGuard>|
+     -> anyhow::Result<(TouchAction, Option<ShapeSummary>)> {
+        let deadline = std::time::Instant::now() + timeout;
+        loop {
+            if daemon.as_mut().is_some_and(ChildGuard::has_exited) {
+                bail!("glance-touchd exited (see its log above)");
+            }
+            let left = deadline.saturating_duration_since(std::time::Instant::now());
+            if left.is_zero() {
+                bail!(
+                    "no model update with {touches} touches from glance-touchd within {:.0} s",
+                    timeout.as_secs_f64()
+                );
+            }
+            if let Some(a) = actions.next(left.min(Duration::from_millis(200)))?
+                && a.touches >= touches
+            {
+                return Ok((a, shapes.latest()?));
+            }
+        }
+    };
+    let eye = world.eye();
+    let first = world.view();
+    eprintln!("{truth_name}: first view, {} points", first.len());
+    // Publish until the daemon has answered: its subscriber may attach after the first try.
+    let mut seq = 0u64;
+    let (mut action, mut shape) = loop {
+        publish_cloud(&clouds, &first, eye, 0, seq)?;
+        seq += 1;
+        match wait_update(0, &mut daemon) {
+            Ok(r) => break r,
+            Err(e) if seq < 3 => tracing::debug!("retrying the first view: {e}"),
+            Err(e) => return Err(e),
+        }
+    };
+    let truth: Vec<DVec3> = world
+        .object
+        .world_mesh()
+        .positions
+        .iter()
+        .map(|p| p.as_dvec3())
+        .collect();
+    let mut table = std::fs::File::create(args.out.join("touches.csv"))?;
+    writeln!(
+        table,
+        "touch,action,angle_deg,height_m,cells,max_variance,chamfer_mm,best_category,model_version"
+    )?;
+    let mut measured: Vec<DVec3> = Vec::new();
+    let chamfer_now = |world: &TouchWorld| -> f64 {
+        // The model is in the first view's frame; the truth moved with the touches, so
+        // compare with the object's first pose.
+        let _ = world;
+        match read_ply(&snapshot.join("model.ply")) {
+            Ok((m, _)) => chamfer_distance(&m.vertices, &truth) * 1e3,
+            Err(_) => f64::NAN,
+        }
+    };
+    let row = |t: usize, a: &TouchAction, cells: usize, s: &Option<ShapeSummary>, c: f64| {
+        format!(
+            "{t},{},{:.1},{:.3},{cells},{:.3},{c:.2},{},{}",
+            a.action_index,
+            a.angle.to_degrees(),
+            a.height,
+            s.map_or(f64::NAN, |s| s.max_variance),
+            s.map_or(-1, |s| s.best_category as i64),
+            a.model_version
+        )
+    };
+    let c0 = chamfer_now(&world);
+    writeln!(table, "{}", row(0, &action, 0, &shape, c0))?;
+    for t in 1..=args.touches {
+        if action.status & TouchActionStatus::EXHAUSTED != 0 {
+            eprintln!("every action has been tried after {} touches", t - 1);
+            break;
+        }
+        let outcome = world.touch(
+            glance::touch::hand::TouchAction {
+                angle: action.angle,
+                height: action.height,
+            },
+            action.axis,
+        );
+        let stamp = glance::rt::monotonic_ns();
+        let mut msg = TactileContacts {
+            header: Header::new(t as u64, stamp, stamp),
+            touch: t as u32,
+            action_index: action.action_index as i32,
+            angle: action.angle,
+            height: action.height,
+            ..TactileContacts::default()
+        };
+        for (o, c) in msg
+            .cells
+            .iter_mut()
+            .zip(&outcome.cells)
+            .take(MAX_TACTILE_CELLS)
+        {
+            *o = TactileCell {
+                position: c.position.to_array(),
+                pressure: c.pressure.clamp(0.0, 1.0),
+                finger: c.finger as u8,
+                link: c.link as u8,
+                row: c.row as u8,
+                col: c.col as u8,
+            };
+        }
+        msg.count = outcome.cells.len().min(MAX_TACTILE_CELLS) as u32;
+        measured.extend(outcome.cells.iter().map(|c| c.position.as_dvec3()));
+        contacts.publish(msg)?;
+        let view = world.view();
+        publish_cloud(&clouds, &view, eye, t as u32, seq)?;
+        seq += 1;
+        let (a, s) = wait_update(t as u32, &mut daemon)?;
+        let c = chamfer_now(&world);
+        eprintln!(
+            "touch {t}/{}: action {} ({:.1}°, {:.3} m), {} cells; max variance {:.1}, Chamfer {c:.1} mm",
+            args.touches,
+            action.action_index,
+            action.angle.to_degrees(),
+            action.height,
+            outcome.cells.len(),
+            s.map_or(f64::NAN, |s| s.max_variance),
+        );
+        writeln!(table, "{}", row(t, &action, outcome.cells.len(), &s, c))?;
+        action = a;
+        shape = s.or(shape);
+    }
+    if let Some(d) = daemon.as_mut() {
+        d.stop(Duration::from_secs(5));
+    }
+    let (mesh, var) = read_ply(&snapshot.join("model.ply")).map_err(anyhow::Error::msg)?;
+    std::fs::copy(snapshot.join("model.ply"), args.out.join("model.ply"))?;
+    write_obj(&args.out.join("model.obj"), &mesh)?;
+    write_points_csv(&args.out.join("contacts_world.csv"), &measured)?;
+    std::fs::copy(
+        snapshot.join("tactile.csv"),
+        args.out.join("contacts_model.csv"),
+    )?;
+    let read_points = |p: PathBuf| -> anyhow::Result<Vec<DVec3>> {
+        let mut r =
+            csv::Reader::from_path(&p).with_context(|| format!("reading {}", p.display()))?;
+        r.deserialize::<(f64, f64, f64)>()
+            .map(|x| {
+                x.map(|(a, b, c)| DVec3::new(a, b, c))
+                    .map_err(anyhow::Error::from)
+            })
+            .collect()
+    };
+    let visual = read_points(snapshot.join("visual.csv"))?;
+    let tactile = read_points(snapshot.join("tactile.csv"))?;
+    super::mesh_picture::write_model_picture(
+        &args.out.join("model.png"),
+        &mesh,
+        &var,
+        &visual,
+        &tactile,
+        eye,
+    )?;
+    if let Some(s) = shape {
+        eprintln!(
+            "model v{}: {} touches, {} training points, volume {:.0} cm³, max variance {:.1}",
+            s.model_version,
+            s.touches,
+            s.training_points,
+            s.volume * 1e6,
+            s.max_variance
+        );
+    }
+    eprintln!(
+        "wrote model.ply, model.obj, model.png, contacts_*.csv, touches.csv in {}",
+        args.out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,104 @@
+//! `glance-touchd`: touch planning (paper A) as its own process.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use clap::Parser;
+use glance::node::TouchdConfig;
+use glance::node::touchd::run_touchd;
+use glance::touch::planner::Strategy;
+
+/// The glance touch planner: builds a GP implicit surface of the object from its point
+/// cloud and the tactile contacts of each touch, and publishes the most informative next
+/// touch and a shape summary (descriptors, category scores) after every update.
+#[derive(Parser, Debug)]
+#[command(version)]
+struct Args {
+    /// Configuration file (TOML, `[ipc]` and `[touch]`); `--print-config` shows the defaults.
+    #[arg(long, short)]
+    config: Option<PathBuf>,
+    /// Service prefix, overriding `ipc.prefix`.
+    #[arg(long)]
+    prefix: Option<String>,
+    /// Touch selection: ordered (maximum variance), random or exhaustive.
+    #[arg(long)]
+    strategy: Option<Strategy>,
+    /// Seed of the random strategy.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Reference library for category scores, overriding `touch.references`.
+    #[arg(long)]
+    references: Option<PathBuf>,
+    /// Write the model (PLY with variances, points as CSV) into this folder after every
+    /// update, overriding `touch.snapshot_dir`.
+    #[arg(long)]
+    snapshot_dir: Option<PathBuf>,
+    /// Stop after this many seconds.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Print the default configuration and exit.
+    #[arg(long)]
+    print_config: bool,
+}
+
+fn main() -> ExitCode {
+    glance::node::process::run_main("glance-touchd", "info", real_main)
+}
+
+fn real_main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    if args.print_config {
+        print!("{}", TouchdConfig::default_toml());
+        return Ok(());
+    }
+    let mut config = match &args.config {
+        Some(p) => TouchdConfig::load(p)?,
+        None => TouchdConfig::default(),
+    };
+    if let Some(p) = args.prefix {
+        config.ipc.prefix = p;
+    }
+    if let Some(s) = args.strategy {
+        config.touch.strategy = s;
+    }
+    if let Some(s) = args.seed {
+        config.touch.seed = s;
+    }
+    if let Some(d) = args.snapshot_dir {
+        config.touch.snapshot_dir = Some(d);
+    }
+    if let Some(r) = args.references {
+        config.touch.references = Some(r);
+    }
+    config.validate(
+        args.config
+            .as_deref()
+            .unwrap_or(std::path::Path::new("command line")),
+    )?;
+    glance::node::signals::install();
+    let stop = Arc::new(AtomicBool::new(false));
+    let watcher = {
+        let stop = stop.clone();
+        let deadline = args
+            .duration
+            .map(|s| std::time::Instant::now() + std::time::Duration::from_secs_f64(s.max(0.0)));
+        std::thread::spawn(move || {
+            while !stop.load(Ordering::Relaxed) {
+                if glance::node::signals::stop_requested()
+                    || deadline.is_some_and(|d| std::time::Instant::now() >= d)
+                {
+                    stop.store(true, Ordering::Relaxed);
+                }
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+        })
+    };
+    let result = run_touchd(config, stop.clone());
+    stop.store(true, Ordering::Relaxed);
+    let _ = watcher.join();
+    let summary = result?;
+    tracing::info!(?summary, "glance-touchd stopped");
+    Ok(())
+}

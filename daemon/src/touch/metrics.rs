@@ -1,0 +1,103 @@
+//! Model accuracy against a known shape (beyond paper A, which had no ground truth).
+
+use glam::DVec3;
+
+use super::icp::KdTree;
+
+/// Symmetric Chamfer distance: the mean over both sets of each point's distance to the
+/// nearest point of the other set, in the sets' unit. NaN if either set is empty.
+pub fn chamfer_distance(a: &[DVec3], b: &[DVec3]) -> f64 {
+    if a.is_empty() || b.is_empty() {
+        return f64::NAN;
+    }
+    let mean_to = |from: &[DVec3], tree: &KdTree| {
+        from.iter()
+            .filter_map(|p| tree.nearest(*p))
+            .map(|(_, d2)| d2.sqrt())
+            .sum::<f64>()
+            / from.len() as f64
+    };
+    let (ta, tb) = (KdTree::new(a), KdTree::new(b));
+    0.5 * (mean_to(a, &tb) + mean_to(b, &ta))
+}
+
+/// Points spread over a triangle mesh about `spacing` apart: each triangle gets a
+/// barycentric lattice fine enough for its longest edge (vertices included), so the set
+/// samples the surface, not just the vertices — a box of 12 triangles becomes a dense shell.
+pub fn sample_surface(vertices: &[DVec3], triangles: &[[u32; 3]], spacing: f64) -> Vec<DVec3> {
+    let mut out = Vec::new();
+    for t in triangles {
+        let [a, b, c] = t.map(|i| vertices.get(i as usize).copied());
+        let (Some(a), Some(b), Some(c)) = (a, b, c) else {
+            continue;
+        };
+        let longest = a.distance(b).max(b.distance(c)).max(c.distance(a));
+        let n = ((longest / spacing.max(1e-6)).ceil() as usize).clamp(1, 1000);
+        for i in 0..=n {
+            for j in 0..=(n - i) {
+                let (u, v) = (i as f64 / n as f64, j as f64 / n as f64);
+                out.push(a + u * (b - a) + v * (c - a));
+            }
+        }
+    }
+    out
+}
+
+/// Intersection over union of two occupancy grids of the same size (1 when both are empty).
+#[track_caller]
+pub fn voxel_iou(a: &[bool], b: &[bool]) -> f64 {
+    assert_eq!(a.len(), b.len(), "occupancy grids of different sizes");
+    let (mut inter, mut union) = (0usize, 0usize);
+    for (&x, &y) in a.iter().zip(b) {
+        inter += usize::from(x && y);
+        union += usize::from(x || y);
+    }
+    if union == 0 {
+        1.0
+    } else {
+        inter as f64 / union as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chamfer_of_a_shifted_copy_is_the_shift() {
+        let a: Vec<DVec3> = (0..100)
+            .map(|i| DVec3::new(i as f64 * 0.01, 0.0, 0.0))
+            .collect();
+        let b: Vec<DVec3> = a.iter().map(|p| *p + DVec3::new(0.0, 0.002, 0.0)).collect();
+        assert!((chamfer_distance(&a, &b) - 0.002).abs() < 1e-12);
+        assert_eq!(chamfer_distance(&a, &a), 0.0);
+        assert!(chamfer_distance(&a, &[]).is_nan());
+    }
+
+    #[test]
+    fn surface_samples_cover_a_triangle() {
+        let v = [DVec3::ZERO, DVec3::X * 0.1, DVec3::Y * 0.1];
+        let pts = sample_surface(&v, &[[0, 1, 2]], 0.01);
+        assert!(pts.len() > 60);
+        // Every point of the triangle is within a lattice step of a sample.
+        let probe = DVec3::new(0.033, 0.041, 0.0);
+        let d = pts
+            .iter()
+            .map(|p| p.distance(probe))
+            .fold(f64::INFINITY, f64::min);
+        assert!(d < 0.0142 / 2.0 + 1e-9, "{d}");
+        assert!(
+            pts.iter()
+                .all(|p| p.x + p.y <= 0.1 + 1e-12 && p.x >= 0.0 && p.y >= 0.0)
+        );
+    }
+
+    #[test]
+    fn iou_counts_overlap() {
+        assert_eq!(
+            voxel_iou(&[true, true, false, false], &[true, false, true, false]),
+            1.0 / 3.0
+        );
+        assert_eq!(voxel_iou(&[false; 3], &[false; 3]), 1.0);
+    }
+}

@@ -5,6 +5,8 @@ pub mod bench_render;
 pub mod camera;
 pub mod demo;
 pub mod experiment_slip;
+pub mod experiment_touch;
+pub mod experiment_touch_plots;
 pub mod experiment_vvs;
 pub mod mesh_picture;
 pub mod monitor;
@@ -131,6 +133,9 @@ pub enum BenchWhat {
 pub enum ExperimentWhat {
     /// Paper B, Section V: GPs of f_slip and τ_slip, test points, Fig. 10–12.
     Slip(experiment_slip::ExperimentSlipArgs),
+    /// Paper A, Section IV: touch exploration of the ten objects, ordered vs random; Fig. 3,
+    /// 4, 5, 7 and accuracy against the true shapes.
+    Touch(experiment_touch::ExperimentTouchArgs),
     /// Paper C, Table I: VVS accuracy from random initial offsets, 2-D vs 2-D + 3-D.
     Vvs(experiment_vvs::ExperimentVvsArgs),
 }
@@ -167,6 +172,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Experiment {
             what: ExperimentWhat::Slip(a),
         } => experiment_slip::run(&a),
+        Command::Experiment {
+            what: ExperimentWhat::Touch(a),
+        } => experiment_touch::run(&a),
         Command::Experiment {
             what: ExperimentWhat::Vvs(a),
         } => experiment_vvs::run(&a),

@@ -325,6 +325,15 @@ impl TouchObject {
         self.pose.yaw += dyaw;
     }
 
+    /// Whether world point `p` is inside the object.
+    pub fn contains(&self, p: Vec3) -> bool {
+        use parry3d::query::PointQuery;
+        self.shape
+            .collider
+            .project_point(&self.pose.to_parry(), p, false)
+            .is_inside
+    }
+
     /// The volume centroid in the world frame.
     pub fn world_centroid(&self) -> Vec3 {
         self.pose.transform_point(self.shape.centroid)

@@ -1,66 +1,102 @@
-//! Touch planning (paper A), one core: the GP implicit surface fit with 2000 visual points,
-//! the incremental update with one touch, and the mean on the 0.75 cm voxel grid.
+//! Touch planning (paper A), one core, on a simulated spray bottle seen by the simulated
+//! Kinect: the GP implicit surface fit with 2000 visual points, the incremental update with
+//! one touch, the mean on the 0.75 cm voxel grid, marching cubes, curvatures, Zernike
+//! moments (order 10), next-action selection (54 actions), and a whole touch cycle (touch
+//! integrated, model updated, next action chosen).
 //!
 //! `cargo bench -p glance-benches --bench touch`
 
 #![allow(missing_docs)] // criterion_group! generates undocumented functions
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use glam::DVec3;
-use glance::touch::{ImplicitSurface, SurfaceParams};
-
-/// The camera-facing half of a cylinder (radius 4 cm, height 15 cm) standing at x = 0.8 m.
-fn cylinder_cloud() -> Vec<DVec3> {
-    let mut cloud = Vec::new();
-    for i in 0..60 {
-        for j in 0..60 {
-            let a = std::f64::consts::PI * (i as f64 / 59.0 - 0.5);
-            let z = 0.15 * j as f64 / 59.0;
-            cloud.push(DVec3::new(0.8 - 0.04 * a.cos(), 0.04 * a.sin(), z));
-        }
-    }
-    cloud
-}
-
-/// A touch on the back: 6 pads' worth of contact points.
-fn back_touch() -> Vec<DVec3> {
-    let mut pts = Vec::new();
-    for pad in 0..3 {
-        for r in 0..6 {
-            for c in 0..13 {
-                let a = 0.35 * (r as f64 / 5.0 - 0.5) + pad as f64 * 0.2;
-                pts.push(DVec3::new(
-                    0.8 + 0.04 * a.cos(),
-                    0.04 * a.sin(),
-                    0.05 + 0.0034 * c as f64,
-                ));
-            }
-        }
-    }
-    pts
-}
+use glance::touch::curvature::principal_curvatures;
+use glance::touch::exploration::{Exploration, ExplorationParams};
+use glance::touch::hand::HandModel;
+use glance::touch::marching::marching_cubes;
+use glance::touch::planner::{Planner, PlannerParams, Strategy};
+use glance::touch::surface::{ImplicitSurface, SurfaceParams};
+use glance::touch::zernike::{VoxelGrid, Zernike3d};
+use glance_sim::touch::objects::paper_object;
+use glance_sim::touch::world::{SceneLayout, TouchWorld};
+use rand::SeedableRng;
 
 fn bench(c: &mut Criterion) {
-    let cloud = cylinder_cloud();
+    let mut world = TouchWorld::new(paper_object("spray-1").unwrap(), SceneLayout::default(), 3);
+    let cloud = world.view();
+    let eye = world.eye();
+    let centroid = cloud.iter().sum::<DVec3>() / cloud.len() as f64;
     let params = SurfaceParams::default();
     let mut g = c.benchmark_group("touch");
     g.sample_size(10);
     g.bench_function("gp_fit_2000", |b| {
-        b.iter(|| ImplicitSurface::from_visual(&cloud, DVec3::X, params.clone()).unwrap())
+        b.iter(|| ImplicitSurface::from_visual(&cloud, centroid - eye, params.clone()).unwrap())
     });
-    let model = ImplicitSurface::from_visual(&cloud, DVec3::X, params.clone()).unwrap();
-    let touch = back_touch();
+    let model = ImplicitSurface::from_visual(&cloud, centroid - eye, params.clone()).unwrap();
+    // One real touch's contacts.
+    let mut ex =
+        Exploration::start(&cloud, eye, HandModel::sdh(), ExplorationParams::default()).unwrap();
+    ex.update().unwrap();
+    let mut rng = rand::rngs::SmallRng::seed_from_u64(1);
+    let first = ex.next_touch(Strategy::Ordered, &mut rng).unwrap();
+    let outcome = world.touch(first.action, first.axis);
+    let contacts: Vec<DVec3> = outcome
+        .cells
+        .iter()
+        .map(|c| c.position.as_dvec3())
+        .collect();
     g.bench_function("gp_append_touch", |b| {
         b.iter_batched(
             || model.clone(),
             |mut m| {
-                m.add_touch(&touch).unwrap();
+                m.add_touch(&contacts).unwrap();
                 m
             },
-            criterion::BatchSize::LargeInput,
+            BatchSize::LargeInput,
         )
     });
     g.bench_function("mean_grid_0.75cm", |b| b.iter(|| model.mean_grid()));
+    let grid = model.mean_grid();
+    g.bench_function("marching_cubes", |b| b.iter(|| marching_cubes(&grid, 0.0)));
+    let mesh = marching_cubes(&grid, 0.0);
+    g.bench_function("curvatures", |b| b.iter(|| principal_curvatures(&mesh)));
+    let zernike = Zernike3d::new(10);
+    let voxels = VoxelGrid {
+        origin: grid.origin,
+        spacing: grid.spacing,
+        dims: grid.dims,
+        occupied: grid.values.iter().map(|&v| v <= 0.0).collect(),
+    };
+    g.bench_function("zernike_order_10", |b| {
+        b.iter(|| zernike.descriptor(&voxels).unwrap())
+    });
+    let planner = Planner::new(HandModel::sdh(), PlannerParams::default());
+    g.bench_function("next_action_54", |b| {
+        b.iter(|| {
+            let preds = planner.predict(&model, &grid, &mesh);
+            planner.choose(&preds, Strategy::Ordered, &mut rng)
+        })
+    });
+    g.bench_function("touch_cycle", |b| {
+        b.iter_batched(
+            || {
+                let mut e =
+                    Exploration::start(&cloud, eye, HandModel::sdh(), ExplorationParams::default())
+                        .unwrap();
+                e.update().unwrap();
+                e
+            },
+            |mut e| {
+                e.add_touch(Some(first.index), &contacts).unwrap();
+                e.update().unwrap();
+                e.next_touch(
+                    Strategy::Ordered,
+                    &mut rand::rngs::SmallRng::seed_from_u64(2),
+                )
+            },
+            BatchSize::LargeInput,
+        )
+    });
     g.finish();
 }
 

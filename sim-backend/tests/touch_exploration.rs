@@ -113,3 +113,48 @@ fn unit_survey() {
         }
     }
 }
+
+#[test]
+fn a_mesh_the_project_did_not_generate_can_be_explored() {
+    // The watertight pybullet mug of ../shared/objects, when it is there.
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/objects/mug_col.obj");
+    if !path.is_file() {
+        eprintln!("skipped: {} not present", path.display());
+        return;
+    }
+    let mesh = glance::model::load_mesh(&path, glam::Vec3::ONE, "mug").unwrap();
+    let shape = glance_sim::touch::objects::TouchObjectShape::from_mesh("mug", mesh).unwrap();
+    let mut world = TouchWorld::new(shape, SceneLayout::default(), 2);
+    let cloud = world.view();
+    assert!(
+        cloud.len() > 200,
+        "the camera sees the mug: {} points",
+        cloud.len()
+    );
+    let mut ex = Exploration::start(
+        &cloud,
+        world.eye(),
+        HandModel::sdh(),
+        ExplorationParams::default(),
+    )
+    .unwrap();
+    let mut rng = rand::rngs::SmallRng::seed_from_u64(4);
+    let mut cells = 0;
+    for t in 1..=3 {
+        ex.update().unwrap();
+        let next = ex.next_touch(Strategy::Ordered, &mut rng).unwrap();
+        let outcome = world.touch(next.action, next.axis);
+        cells += outcome.cells.len();
+        ex.register_view(&world.view(), t).unwrap();
+        let contacts: Vec<DVec3> = outcome
+            .cells
+            .iter()
+            .map(|c| c.position.as_dvec3())
+            .collect();
+        ex.add_touch(Some(next.index), &contacts).unwrap();
+    }
+    assert!(cells > 0, "three touches of the mug found nothing");
+    let state = ex.update().unwrap();
+    assert!(state.descriptor.volume > 0.0);
+}

@@ -15,7 +15,8 @@ use glam::{DVec3, Vec3};
 use glance::touch::descriptor::similarity_matrix;
 use glance::touch::exploration::{Exploration, ExplorationParams};
 use glance::touch::hand::HandModel;
-use glance::touch::metrics::{chamfer_distance, sample_surface, voxel_iou};
+use glance::touch::marching::ScalarGrid;
+use glance::touch::metrics::{ChamferTarget, sample_surface, voxel_iou};
 use glance::touch::mmd::mmd_squared;
 use glance::touch::planner::Strategy;
 use glance::touch::references::ReferenceLibrary;
@@ -115,41 +116,73 @@ fn category_index(c: Option<Category>) -> usize {
 /// Category names in [`category_index`] order.
 pub const CATEGORIES: [&str; 3] = ["cylinder", "box", "spray"];
 
-/// Ground truth of a run: surface samples and the occupancy on the model's grid.
+/// Ground truth of a run, in the first view's frame (where the object stood at the start):
+/// surface samples and the occupancy of the model's voxel grid (fixed for a run) above the
+/// table.
 struct Truth {
-    surface: Vec<DVec3>,
+    surface: ChamferTarget,
+    /// Grid nodes above the table.
+    above: Vec<usize>,
+    /// Whether each of them is inside the object.
+    inside: Vec<bool>,
 }
 
-fn checkpoint(ex: &Exploration, touches: usize, truth: &Truth, world0: &TouchWorld) -> Checkpoint {
+impl Truth {
+    fn new(world0: &TouchWorld, grid: &ScalarGrid) -> Self {
+        let m = world0.object.world_mesh();
+        let v: Vec<DVec3> = m.positions.iter().map(|p| Vec3::as_dvec3(*p)).collect();
+        let [nx, ny, _] = grid.dims;
+        let above: Vec<usize> = (0..grid.values.len())
+            .filter(|&idx| grid.origin.z + grid.spacing * (idx / (nx * ny)) as f64 >= 0.0)
+            .collect();
+        let (lo, hi) = world0.object.world_bounds();
+        let inside = above
+            .iter()
+            .map(|&idx| {
+                let (i, j, k) = (idx % nx, (idx / nx) % ny, idx / (nx * ny));
+                let p = (grid.origin + grid.spacing * DVec3::new(i as f64, j as f64, k as f64))
+                    .as_vec3();
+                p.cmpge(lo).all() && p.cmple(hi).all() && world0.object.contains(p)
+            })
+            .collect();
+        Self {
+            surface: ChamferTarget::new(sample_surface(&v, &m.triangles, 0.003)),
+            above,
+            inside,
+        }
+    }
+}
+
+/// The descriptors at `touches`; the accuracy only if `full` (at [`CHECKPOINTS`] and the
+/// last touch: it costs more than the descriptors), NaN otherwise.
+fn checkpoint(ex: &Exploration, touches: usize, truth: &Truth, full: bool) -> Checkpoint {
     let state = ex.state().expect("updated before every checkpoint");
     let d = &state.descriptor;
-    // The model is in the first view's frame, where the object stood at the start.
+    if !full {
+        return Checkpoint {
+            touches,
+            curvatures: d.curvatures.clone(),
+            zernike: d.zernike.norms.clone(),
+            chamfer_mm: f64::NAN,
+            iou: f64::NAN,
+            max_variance: state.max_variance,
+        };
+    }
     let model: Vec<DVec3> = sample_surface(&d.mesh.vertices, &d.mesh.triangles, 0.003)
         .into_iter()
         .filter(|p| p.z >= 0.002)
         .collect();
-    let g = &state.grid;
-    let [nx, ny, _] = g.dims;
-    let occupied: Vec<bool> = g.values.iter().map(|&v| v <= 0.0).collect();
-    let (lo, hi) = world0.object.world_bounds();
-    let inside: Vec<bool> = (0..g.values.len())
-        .map(|idx| {
-            let (i, j, k) = (idx % nx, (idx / nx) % ny, idx / (nx * ny));
-            let p = (g.origin + g.spacing * DVec3::new(i as f64, j as f64, k as f64)).as_vec3();
-            p.cmpge(lo).all() && p.cmple(hi).all() && world0.object.contains(p)
-        })
+    let occupied: Vec<bool> = truth
+        .above
+        .iter()
+        .map(|&i| state.grid.values[i] <= 0.0)
         .collect();
-    // Only nodes above the table count (the object cannot be below it).
-    let above: Vec<usize> = (0..g.values.len())
-        .filter(|&idx| g.origin.z + g.spacing * (idx / (nx * ny)) as f64 >= 0.0)
-        .collect();
-    let pick = |v: &[bool]| above.iter().map(|&i| v[i]).collect::<Vec<bool>>();
     Checkpoint {
         touches,
         curvatures: d.curvatures.clone(),
         zernike: d.zernike.norms.clone(),
-        chamfer_mm: chamfer_distance(&model, &truth.surface) * 1e3,
-        iou: voxel_iou(&pick(&occupied), &pick(&inside)),
+        chamfer_mm: truth.surface.distance(&model) * 1e3,
+        iou: voxel_iou(&occupied, &truth.inside),
         max_variance: state.max_variance,
     }
 }
@@ -169,11 +202,6 @@ pub fn run_one(
         .wrapping_add((object as u64) << 32 | run as u64 | ((strategy as u64) << 20));
     let mut world = TouchWorld::new(shape, SceneLayout::default(), run_seed);
     let world0 = TouchWorld::new(world.object.shape.clone(), SceneLayout::default(), 0);
-    let m = world0.object.world_mesh();
-    let v: Vec<DVec3> = m.positions.iter().map(|p| Vec3::as_dvec3(*p)).collect();
-    let truth = Truth {
-        surface: sample_surface(&v, &m.triangles, 0.003),
-    };
     let start = std::time::Instant::now();
     let cloud = world.view();
     let mut ex = Exploration::start(
@@ -186,7 +214,9 @@ pub fn run_one(
     let mut rng = SmallRng::seed_from_u64(run_seed ^ 0x5151);
     ex.update()
         .with_context(|| format!("{name}: first update"))?;
-    let mut checkpoints = vec![checkpoint(&ex, 0, &truth, &world0)];
+    let truth = Truth::new(&world0, &ex.state().context("first update")?.grid);
+    let mut checkpoints = vec![checkpoint(&ex, 0, &truth, true)];
+    let mut stage = [0.0f64; 3]; // touch + view + ICP, update, checkpoint
     // Random: a random order of the actions valid on the first model.
     let mut order: Vec<usize> = ex
         .state()
@@ -206,6 +236,7 @@ pub fn run_one(
             other => ex.next_touch(other, &mut rng),
         };
         let Some(next) = next else { break };
+        let clock = std::time::Instant::now();
         let outcome = world.touch(next.action, next.axis);
         t += 1;
         let view = world.view();
@@ -218,6 +249,8 @@ pub fn run_one(
             .map(|c| c.position.as_dvec3())
             .collect();
         ex.add_touch(Some(next.index), &contacts)?;
+        let touch_s = clock.elapsed().as_secs_f64();
+        stage[0] += touch_s;
         let last = t == max_touches || t == order.len();
         match strategy {
             Strategy::Random if !(CHECKPOINTS.contains(&t) || last) => continue,
@@ -225,8 +258,24 @@ pub fn run_one(
             _ => ex.update(),
         }
         .with_context(|| format!("{name}: update after touch {t}"))?;
-        checkpoints.push(checkpoint(&ex, t, &truth, &world0));
+        let t1 = clock.elapsed().as_secs_f64();
+        checkpoints.push(checkpoint(&ex, t, &truth, CHECKPOINTS.contains(&t) || last));
+        let t2 = clock.elapsed().as_secs_f64();
+        stage[1] += t1 - touch_s;
+        stage[2] += t2 - t1;
     }
+    // The all-touch model always gets its accuracy (the run may end between checkpoints).
+    if let Some(c) = checkpoints.last_mut()
+        && c.chamfer_mm.is_nan()
+    {
+        *c = checkpoint(&ex, c.touches, &truth, true);
+    }
+    tracing::info!(
+        "{name} {strategy:?}: touch/ICP {:.1} s, updates {:.1} s, checkpoints {:.1} s",
+        stage[0],
+        stage[1],
+        stage[2]
+    );
     Ok(Run {
         object,
         strategy,
@@ -252,22 +301,73 @@ fn zernike_distance(a: &Checkpoint, b: &Checkpoint) -> f64 {
         .sqrt()
 }
 
-/// Distance matrix over objects at `t` touches, for one run per object.
+/// Distance matrix over objects at `t` touches, for one run per object (symmetric, zero
+/// diagonal).
 fn distances(runs: &[&Run], t: usize, zernike: bool) -> Vec<Vec<f64>> {
-    runs.iter()
-        .map(|a| {
-            runs.iter()
-                .map(|b| {
-                    let (ca, cb) = (a.at(t), b.at(t));
-                    if zernike {
-                        zernike_distance(ca, cb)
-                    } else {
-                        curvature_distance(ca, cb)
+    let n = runs.len();
+    let mut d = vec![vec![0.0; n]; n];
+    for i in 0..n {
+        for j in i + 1..n {
+            let (ca, cb) = (runs[i].at(t), runs[j].at(t));
+            let v = if zernike {
+                zernike_distance(ca, cb)
+            } else {
+                curvature_distance(ca, cb)
+            };
+            d[i][j] = v;
+            d[j][i] = v;
+        }
+    }
+    d
+}
+
+/// A dense square matrix, row-major.
+type Matrix = Vec<Vec<f64>>;
+
+/// Distance matrices of several run sets at several touch counts, computed once, in
+/// parallel (each curvature distance is a 500 × 500 two-sample test).
+struct DistanceCache {
+    ts: Vec<usize>,
+    /// [set][t index].
+    mats: Vec<Vec<Vec<Vec<f64>>>>,
+}
+
+impl DistanceCache {
+    fn new(sets: &[Vec<&Run>], ts: &[usize], zernike: bool, threads: usize) -> Self {
+        let jobs: Vec<(usize, usize)> = (0..sets.len())
+            .flat_map(|s| (0..ts.len()).map(move |k| (s, k)))
+            .collect();
+        let next = AtomicUsize::new(0);
+        let out: Mutex<Vec<((usize, usize), Matrix)>> = Mutex::new(Vec::new());
+        std::thread::scope(|sc| {
+            for _ in 0..threads {
+                sc.spawn(|| {
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(&(s, k)) = jobs.get(i) else { break };
+                        let d = distances(&sets[s], ts[k], zernike);
+                        if let Ok(mut v) = out.lock() {
+                            v.push(((s, k), d));
+                        }
                     }
-                })
-                .collect()
-        })
-        .collect()
+                });
+            }
+        });
+        let mut mats = vec![vec![Vec::new(); ts.len()]; sets.len()];
+        for ((s, k), d) in out.into_inner().unwrap_or_default() {
+            mats[s][k] = d;
+        }
+        Self {
+            ts: ts.to_vec(),
+            mats,
+        }
+    }
+
+    /// The matrix of set `s` at the largest cached touch count ≤ `t`.
+    fn get(&self, s: usize, t: usize) -> &[Vec<f64>] {
+        let k = self.ts.iter().rposition(|&x| x <= t).unwrap_or(0);
+        &self.mats[s][k]
+    }
 }
 
 /// A 2-D embedding (for the figure) and whether k-means (k = 3, on a 3-D embedding) recovers
@@ -358,10 +458,15 @@ pub fn run(args: &ExperimentTouchArgs) -> anyhow::Result<()> {
         .collect::<anyhow::Result<_>>()?;
     runs.sort_by_key(|r| (r.strategy as u8, r.run, r.object));
     let total_s = started.elapsed().as_secs_f64();
-    analyse(args, &runs, total_s)
+    analyse(args, &runs, total_s, threads)
 }
 
-fn analyse(args: &ExperimentTouchArgs, runs: &[Run], total_s: f64) -> anyhow::Result<()> {
+fn analyse(
+    args: &ExperimentTouchArgs,
+    runs: &[Run],
+    total_s: f64,
+    threads: usize,
+) -> anyhow::Result<()> {
     let n_obj = PAPER_OBJECTS.len();
     let classes: Vec<usize> = PAPER_OBJECTS
         .iter()
@@ -390,6 +495,14 @@ fn analyse(args: &ExperimentTouchArgs, runs: &[Run], total_s: f64) -> anyhow::Re
         .copied()
         .filter(|&t| t <= args.max_touches)
         .collect();
+    let mut cache_ts = ts.clone();
+    cache_ts.extend(EMBEDDING_TOUCHES.iter().filter(|t| !ts.contains(t)));
+    cache_ts.sort_unstable();
+    eprintln!("comparing descriptors…");
+    let mut sets: Vec<Vec<&Run>> = vec![ordered.clone()];
+    sets.extend(random.iter().cloned());
+    let curv = DistanceCache::new(&sets, &cache_ts, false, threads);
+    let zern = DistanceCache::new(&sets[..1], &cache_ts, true, threads);
 
     // Fig. 3: distance of each checkpoint's curvatures to the all-touch (ordered) result.
     let mut conv = String::from(
@@ -426,15 +539,20 @@ fn analyse(args: &ExperimentTouchArgs, runs: &[Run], total_s: f64) -> anyhow::Re
     let mut emb_csv = String::from("descriptor,strategy,run,touches,object,x,y,ari\n");
     let mut rows: Vec<(String, Vec<Embedding>)> = Vec::new();
     let mut ari_curves: Vec<(String, Vec<(usize, f64)>)> = Vec::new();
-    for (label, zern, set) in [
-        ("curvature, ordered", false, vec![ordered.clone()]),
-        ("curvature, random", false, random.clone()),
-        ("Zernike, ordered", true, vec![ordered.clone()]),
+    let n_random = random.len();
+    for (label, cache, set_ids) in [
+        ("curvature, ordered", &curv, vec![0usize]),
+        (
+            "curvature, random",
+            &curv,
+            (1..=n_random).collect::<Vec<_>>(),
+        ),
+        ("Zernike, ordered", &zern, vec![0usize]),
     ] {
         let mut fig_row = Vec::new();
         for &t in &EMBEDDING_TOUCHES {
-            if let Some(first) = set.first() {
-                let e = embed(&distances(first, t, zern), &classes, args.seed);
+            if let Some(&first) = set_ids.first() {
+                let e = embed(cache.get(first, t), &classes, args.seed);
                 for (o, p) in e.points.iter().enumerate() {
                     let _ = writeln!(
                         emb_csv,
@@ -447,15 +565,10 @@ fn analyse(args: &ExperimentTouchArgs, runs: &[Run], total_s: f64) -> anyhow::Re
         }
         rows.push((label.to_string(), fig_row));
         // ARI against touches, per run.
-        for (k, runs_k) in set.iter().enumerate() {
+        for (k, &set) in set_ids.iter().enumerate() {
             let curve: Vec<(usize, f64)> = ts
                 .iter()
-                .map(|&t| {
-                    (
-                        t,
-                        embed(&distances(runs_k, t, zern), &classes, args.seed).ari,
-                    )
-                })
+                .map(|&t| (t, embed(cache.get(set, t), &classes, args.seed).ari))
                 .collect();
             ari_curves.push((format!("{label} #{k}"), curve));
         }
@@ -465,8 +578,8 @@ fn analyse(args: &ExperimentTouchArgs, runs: &[Run], total_s: f64) -> anyhow::Re
 
     // Fig. 5: similarity matrices of the all-touch models.
     let final_t = args.max_touches;
-    let sim_c = similarity_matrix(&distances(&ordered, final_t, false));
-    let sim_z = similarity_matrix(&distances(&ordered, final_t, true));
+    let sim_c = similarity_matrix(curv.get(0, final_t));
+    let sim_z = similarity_matrix(zern.get(0, final_t));
     let mut sim_csv = String::from("descriptor,object");
     for n in PAPER_OBJECTS {
         let _ = write!(sim_csv, ",{n}");
@@ -547,7 +660,7 @@ fn analyse(args: &ExperimentTouchArgs, runs: &[Run], total_s: f64) -> anyhow::Re
             .collect(),
         mmd_sigma: 0.25,
         scale: {
-            let d = distances(&ordered, final_t, false);
+            let d = curv.get(0, final_t);
             let mut off: Vec<f64> = (0..n_obj)
                 .flat_map(|i| (i + 1..n_obj).map(move |j| (i, j)))
                 .map(|(i, j)| d[i][j])

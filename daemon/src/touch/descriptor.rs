@@ -26,6 +26,12 @@ pub struct DescriptorParams {
     pub mmd_sigma: f64,
     /// Highest Zernike order (paper A: 10).
     pub zernike_order: usize,
+    /// Curvatures are sampled only from vertices at least this high, m (`None`: all). The
+    /// object stands on the table, so below it the surface is only the GP's closure of the
+    /// unseen base, much the same for every object; its curvatures would dilute the
+    /// differences between shapes. Default: 1 cm above a table at z = 0. (Paper A does not
+    /// say; set `None` for the whole surface.)
+    pub min_vertex_z: Option<f64>,
 }
 
 impl Default for DescriptorParams {
@@ -35,6 +41,7 @@ impl Default for DescriptorParams {
             sample_seed: 1,
             mmd_sigma: 0.25,
             zernike_order: 10,
+            min_vertex_z: Some(0.01),
         }
     }
 }
@@ -82,7 +89,19 @@ impl Describer {
         if mesh.is_empty() {
             return Err(TouchError::EmptySurface);
         }
-        let per_vertex = principal_curvatures(&mesh);
+        let all = principal_curvatures(&mesh);
+        let per_vertex: Vec<_> = match self.params.min_vertex_z {
+            Some(z0) => all
+                .iter()
+                .zip(&mesh.vertices)
+                .filter(|(_, v)| v.z >= z0)
+                .map(|(c, _)| *c)
+                .collect(),
+            None => all,
+        };
+        if per_vertex.is_empty() {
+            return Err(TouchError::EmptySurface);
+        }
         let curvatures: Vec<[f64; 2]> = sample_curvatures(
             &per_vertex,
             self.params.curvature_samples,

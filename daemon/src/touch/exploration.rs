@@ -44,6 +44,9 @@ pub struct ModelState {
     pub timing: UpdateTiming,
 }
 
+/// Points of a later view used to register it to the first (an even subsample).
+pub const ICP_SOURCE_POINTS: usize = 1500;
+
 /// Mesh vertices probed for [`ModelState::max_variance`].
 pub const VARIANCE_PROBES: usize = 400;
 
@@ -148,8 +151,12 @@ impl Exploration {
     /// Point algorithm and transforming new measurements back to the original frame").
     pub fn register_view(&mut self, cloud: &[DVec3], touch: u32) -> Result<&IcpResult, TouchError> {
         let finite: Vec<DVec3> = cloud.iter().copied().filter(|p| p.is_finite()).collect();
+        // A rigid motion is over-determined by far fewer points than a view has: an even
+        // subsample of the source keeps ICP's cost per view small.
+        let stride = finite.len().div_ceil(ICP_SOURCE_POINTS).max(1);
+        let source: Vec<DVec3> = finite.iter().step_by(stride).copied().collect();
         let result = icp(
-            &finite,
+            &source,
             &self.first_view,
             self.registration,
             &self.params.icp,

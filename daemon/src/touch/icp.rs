@@ -25,9 +25,9 @@ impl Default for IcpParams {
     /// Defaults for table-top objects measured in metres.
     fn default() -> Self {
         Self {
-            max_iterations: 100,
+            max_iterations: 50,
             max_correspondence_distance: 0.05,
-            tolerance: 1e-6,
+            tolerance: 1e-5,
             trim_fraction: 0.1,
         }
     }

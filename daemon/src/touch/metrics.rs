@@ -43,6 +43,43 @@ pub fn sample_surface(vertices: &[DVec3], triangles: &[[u32; 3]], spacing: f64) 
     out
 }
 
+/// A fixed point set to measure Chamfer distances to, with its kd-tree built once.
+#[derive(Debug, Clone)]
+pub struct ChamferTarget {
+    points: Vec<DVec3>,
+    tree: KdTree,
+}
+
+impl ChamferTarget {
+    /// The target set.
+    pub fn new(points: Vec<DVec3>) -> Self {
+        let tree = KdTree::new(&points);
+        Self { points, tree }
+    }
+
+    /// [`chamfer_distance`] of `a` to the target.
+    pub fn distance(&self, a: &[DVec3]) -> f64 {
+        if a.is_empty() || self.points.is_empty() {
+            return f64::NAN;
+        }
+        let ta = KdTree::new(a);
+        let to_target = a
+            .iter()
+            .filter_map(|p| self.tree.nearest(*p))
+            .map(|(_, d2)| d2.sqrt())
+            .sum::<f64>()
+            / a.len() as f64;
+        let from_target = self
+            .points
+            .iter()
+            .filter_map(|p| ta.nearest(*p))
+            .map(|(_, d2)| d2.sqrt())
+            .sum::<f64>()
+            / self.points.len() as f64;
+        0.5 * (to_target + from_target)
+    }
+}
+
 /// Intersection over union of two occupancy grids of the same size (1 when both are empty).
 #[track_caller]
 pub fn voxel_iou(a: &[bool], b: &[bool]) -> f64 {
@@ -72,6 +109,8 @@ mod tests {
         assert!((chamfer_distance(&a, &b) - 0.002).abs() < 1e-12);
         assert_eq!(chamfer_distance(&a, &a), 0.0);
         assert!(chamfer_distance(&a, &[]).is_nan());
+        let t = ChamferTarget::new(b.clone());
+        assert!((t.distance(&a) - chamfer_distance(&a, &b)).abs() < 1e-15);
     }
 
     #[test]

@@ -58,7 +58,7 @@ impl Default for SurfaceParams {
             visual_budget: 2000,
             exterior_per_edge: 3,
             interior_offset_m: 0.01,
-            touch_cell_m: 0.005,
+            touch_cell_m: 0.01,
             voxel_m: 0.0075,
         }
     }

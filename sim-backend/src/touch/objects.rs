@@ -143,7 +143,8 @@ pub fn paper_object(name: &str) -> Option<TouchObjectShape> {
 }
 
 impl TouchObjectShape {
-    /// A shape from any closed, outward-oriented mesh (an OBJ/STL the caller loaded), moved so
+    /// A shape from any closed, outward-oriented mesh (an OBJ/STL the caller loaded; holes
+    /// are welded and capped first, see [`TriMesh::repaired`]), moved so
     /// that its base sits on z = 0 and its bounding-box centre on x = y = 0. No category.
     pub fn from_mesh(name: &str, mesh: TriMesh) -> Result<Self, ObjectError> {
         if mesh.triangles.is_empty() {
@@ -155,6 +156,13 @@ impl TouchObjectShape {
         {
             return Err(ObjectError::Invalid);
         }
+        // Real meshes often have small holes or split seams: weld and cap them (as the
+        // renderer does, caps ≤ 50 % of the area) before deciding the mesh is unusable.
+        let mesh = if unmatched_edges(&mesh) > 0 {
+            mesh.repaired(0.5).0
+        } else {
+            mesh
+        };
         let bad_edges = unmatched_edges(&mesh);
         if bad_edges > 0 {
             return Err(ObjectError::NotClosed { bad_edges });
@@ -408,7 +416,10 @@ fn unmatched_edges(mesh: &TriMesh) -> usize {
     }
     edges
         .iter()
-        .filter(|&(&(a, b), &n)| n != 1 || edges.get(&(b, a)) != Some(&1))
+        // Each directed edge must be matched by as many reverse ones: closed and consistently
+        // oriented. Counts above 1 (closed parts touching along a seam, like a mug's handle
+        // on its body) are accepted; the inside test still holds away from the seam.
+        .filter(|&(&(a, b), &n)| edges.get(&(b, a)) != Some(&n))
         .count()
 }
 

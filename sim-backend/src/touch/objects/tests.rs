@@ -158,10 +158,18 @@ fn from_mesh_recentres_and_rejects_open_meshes() {
     let (lo, hi) = bounds(&s.mesh().positions);
     assert!(lo.z.abs() < 1e-6 && (lo.x + hi.x).abs() < 1e-6 && (lo.y + hi.y).abs() < 1e-6);
     assert_eq!(s.category(), None);
-    let mut open = m.clone();
-    open.triangles.pop();
+    // A small hole is capped …
+    let mut holed = m.clone();
+    holed.triangles.pop();
+    let capped = TouchObjectShape::from_mesh("holed", holed).expect("a small hole is capped");
+    assert!((capped.volume() - s.volume()).abs() < 1e-3 * s.volume());
+    // … an open sheet (caps as large as the surface) is not.
+    let sheet = TriMesh {
+        positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+    };
     assert!(matches!(
-        TouchObjectShape::from_mesh("open", open),
+        TouchObjectShape::from_mesh("open", sheet),
         Err(ObjectError::NotClosed { .. })
     ));
     let mut flipped = m;

@@ -11,7 +11,7 @@ use anyhow::{Context, bail};
 use glam::DVec3;
 use glance::node::Publication;
 use glance::touch::export::{read_ply, write_obj, write_points_csv};
-use glance::touch::metrics::chamfer_distance;
+use glance::touch::metrics::{ChamferTarget, sample_surface};
 use glance::touch::planner::Strategy;
 use glance_ipc::{
     Header, MAX_CLOUD_POINTS, MAX_TACTILE_CELLS, ObjectCloud, ServiceNames, ServicePrefix,
@@ -183,25 +183,28 @@ pub fn run(prefix: &str, args: &ExploreArgs) -> anyhow::Result<()> {
             Err(e) => return Err(e),
         }
     };
-    let truth: Vec<DVec3> = world
-        .object
-        .world_mesh()
-        .positions
-        .iter()
-        .map(|p| p.as_dvec3())
-        .collect();
+    // The true surface where the object stood for the first view (the model's frame).
+    let truth = {
+        let m = world.object.world_mesh();
+        let v: Vec<DVec3> = m.positions.iter().map(|p| p.as_dvec3()).collect();
+        ChamferTarget::new(sample_surface(&v, &m.triangles, 0.003))
+    };
     let mut table = std::fs::File::create(args.out.join("touches.csv"))?;
     writeln!(
         table,
         "touch,action,angle_deg,height_m,cells,max_variance,chamfer_mm,best_category,model_version"
     )?;
     let mut measured: Vec<DVec3> = Vec::new();
-    let chamfer_now = |world: &TouchWorld| -> f64 {
-        // The model is in the first view's frame; the truth moved with the touches, so
-        // compare with the object's first pose.
-        let _ = world;
+    // Chamfer distance of the model above the table (the object cannot be below it), mm.
+    let chamfer_now = || -> f64 {
         match read_ply(&snapshot.join("model.ply")) {
-            Ok((m, _)) => chamfer_distance(&m.vertices, &truth) * 1e3,
+            Ok((m, _)) => {
+                let pts: Vec<DVec3> = sample_surface(&m.vertices, &m.triangles, 0.003)
+                    .into_iter()
+                    .filter(|p| p.z >= 0.002)
+                    .collect();
+                truth.distance(&pts) * 1e3
+            }
             Err(_) => f64::NAN,
         }
     };
@@ -216,7 +219,7 @@ pub fn run(prefix: &str, args: &ExploreArgs) -> anyhow::Result<()> {
             a.model_version
         )
     };
-    let c0 = chamfer_now(&world);
+    let c0 = chamfer_now();
     writeln!(table, "{}", row(0, &action, 0, &shape, c0))?;
     for t in 1..=args.touches {
         if action.status & TouchActionStatus::EXHAUSTED != 0 {
@@ -261,9 +264,9 @@ pub fn run(prefix: &str, args: &ExploreArgs) -> anyhow::Result<()> {
         publish_cloud(&clouds, &view, eye, t as u32, seq)?;
         seq += 1;
         let (a, s) = wait_update(t as u32, &mut daemon)?;
-        let c = chamfer_now(&world);
+        let c = chamfer_now();
         eprintln!(
-            "touch {t}/{}: action {} ({:.1}°, {:.3} m), {} cells; max variance {:.1}, Chamfer {c:.1} mm",
+            "touch {t}/{}: action {} ({:.1}°, {:.3} m), {} cells; max variance {:.4}, Chamfer {c:.1} mm",
             args.touches,
             action.action_index,
             action.angle.to_degrees(),
@@ -308,12 +311,30 @@ pub fn run(prefix: &str, args: &ExploreArgs) -> anyhow::Result<()> {
     )?;
     if let Some(s) = shape {
         eprintln!(
-            "model v{}: {} touches, {} training points, volume {:.0} cm³, max variance {:.1}",
+            "model v{}: {} touches, {} training points, volume {:.0} cm³, max variance {:.4}",
             s.model_version,
             s.touches,
             s.training_points,
             s.volume * 1e6,
             s.max_variance
+        );
+    }
+    if let (Some(path), Some(s)) = (&args.references, shape)
+        && s.status & glance_ipc::ShapeStatus::NO_REFERENCES == 0
+    {
+        let lib = glance::touch::references::ReferenceLibrary::load(path)?;
+        let scores: Vec<String> = lib
+            .categories
+            .iter()
+            .zip(&s.category_scores)
+            .map(|(c, v)| format!("{c} {v:.2}"))
+            .collect();
+        eprintln!(
+            "category: {} ({})",
+            lib.categories
+                .get(s.best_category as usize)
+                .map_or("?", |c| c.as_str()),
+            scores.join(", ")
         );
     }
     eprintln!(

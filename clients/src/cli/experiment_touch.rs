@@ -370,8 +370,8 @@ impl DistanceCache {
     }
 }
 
-/// A 2-D embedding (for the figure) and whether k-means (k = 3, on a 3-D embedding) recovers
-/// the categories (adjusted Rand index).
+/// A 2-D embedding and whether k-means (k = 3) on it recovers the categories (adjusted
+/// Rand index).
 pub struct Embedding {
     /// 2-D spectral coordinates per object.
     pub points: Vec<[f64; 2]>,
@@ -384,10 +384,11 @@ fn embed(d: &[Vec<f64>], classes: &[usize], seed: u64) -> Embedding {
     let points = spectral_embedding(&s, 2)
         .map(|e| e.iter().map(|r| [r[0], r[1]]).collect())
         .unwrap_or_else(|_| vec![[f64::NAN; 2]; d.len()]);
-    let ari = spectral_embedding(&s, 3)
-        .ok()
-        .and_then(|e| kmeans(&e, 3, 20, seed).ok())
-        .map_or(f64::NAN, |k| adjusted_rand_index(&k.labels, classes));
+    // k-means on the 2-D embedding itself, as paper A does ("the three classes can still
+    // be trivially found using e.g. k-means clustering" on Fig. 4).
+    let rows: Vec<Vec<f64>> = points.iter().map(|p| p.to_vec()).collect();
+    let ari =
+        kmeans(&rows, 3, 20, seed).map_or(f64::NAN, |k| adjusted_rand_index(&k.labels, classes));
     Embedding { points, ari }
 }
 

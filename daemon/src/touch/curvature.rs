@@ -386,30 +386,17 @@ fn rotate_into(x: DVec3, from: DVec3, to: DVec3) -> DVec3 {
 }
 
 /// Picks about `n` (exactly `min(n, len)`) measurements `[k1, k2]` from `curv`
-/// without replacement, deterministically from `seed` (splitmix64-driven
-/// partial Fisher-Yates), to form the shape descriptor of Björkman et al.
-/// If `curv.len() <= n`, all measurements are returned in order.
+/// without replacement, deterministically from `seed`, to form the shape descriptor of
+/// Björkman et al. If `curv.len() <= n`, all measurements are returned in order.
 pub fn sample_curvatures(curv: &[PrincipalCurvatures], n: usize, seed: u64) -> Vec<[f64; 2]> {
     if curv.len() <= n {
         return curv.iter().map(|c| [c.k1, c.k2]).collect();
     }
-    let mut idx: Vec<usize> = (0..curv.len()).collect();
-    let mut state = seed;
-    for i in 0..n {
-        let r = splitmix64(&mut state);
-        // Multiply-shift maps r uniformly enough onto [i, len).
-        let j = i + ((r as u128 * (idx.len() - i) as u128) >> 64) as usize;
-        idx.swap(i, j);
-    }
-    idx[..n].iter().map(|&i| [curv[i].k1, curv[i].k2]).collect()
-}
-
-fn splitmix64(s: &mut u64) -> u64 {
-    *s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *s;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    let mut rng = <rand::rngs::SmallRng as rand::SeedableRng>::seed_from_u64(seed);
+    rand::seq::index::sample(&mut rng, curv.len(), n)
+        .into_iter()
+        .map(|i| [curv[i].k1, curv[i].k2])
+        .collect()
 }
 
 #[cfg(test)]

@@ -285,23 +285,14 @@ impl KdTree {
 mod tests {
     use super::*;
 
-    /// splitmix64 + Box–Muller, enough for reproducible synthetic clouds.
-    struct Rng(u64);
-    impl Rng {
-        fn next_f64(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        }
-        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-            lo + (hi - lo) * self.next_f64()
-        }
-        fn normal(&mut self) -> f64 {
-            let u = self.next_f64().max(1e-300);
-            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * self.next_f64()).cos()
-        }
+    use crate::touch::test_rng::TestRng as Rng;
+
+    trait Noise {
+        fn noise(&mut self, s: f64) -> DVec3;
+    }
+
+    impl Noise for Rng {
+        /// Isotropic Gaussian noise of standard deviation `s`.
         fn noise(&mut self, s: f64) -> DVec3 {
             DVec3::new(self.normal(), self.normal(), self.normal()) * s
         }
@@ -353,7 +344,7 @@ mod tests {
 
     #[test]
     fn recovers_known_motion() {
-        let mut rng = Rng(1);
+        let mut rng = Rng::new(1);
         let surface = scene(&mut rng, 2000);
         let (q, t) = known_motion();
         let (source, target) = scans(&mut rng, &surface, q, t);
@@ -371,7 +362,7 @@ mod tests {
 
     #[test]
     fn identical_clouds_give_identity() {
-        let cloud = scene(&mut Rng(2), 1000);
+        let cloud = scene(&mut Rng::new(2), 1000);
         let res = icp(
             &cloud,
             &cloud,
@@ -386,7 +377,7 @@ mod tests {
 
     #[test]
     fn partial_overlap_recovered_by_trimming() {
-        let mut rng = Rng(3);
+        let mut rng = Rng::new(3);
         let surface = scene(&mut rng, 2000);
         let (q, t) = known_motion();
         let (mut source, target) = scans(&mut rng, &surface, q, t);
@@ -442,7 +433,7 @@ mod tests {
 
     #[test]
     fn kdtree_matches_brute_force() {
-        let mut rng = Rng(4);
+        let mut rng = Rng::new(4);
         let pts: Vec<DVec3> = (0..500).map(|_| rng.noise(1.0)).collect();
         let tree = KdTree::new(&pts);
         for _ in 0..200 {

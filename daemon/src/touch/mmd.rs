@@ -189,19 +189,13 @@ fn gamma_q(a: f64, x: f64) -> f64 {
 mod tests {
     use super::*;
 
-    struct Rng(u64);
-    impl Rng {
-        fn next_f64(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        }
-        fn normal(&mut self) -> f64 {
-            let u = self.next_f64().max(1e-300);
-            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * self.next_f64()).cos()
-        }
+    use crate::touch::test_rng::TestRng as Rng;
+
+    trait Samples {
+        fn set(&mut self, n: usize, shift: f64) -> Vec<[f64; 2]>;
+    }
+
+    impl Samples for Rng {
         /// n samples of N((shift, 0), 0.3² I), a stand-in for curvature pairs.
         fn set(&mut self, n: usize, shift: f64) -> Vec<[f64; 2]> {
             (0..n)
@@ -214,14 +208,14 @@ mod tests {
 
     #[test]
     fn mmd_near_zero_for_same_distribution() {
-        let mut rng = Rng(1);
+        let mut rng = Rng::new(1);
         let (a, b) = (rng.set(300, 0.0), rng.set(250, 0.0));
         assert!(mmd_squared(&a, &b, SIGMA).abs() < 5e-3);
     }
 
     #[test]
     fn mmd_grows_with_shift_and_is_symmetric() {
-        let mut rng = Rng(2);
+        let mut rng = Rng::new(2);
         let a = rng.set(200, 0.0);
         let mut last = mmd_squared(&a, &rng.set(200, 0.0), SIGMA);
         for shift in [0.1, 0.3, 0.6, 1.2] {
@@ -236,7 +230,7 @@ mod tests {
 
     #[test]
     fn similarity_is_one_for_identical_and_decreases_with_shift() {
-        let mut rng = Rng(3);
+        let mut rng = Rng::new(3);
         let a = rng.set(200, 0.0);
         assert_eq!(similarity(&a, &a, SIGMA), 1.0);
         let mut last = 1.0;
@@ -252,7 +246,7 @@ mod tests {
     #[test]
     fn similarity_is_calibrated_under_null() {
         // p-values of a calibrated test are ~U(0,1) when both sets share a distribution.
-        let mut rng = Rng(4);
+        let mut rng = Rng::new(4);
         let p: Vec<f64> = (0..40)
             .map(|_| similarity(&rng.set(120, 0.0), &rng.set(150, 0.0), SIGMA))
             .collect();
@@ -264,7 +258,7 @@ mod tests {
 
     #[test]
     fn matrix_is_symmetric_with_unit_diagonal() {
-        let mut rng = Rng(5);
+        let mut rng = Rng::new(5);
         let sets = vec![rng.set(80, 0.0), rng.set(90, 0.05), rng.set(70, 1.0)];
         let s = similarity_matrix(&sets, SIGMA);
         for (i, row) in s.iter().enumerate() {

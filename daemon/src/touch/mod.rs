@@ -19,6 +19,8 @@ pub mod planner;
 pub mod references;
 pub mod spectral;
 pub mod surface;
+#[cfg(test)]
+mod test_rng;
 pub mod zernike;
 
 pub use error::TouchError;

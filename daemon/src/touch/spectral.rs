@@ -140,16 +140,16 @@ pub struct KMeans {
     pub inertia: f64,
 }
 
-/// Deterministic splitmix64 (Steele et al. 2014) — enough for seeding, no dependency.
-struct SplitMix(u64);
+/// Seeded random numbers for k-means++ (rand's SmallRng: reproducible from the seed).
+struct SplitMix(rand::rngs::SmallRng);
 
 impl SplitMix {
+    fn new(seed: u64) -> Self {
+        Self(rand::SeedableRng::seed_from_u64(seed))
+    }
+
     fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        rand::Rng::random(&mut self.0)
     }
 }
 
@@ -186,7 +186,7 @@ pub fn kmeans(
             available: points.len(),
         });
     }
-    let mut rng = SplitMix(seed);
+    let mut rng = SplitMix::new(seed);
     let mut best: Option<KMeans> = None;
     for _ in 0..restarts.max(1) {
         let run = lloyd(points, seed_plus_plus(points, k, &mut rng));
@@ -341,7 +341,7 @@ mod tests {
             .flat_map(|(c, &s)| vec![c; s])
             .collect();
         let n = truth.len();
-        let mut rng = SplitMix(seed);
+        let mut rng = SplitMix::new(seed);
         let mut s = vec![vec![1.0; n]; n];
         for i in 0..n {
             for j in i + 1..n {
@@ -371,7 +371,7 @@ mod tests {
     fn ari_properties() {
         let a = [0, 0, 0, 1, 1, 1, 2, 2, 2];
         assert_eq!(adjusted_rand_index(&a, &[5, 5, 5, 0, 0, 0, 9, 9, 9]), 1.0);
-        let mut rng = SplitMix(7);
+        let mut rng = SplitMix::new(7);
         let truth: Vec<usize> = (0..600).map(|i| i % 3).collect();
         let mean = (0..20)
             .map(|_| {
@@ -388,7 +388,7 @@ mod tests {
     #[test]
     fn quotient_separates_classes() {
         // 1-D points: three tight groups far apart.
-        let mut rng = SplitMix(3);
+        let mut rng = SplitMix::new(3);
         let (x, classes): (Vec<f64>, Vec<usize>) = (0..60)
             .map(|i| ((i % 3) as f64 * 10.0 + rng.next_f64(), i % 3))
             .unzip();

@@ -537,7 +537,7 @@ fn analyse(
     )?;
 
     // Fig. 4: embeddings; k-means recovery.
-    let mut emb_csv = String::from("descriptor,strategy,run,touches,object,x,y,ari\n");
+    let mut emb_csv = String::from("descriptor,strategy,touches,object,x,y,ari\n");
     let mut rows: Vec<(String, Vec<Embedding>)> = Vec::new();
     let mut ari_curves: Vec<(String, Vec<(usize, f64)>)> = Vec::new();
     let n_random = random.len();
@@ -557,8 +557,12 @@ fn analyse(
                 for (o, p) in e.points.iter().enumerate() {
                     let _ = writeln!(
                         emb_csv,
-                        "{label},,0,{t},{},{:.5},{:.5},{:.3}",
-                        PAPER_OBJECTS[o], p[0], p[1], e.ari
+                        "{},{t},{},{:.5},{:.5},{:.3}",
+                        label.replace(", ", ","),
+                        PAPER_OBJECTS[o],
+                        p[0],
+                        p[1],
+                        e.ari
                     );
                 }
                 fig_row.push(e);
@@ -575,6 +579,14 @@ fn analyse(
         }
     }
     std::fs::write(args.out.join("embeddings.csv"), emb_csv)?;
+    let mut ari_csv = String::from("descriptor,strategy,run,touches,ari\n");
+    for (label, curve) in &ari_curves {
+        let (what, run) = label.rsplit_once(" #").unwrap_or((label, "0"));
+        for (t, a) in curve {
+            let _ = writeln!(ari_csv, "{},{run},{t},{a:.4}", what.replace(", ", ","));
+        }
+    }
+    std::fs::write(args.out.join("ari.csv"), ari_csv)?;
     plots::embeddings(&args.out.join("embeddings.png"), &rows, &classes)?;
 
     // Fig. 5: similarity matrices of the all-touch models.
@@ -811,7 +823,7 @@ fn analyse(
     std::fs::write(args.out.join("table.md"), &md)?;
     println!("{md}");
     eprintln!(
-        "wrote convergence, embeddings, similarity, quotient, accuracy (CSV + PNG), references.json and table.md in {}",
+        "wrote convergence, embeddings, similarity, quotient, accuracy (CSV + PNG), ari.csv, references.json and table.md in {}",
         args.out.display()
     );
     Ok(())

@@ -49,7 +49,7 @@ pub struct ExploreArgs {
     #[arg(long)]
     pub no_shift: bool,
     /// Use a running glance-touchd instead of starting one (it must write snapshots:
-    /// `--snapshot-dir` to this command's --out).
+    /// `--snapshot-dir OUT/snapshot`, OUT being this command's --out).
     #[arg(long)]
     pub attach: bool,
     /// Reference library for category scores (from `glance experiment touch`).

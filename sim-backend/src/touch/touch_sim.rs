@@ -23,7 +23,7 @@
 
 mod camera;
 
-pub use camera::{CloudNoise, Intrinsics, camera_cloud};
+pub use camera::{CloudNoise, camera_cloud};
 
 use glam::{DAffine3, DVec2, DVec3, Vec3};
 use parry3d::math::Pose;

@@ -6,9 +6,7 @@ use rand::SeedableRng;
 use rand::rngs::SmallRng;
 
 use super::objects::{ObjectPose, TouchObject, TouchObjectShape};
-use super::touch_sim::{
-    CloudNoise, Intrinsics, ShiftNoise, TactileHand, TouchOutcome, camera_cloud,
-};
+use super::touch_sim::{CloudNoise, ShiftNoise, TactileHand, TouchOutcome, camera_cloud};
 use glance::touch::hand::TouchAction;
 
 /// Where the object and the camera are.
@@ -46,7 +44,7 @@ pub struct TouchWorld {
     /// Camera placement.
     pub layout: SceneLayout,
     /// Camera intrinsics.
-    pub intrinsics: Intrinsics,
+    pub intrinsics: glance::render::PinholeCamera,
     /// Depth noise.
     pub noise: CloudNoise,
     rng: SmallRng,
@@ -60,7 +58,7 @@ impl TouchWorld {
             object: TouchObject::new(shape, pose),
             hand: TactileHand::default(),
             layout,
-            intrinsics: Intrinsics::KINECT,
+            intrinsics: glance::render::PinholeCamera::kinect_640x480(),
             noise: CloudNoise::KINECT,
             rng: SmallRng::seed_from_u64(seed),
         }

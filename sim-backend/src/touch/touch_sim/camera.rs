@@ -3,41 +3,12 @@
 //! and no object point visible to the camera is lost).
 
 use glam::Vec3;
+use glance::render::PinholeCamera;
 use parry3d::query::{Ray, RayCast};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::touch::objects::TouchObject;
-
-/// Pinhole intrinsics (OpenCV convention: x right, y down, z forward; pixel (u, v) has its
-/// centre at u, v).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Intrinsics {
-    /// Focal length along x, px.
-    pub fx: f32,
-    /// Focal length along y, px.
-    pub fy: f32,
-    /// Principal point x, px.
-    pub cx: f32,
-    /// Principal point y, px.
-    pub cy: f32,
-    /// Image width, px.
-    pub width: u32,
-    /// Image height, px.
-    pub height: u32,
-}
-
-impl Intrinsics {
-    /// Kinect v1 depth camera at 640 × 480 (f ≈ 580 px).
-    pub const KINECT: Self = Self {
-        fx: 580.0,
-        fy: 580.0,
-        cx: 319.5,
-        cy: 239.5,
-        width: 640,
-        height: 480,
-    };
-}
 
 /// Depth noise of the simulated Kinect.
 ///
@@ -112,13 +83,12 @@ fn camera_axes(eye: Vec3, target: Vec3) -> (Vec3, Vec3, Vec3) {
 /// Only pixels inside the projection of the object's bounding box are cast (the rest cannot
 /// hit it). A hit counts if the table plane z = 0 does not come first along the ray (for an
 /// eye above the table: if the hit is not below z = 0). The
-/// noisy depth keeps the point on its pixel's ray. (Intrinsics are bundled in one struct
-/// rather than seven arguments.)
+/// noisy depth keeps the point on its pixel's ray.
 pub fn camera_cloud<R: Rng + ?Sized>(
     object: &TouchObject,
     eye: Vec3,
     target: Vec3,
-    k: &Intrinsics,
+    k: &PinholeCamera,
     noise: &CloudNoise,
     rng: &mut R,
 ) -> Vec<Vec3> {

@@ -169,7 +169,14 @@ fn touches_are_reproducible_from_the_seed() {
 fn cloud(o: &TouchObject, eye: Vec3, noise: &CloudNoise, seed: u64) -> Vec<Vec3> {
     let mut rng = SmallRng::seed_from_u64(seed);
     let target = o.world_centroid();
-    camera_cloud(o, eye, target, &Intrinsics::KINECT, noise, &mut rng)
+    camera_cloud(
+        o,
+        eye,
+        target,
+        &glance::render::PinholeCamera::kinect_640x480(),
+        noise,
+        &mut rng,
+    )
 }
 
 #[test]

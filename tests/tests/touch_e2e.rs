@@ -93,3 +93,115 @@ fn touchd_and_the_simulated_hand_explore_a_box() {
     let table = std::fs::read_to_string(out.join("touches.csv")).unwrap();
     assert_eq!(table.lines().count(), 1 + 6, "{table}");
 }
+
+/// `glance-touchd` speaks the protocol directly: bad clouds and contacts are rejected and
+/// do not stop it; a good view starts a model, a touch is integrated once the view after it
+/// arrives, and each update publishes a shape and an action.
+#[test]
+fn touchd_rejects_bad_messages_and_integrates_good_ones() {
+    use glance::node::Publication;
+    use glance_ipc::{Header, ObjectCloud, TactileCell, TactileContacts, TouchAction, qos};
+    use glance_sim::touch::objects::paper_object;
+    use glance_sim::touch::world::{SceneLayout, TouchWorld};
+    use iceoryx2::prelude::ipc;
+
+    let _serial = common::serial();
+    let prefix = unique_prefix("touchd");
+    let _touchd = common::Proc::spawn("glance-touchd", &["--prefix", &prefix, "--duration", "120"]);
+    let glance = Glance::attach(&prefix).unwrap();
+    let names = glance.names().clone();
+    let clouds = Publication::<ipc::Service, ObjectCloud>::open_with(
+        glance.node(),
+        names.object_cloud(),
+        qos::Qos::IMAGE,
+    )
+    .unwrap();
+    let contacts =
+        Publication::<ipc::Service, TactileContacts>::open(glance.node(), names.tactile()).unwrap();
+    let mut actions = glance
+        .subscribe::<TouchAction>(names.touch_action())
+        .unwrap();
+    let mut world = TouchWorld::new(paper_object("cyl-1").unwrap(), SceneLayout::default(), 3);
+    let eye = world.eye();
+    let send_cloud = |points: &[glam::DVec3], after: u32, seq: u64, poison: bool| {
+        clouds
+            .publish_in_place(|c| {
+                c.header = Header::new(seq, seq, seq);
+                c.after_touch = after;
+                c.eye = eye.to_array();
+                c.count = points.len().min(c.points.len()) as u32;
+                for (o, p) in c.points.iter_mut().zip(points) {
+                    *o = p.as_vec3().to_array();
+                }
+                if poison {
+                    c.points[0][1] = f32::NAN;
+                }
+            })
+            .unwrap();
+    };
+    let view = world.view();
+    // A poisoned view first, then the good one (resent until touchd has attached).
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let first = loop {
+        send_cloud(&view, 0, 0, true);
+        send_cloud(&view, 0, 1, false);
+        if let Some(a) = actions.next(Duration::from_secs(5)).unwrap() {
+            break a;
+        }
+        assert!(Instant::now() < deadline, "no action from glance-touchd");
+    };
+    assert_eq!(first.touches, 0);
+    assert!(first.model_version >= 1);
+    // Drain updates caused by resent views.
+    while actions.next(Duration::from_millis(1500)).unwrap().is_some() {}
+    let outcome = world.touch(
+        glance::touch::hand::TouchAction {
+            angle: first.angle,
+            height: first.height,
+        },
+        first.axis,
+    );
+    assert!(
+        !outcome.cells.is_empty(),
+        "the first touch of cyl-1 found nothing"
+    );
+    let mut msg = TactileContacts {
+        header: Header::new(0, 1, 1),
+        touch: 1,
+        action_index: first.action_index as i32,
+        count: outcome.cells.len().min(486) as u32,
+        ..TactileContacts::default()
+    };
+    for (o, c) in msg.cells.iter_mut().zip(&outcome.cells) {
+        *o = TactileCell {
+            position: c.position.to_array(),
+            pressure: c.pressure.clamp(0.0, 1.0),
+            finger: c.finger as u8,
+            link: c.link as u8,
+            row: c.row as u8,
+            col: c.col as u8,
+        };
+    }
+    // Out-of-range pressure: rejected, nothing happens.
+    let mut bad = msg;
+    bad.cells[0].pressure = 7.0;
+    contacts.publish(bad).unwrap();
+    send_cloud(&world.view(), 1, 2, false);
+    assert!(
+        actions.next(Duration::from_secs(3)).unwrap().is_none(),
+        "a rejected touch must not update the model"
+    );
+    // The good touch, and the view after it: one update with one touch.
+    contacts.publish(msg).unwrap();
+    send_cloud(&world.view(), 1, 3, false);
+    let next = actions
+        .next(Duration::from_secs(30))
+        .unwrap()
+        .expect("no update after a good touch");
+    assert_eq!(next.touches, 1);
+    assert!(next.model_version > first.model_version);
+    assert_ne!(
+        next.action_index, first.action_index,
+        "the tried action was chosen again"
+    );
+}

@@ -100,7 +100,7 @@ fn touchd_and_the_simulated_hand_explore_a_box() {
 #[test]
 fn touchd_rejects_bad_messages_and_integrates_good_ones() {
     use glance::node::Publication;
-    use glance_ipc::{Header, ObjectCloud, TactileCell, TactileContacts, TouchAction, qos};
+    use glance_ipc::{Header, ObjectCloud, TactileContacts, TouchAction, qos};
     use glance_sim::touch::objects::paper_object;
     use glance_sim::touch::world::{SceneLayout, TouchWorld};
     use iceoryx2::prelude::ipc;
@@ -154,34 +154,17 @@ fn touchd_rejects_bad_messages_and_integrates_good_ones() {
     assert!(first.model_version >= 1);
     // Drain updates caused by resent views.
     while actions.next(Duration::from_millis(1500)).unwrap().is_some() {}
-    let outcome = world.touch(
-        glance::touch::hand::TouchAction {
-            angle: first.angle,
-            height: first.height,
-        },
-        first.axis,
-    );
+    let executed = glance::touch::hand::TouchAction {
+        angle: first.angle,
+        height: first.height,
+    };
+    let outcome = world.touch(executed, first.axis);
     assert!(
         !outcome.cells.is_empty(),
         "the first touch of cyl-1 found nothing"
     );
-    let mut msg = TactileContacts {
-        header: Header::new(0, 1, 1),
-        touch: 1,
-        action_index: first.action_index as i32,
-        count: outcome.cells.len().min(486) as u32,
-        ..TactileContacts::default()
-    };
-    for (o, c) in msg.cells.iter_mut().zip(&outcome.cells) {
-        *o = TactileCell {
-            position: c.position.to_array(),
-            pressure: c.pressure.clamp(0.0, 1.0),
-            finger: c.finger as u8,
-            link: c.link as u8,
-            row: c.row as u8,
-            col: c.col as u8,
-        };
-    }
+    let msg =
+        outcome.contacts_message(Header::new(0, 1, 1), 1, first.action_index as i32, executed);
     // Out-of-range pressure: rejected, nothing happens.
     let mut bad = msg;
     bad.cells[0].pressure = 7.0;

@@ -4,6 +4,7 @@ use std::path::Path;
 
 use glance::touch::planner::Strategy;
 use glance_sim::touch::objects::PAPER_OBJECTS;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::experiment_touch::{Checkpoint, EMBEDDING_TOUCHES, Embedding, Run};
@@ -208,24 +209,7 @@ pub fn quotient(
         .x_desc("touches")
         .y_desc("quotient")
         .draw()?;
-    chart
-        .draw_series(LineSeries::new(pts(ordered), BLUE.stroke_width(2)))?
-        .label("ordered")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-    chart
-        .draw_series(DashedLineSeries::new(
-            pts(random),
-            6,
-            4,
-            RED.stroke_width(2),
-        ))?
-        .label("random (mean)")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.8))
-        .draw()?;
+    ordered_and_random(&mut chart, pts(ordered), pts(random))?;
     root.present()?;
     Ok(())
 }
@@ -251,28 +235,34 @@ pub fn accuracy(path: &Path, acc: &[(usize, [f64; 4])]) -> anyhow::Result<()> {
             .y_label_area_size(55)
             .build_cartesian_2d(0.0..xmax, y0..y1)?;
         chart.configure_mesh().x_desc("touches").draw()?;
-        chart
-            .draw_series(LineSeries::new(
-                acc.iter().map(|a| (a.0 as f64, a.1[i0])),
-                BLUE.stroke_width(2),
-            ))?
-            .label("ordered")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-        chart
-            .draw_series(DashedLineSeries::new(
-                acc.iter().map(|a| (a.0 as f64, a.1[i1])),
-                6,
-                4,
-                RED.stroke_width(2),
-            ))?
-            .label("random (mean)")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .border_style(BLACK)
-            .background_style(WHITE.mix(0.8))
-            .draw()?;
+        ordered_and_random(
+            &mut chart,
+            acc.iter().map(|a| (a.0 as f64, a.1[i0])).collect(),
+            acc.iter().map(|a| (a.0 as f64, a.1[i1])).collect(),
+        )?;
     }
     root.present()?;
+    Ok(())
+}
+
+/// The paper's two curves on one chart: ordered (solid blue), random (dashed red), legend.
+fn ordered_and_random<'a>(
+    chart: &mut ChartContext<'a, BitMapBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    ordered: Vec<(f64, f64)>,
+    random: Vec<(f64, f64)>,
+) -> anyhow::Result<()> {
+    chart
+        .draw_series(LineSeries::new(ordered, BLUE.stroke_width(2)))?
+        .label("ordered")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+    chart
+        .draw_series(DashedLineSeries::new(random, 6, 4, RED.stroke_width(2)))?
+        .label("random (mean)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .draw()?;
     Ok(())
 }

@@ -14,8 +14,8 @@ use glance::touch::export::{read_ply, write_obj, write_points_csv};
 use glance::touch::metrics::{ChamferTarget, sample_surface};
 use glance::touch::planner::Strategy;
 use glance_ipc::{
-    Header, MAX_CLOUD_POINTS, MAX_TACTILE_CELLS, ObjectCloud, ServiceNames, ServicePrefix,
-    ShapeSummary, TactileCell, TactileContacts, TouchAction, TouchActionStatus, qos,
+    Header, MAX_CLOUD_POINTS, ObjectCloud, ServiceNames, ServicePrefix, ShapeSummary,
+    TactileContacts, TouchAction, TouchActionStatus, qos,
 };
 use glance_sim::touch::objects::{PAPER_OBJECTS, TouchObjectShape, paper_object};
 use glance_sim::touch::world::{SceneLayout, TouchWorld};
@@ -226,38 +226,18 @@ pub fn run(prefix: &str, args: &ExploreArgs) -> anyhow::Result<()> {
             eprintln!("every action has been tried after {} touches", t - 1);
             break;
         }
-        let outcome = world.touch(
-            glance::touch::hand::TouchAction {
-                angle: action.angle,
-                height: action.height,
-            },
-            action.axis,
-        );
-        let stamp = glance::rt::monotonic_ns();
-        let mut msg = TactileContacts {
-            header: Header::new(t as u64, stamp, stamp),
-            touch: t as u32,
-            action_index: action.action_index as i32,
+        let executed = glance::touch::hand::TouchAction {
             angle: action.angle,
             height: action.height,
-            ..TactileContacts::default()
         };
-        for (o, c) in msg
-            .cells
-            .iter_mut()
-            .zip(&outcome.cells)
-            .take(MAX_TACTILE_CELLS)
-        {
-            *o = TactileCell {
-                position: c.position.to_array(),
-                pressure: c.pressure.clamp(0.0, 1.0),
-                finger: c.finger as u8,
-                link: c.link as u8,
-                row: c.row as u8,
-                col: c.col as u8,
-            };
-        }
-        msg.count = outcome.cells.len().min(MAX_TACTILE_CELLS) as u32;
+        let outcome = world.touch(executed, action.axis);
+        let stamp = glance::rt::monotonic_ns();
+        let msg = outcome.contacts_message(
+            Header::new(t as u64, stamp, stamp),
+            t as u32,
+            action.action_index as i32,
+            executed,
+        );
         measured.extend(outcome.cells.iter().map(|c| c.position.as_dvec3()));
         contacts.publish(msg)?;
         let view = world.view();

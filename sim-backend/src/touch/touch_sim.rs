@@ -84,6 +84,40 @@ pub struct TouchedCell {
     pub pressure: f32,
 }
 
+impl TouchOutcome {
+    /// The touch as the wire message a tactile driver would publish: every touched cell
+    /// (up to [`glance_ipc::MAX_TACTILE_CELLS`]) with the executed action; `header`, `touch`
+    /// and `action_index` are the caller's.
+    pub fn contacts_message(
+        &self,
+        header: glance_ipc::Header,
+        touch: u32,
+        action_index: i32,
+        action: TouchAction,
+    ) -> glance_ipc::TactileContacts {
+        let mut msg = glance_ipc::TactileContacts {
+            header,
+            touch,
+            action_index,
+            angle: action.angle,
+            height: action.height,
+            count: self.cells.len().min(glance_ipc::MAX_TACTILE_CELLS) as u32,
+            ..glance_ipc::TactileContacts::default()
+        };
+        for (o, c) in msg.cells.iter_mut().zip(&self.cells) {
+            *o = glance_ipc::TactileCell {
+                position: c.position.to_array(),
+                pressure: c.pressure.clamp(0.0, 1.0),
+                finger: c.finger as u8,
+                link: c.link as u8,
+                row: c.row as u8,
+                col: c.col as u8,
+            };
+        }
+        msg
+    }
+}
+
 /// Result of one touch.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TouchOutcome {

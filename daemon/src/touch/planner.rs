@@ -4,7 +4,7 @@
 //! and the action whose pads meet the surface where the posterior variance is largest is
 //! chosen ("ordered"). "Random" and the exhaustive grid are the paper's comparisons.
 
-use glam::{DAffine3, DQuat, DVec2, DVec3};
+use glam::{DAffine3, DVec2, DVec3};
 use rand::Rng;
 
 use super::hand::{FINGERS, HandModel, LINKS_PER_FINGER, LinkBox, TouchAction};
@@ -239,14 +239,18 @@ impl Planner {
             .map(|v| to_hand.transform_point3(*v))
             .collect();
         let preshape = hand.preshape();
-        let boxes = hand.link_boxes(&DAffine3::IDENTITY, preshape);
+        let boxes: Vec<BoxFrame> = hand
+            .link_boxes(&DAffine3::IDENTITY, preshape)
+            .iter()
+            .map(BoxFrame::new)
+            .collect();
         // Approach: the largest d at which some vertex enters some box of the preshape.
         let first_contact = local
             .iter()
             .filter_map(|p| {
                 boxes
                     .iter()
-                    .filter_map(|b| entry_distance(b, *p))
+                    .filter_map(|b| b.entry_distance(*p))
                     .reduce(f64::max)
             })
             .reduce(f64::max);
@@ -276,7 +280,8 @@ impl Planner {
                 let hit = hand
                     .finger_boxes(&DAffine3::IDENTITY, f, theta)
                     .iter()
-                    .any(|b| near.iter().any(|p| inside(b, *p)));
+                    .map(BoxFrame::new)
+                    .any(|b| near.iter().any(|p| b.contains(*p)));
                 if hit {
                     finger_angles[f] = (theta - 0.5 * step).max(hand.open_angle);
                     touching[f] = true;
@@ -341,40 +346,49 @@ impl Planner {
     }
 }
 
-/// World pose of a box as an inverse transform into its frame.
-fn box_inverse(b: &LinkBox) -> DAffine3 {
-    DAffine3::from_rotation_translation(b.rotation, b.centre).inverse()
+/// A hand box with the transform into its frame computed once (it is applied to every
+/// mesh vertex).
+struct BoxFrame {
+    to_box: DAffine3,
+    half: DVec3,
 }
 
-/// Whether `p` lies inside box `b`.
-fn inside(b: &LinkBox, p: DVec3) -> bool {
-    let q = box_inverse(b).transform_point3(p);
-    q.abs().cmple(b.half_extents).all()
-}
-
-/// For a point moving along −z as the hand advances (p + t·ẑ, t decreasing from +∞), the
-/// largest t at which it is inside box `b`: the hand distance of first contact.
-fn entry_distance(b: &LinkBox, p: DVec3) -> Option<f64> {
-    // Slab test of the line p + t·ẑ in the box frame.
-    let inv = DQuat::conjugate(b.rotation);
-    let o = inv * (p - b.centre);
-    let d = inv * DVec3::Z;
-    let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
-    for k in 0..3 {
-        let (ok, dk, h) = (o[k], d[k], b.half_extents[k]);
-        if dk.abs() < 1e-12 {
-            if ok.abs() > h {
-                return None;
-            }
-        } else {
-            let (a, c) = ((-h - ok) / dk, (h - ok) / dk);
-            t0 = t0.max(a.min(c));
-            t1 = t1.min(a.max(c));
+impl BoxFrame {
+    fn new(b: &LinkBox) -> Self {
+        Self {
+            to_box: DAffine3::from_rotation_translation(b.rotation, b.centre).inverse(),
+            half: b.half_extents,
         }
     }
-    // Inside for t in [t0, t1]: the point p + tẑ; the hand at distance d sees the vertex
-    // at p + dẑ, so first contact is at d = t1.
-    (t0 <= t1).then_some(t1)
+
+    /// Whether `p` lies inside the box.
+    fn contains(&self, p: DVec3) -> bool {
+        self.to_box.transform_point3(p).abs().cmple(self.half).all()
+    }
+
+    /// For a point moving along −z as the hand advances (p + t·ẑ, t decreasing from +∞),
+    /// the largest t at which it is inside the box: the hand distance of first contact.
+    fn entry_distance(&self, p: DVec3) -> Option<f64> {
+        // Slab test of the line p + t·ẑ in the box frame.
+        let o = self.to_box.transform_point3(p);
+        let d = self.to_box.transform_vector3(DVec3::Z);
+        let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
+        for k in 0..3 {
+            let (ok, dk, h) = (o[k], d[k], self.half[k]);
+            if dk.abs() < 1e-12 {
+                if ok.abs() > h {
+                    return None;
+                }
+            } else {
+                let (a, c) = ((-h - ok) / dk, (h - ok) / dk);
+                t0 = t0.max(a.min(c));
+                t1 = t1.min(a.max(c));
+            }
+        }
+        // Inside for t in [t0, t1]; the hand at distance d sees the vertex at p + dẑ, so
+        // first contact is at d = t1.
+        (t0 <= t1).then_some(t1)
+    }
 }
 
 #[cfg(test)]

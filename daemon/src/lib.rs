@@ -11,5 +11,6 @@ pub mod node;
 pub mod render;
 pub mod rt;
 pub mod slip;
+pub mod task;
 pub mod touch;
 pub mod vvs;

@@ -10,6 +10,7 @@
 #![warn(missing_docs)]
 
 mod camera;
+mod gate;
 mod header;
 mod pose;
 pub mod qos;
@@ -22,6 +23,10 @@ mod validate;
 pub use camera::{
     CameraIntrinsics, CameraPoseTruth, JointState, MAX_IMAGE_HEIGHT, MAX_IMAGE_WIDTH, MAX_JOINTS,
     RgbdFrame,
+};
+pub use gate::{
+    GRASP_FEATURE_LAYOUT, GRASP_FEATURES, GateStage, GateTask, GateVerdict, GraspQuery, GraspVerdict,
+    PLANNED_FEATURES, PLANNED_GROUPS,
 };
 pub use header::{Header, SCHEMA_VERSION};
 pub use pose::{PoseEstimate, PoseStatus};

@@ -7,7 +7,8 @@ use iceoryx2::prelude::{Node, ServiceName, ZeroCopySend};
 use iceoryx2::service::Service;
 use iceoryx2::service::builder::event::EventOpenOrCreateError;
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
-use iceoryx2::service::port_factory::{event, publish_subscribe};
+use iceoryx2::service::builder::request_response::RequestResponseOpenOrCreateError;
+use iceoryx2::service::port_factory::{event, publish_subscribe, request_response};
 
 /// Samples a subscriber buffers before the oldest is overwritten. A slow client loses old
 /// samples (counted by sequence gaps), it never blocks a publisher.
@@ -89,6 +90,35 @@ pub fn open_event<S: Service>(
         .event()
         .max_notifiers(MAX_PUBLISHERS * 2)
         .max_listeners(MAX_SUBSCRIBERS)
+        .max_nodes(MAX_NODES)
+        .open_or_create()
+}
+
+/// Gate queries a client may have in flight at once.
+pub const MAX_ACTIVE_REQUESTS: usize = 4;
+/// Clients of a request–response service.
+pub const MAX_CLIENTS: usize = 32;
+/// Servers of a request–response service: one live, room for a restarted one.
+pub const MAX_SERVERS: usize = 2;
+
+/// Opens (or creates) the request–response service `name` (the task gate). A client that
+/// sends more than [`MAX_ACTIVE_REQUESTS`] queries without reading the answers gets an error
+/// on send; it never blocks the server.
+pub fn open_request_response<
+    S: Service,
+    Req: Debug + ZeroCopySend + 'static,
+    Resp: Debug + ZeroCopySend + 'static,
+>(
+    node: &Node<S>,
+    name: &ServiceName,
+) -> Result<request_response::PortFactory<S, Req, (), Resp, ()>, RequestResponseOpenOrCreateError>
+{
+    node.service_builder(name)
+        .request_response::<Req, Resp>()
+        .max_active_requests_per_client(MAX_ACTIVE_REQUESTS)
+        .max_response_buffer_size(MAX_ACTIVE_REQUESTS)
+        .max_clients(MAX_CLIENTS)
+        .max_servers(MAX_SERVERS)
         .max_nodes(MAX_NODES)
         .open_or_create()
 }

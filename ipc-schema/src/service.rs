@@ -158,6 +158,11 @@ impl ServiceNames {
         self.name("touch/shape")
     }
 
+    /// Task gating, request–response: [`crate::GraspQuery`] → [`crate::GraspVerdict`].
+    pub fn gate(&self) -> ServiceName {
+        self.name("gate/grasp")
+    }
+
     /// Every service name with the message type it carries, for tools that list services.
     pub fn all(&self) -> Vec<(ServiceName, &'static str)> {
         vec![
@@ -173,6 +178,7 @@ impl ServiceNames {
             (self.tactile(), "glance::TactileContacts"),
             (self.touch_action(), "glance::TouchAction"),
             (self.touch_shape(), "glance::ShapeSummary"),
+            (self.gate(), "glance::GraspQuery -> glance::GraspVerdict"),
         ]
     }
 }

@@ -5,7 +5,10 @@
 //!
 //! - [`features`]: the tasks and Table I's feature groups;
 //! - [`bn`]: discrete Bayesian networks — learning (BIC, spanning tree, hill climbing) and
-//!   exact inference (junction tree).
+//!   exact inference (junction tree);
+//! - [`classify`]: kernel logistic regression (the discriminative baseline), the RBF SVM
+//!   of the variable-selection wrapper, ROC/AUC and t-tests.
 
 pub mod bn;
+pub mod classify;
 pub mod features;

@@ -3,6 +3,8 @@
 
 pub mod config;
 pub mod daemon;
+pub mod gate_config;
+pub mod gated;
 pub mod pose_loop;
 pub mod process;
 pub mod publication;
@@ -12,6 +14,7 @@ pub mod touch_config;
 pub mod touchd;
 
 pub use config::{ConfigError, GlancedConfig, PoseSection};
+pub use gate_config::{GateSection, GatedConfig};
 pub use publication::{Publication, PublicationError};
 pub use slip_loop::{SlipLoop, SlipLoopError, SlipLoopSettings};
 pub use touch_config::{TouchSection, TouchdConfig};

@@ -7,8 +7,17 @@
 //! - [`bn`]: discrete Bayesian networks — learning (BIC, spanning tree, hill climbing) and
 //!   exact inference (junction tree);
 //! - [`classify`]: kernel logistic regression (the discriminative baseline), the RBF SVM
-//!   of the variable-selection wrapper, ROC/AUC and t-tests.
+//!   of the variable-selection wrapper, ROC/AUC and t-tests;
+//! - [`select`]: kernel PCA, Gaussian-mixture discretisation, HITON Markov blankets;
+//! - [`representation`], [`selection`]: paper D's model selection for one task;
+//! - [`gate`]: the trained model file and the engine that answers both guards;
+//! - [`evaluation`]: the 50 hold-out trials of Table II and Fig. 5.
 
 pub mod bn;
 pub mod classify;
+pub mod evaluation;
 pub mod features;
+pub mod gate;
+pub mod representation;
+pub mod select;
+pub mod selection;

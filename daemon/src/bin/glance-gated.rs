@@ -1,0 +1,91 @@
+//! `glance-gated`: task gating (paper D) as its own process.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use clap::Parser;
+use glance::node::GatedConfig;
+use glance::node::gated::run_gated;
+
+/// The glance task gate: loads trained Bayesian networks (one per task) and answers grasp
+/// hypotheses over iceoryx2 request–response with p(task succeeds) and accept / reject —
+/// from object and planned action features (PLANNED) or with the executed grasp's hand
+/// configuration and tactile features too (EXECUTED).
+#[derive(Parser, Debug)]
+#[command(version)]
+struct Args {
+    /// Configuration file (TOML, `[ipc]` and `[gate]`); `--print-config` shows the defaults.
+    #[arg(long, short)]
+    config: Option<PathBuf>,
+    /// Trained gate model (JSON from `glance experiment gate`), overriding `gate.model`.
+    #[arg(long, short)]
+    model: Option<PathBuf>,
+    /// Service prefix, overriding `ipc.prefix`.
+    #[arg(long)]
+    prefix: Option<String>,
+    /// Acceptance threshold on p(success), overriding the model's.
+    #[arg(long)]
+    threshold: Option<f64>,
+    /// Stop after this many seconds.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Print the default configuration and exit.
+    #[arg(long)]
+    print_config: bool,
+}
+
+fn main() -> ExitCode {
+    glance::node::process::run_main("glance-gated", "info", real_main)
+}
+
+fn real_main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    if args.print_config {
+        print!("{}", GatedConfig::default_toml());
+        return Ok(());
+    }
+    let mut config = match &args.config {
+        Some(p) => GatedConfig::load(p)?,
+        None => GatedConfig::default(),
+    };
+    if let Some(p) = args.prefix {
+        config.ipc.prefix = p;
+    }
+    if let Some(m) = args.model {
+        config.gate.model = Some(m);
+    }
+    if let Some(t) = args.threshold {
+        config.gate.threshold = Some(t);
+    }
+    config.validate(
+        args.config
+            .as_deref()
+            .unwrap_or(std::path::Path::new("command line")),
+    )?;
+    glance::node::signals::install();
+    let stop = Arc::new(AtomicBool::new(false));
+    let watcher = {
+        let stop = stop.clone();
+        let deadline = args
+            .duration
+            .map(|s| std::time::Instant::now() + std::time::Duration::from_secs_f64(s.max(0.0)));
+        std::thread::spawn(move || {
+            while !stop.load(Ordering::Relaxed) {
+                if glance::node::signals::stop_requested()
+                    || deadline.is_some_and(|d| std::time::Instant::now() >= d)
+                {
+                    stop.store(true, Ordering::Relaxed);
+                }
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+        })
+    };
+    let result = run_gated(config, stop.clone());
+    stop.store(true, Ordering::Relaxed);
+    let _ = watcher.join();
+    let summary = result?;
+    tracing::info!(?summary, "glance-gated stopped");
+    Ok(())
+}

@@ -369,3 +369,6 @@ pub fn standardised(mut x: Vec<Vec<f64>>) -> Vec<Vec<f64>> {
     }
     x
 }
+
+#[cfg(test)]
+mod tests;

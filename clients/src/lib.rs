@@ -23,5 +23,7 @@
 
 mod attach;
 pub mod cli;
+mod gate_client;
 
 pub use attach::{AttachError, Glance, Subscription};
+pub use gate_client::{GateClient, GateQueryError};

@@ -11,7 +11,10 @@
 //! - [`scenario`]: scripted live scenarios;
 //! - [`camera_sim`], [`depth_noise`]: the simulated Kinect (RGB-D at 30 Hz) and the arm's
 //!   scripted joint trajectory;
-//! - [`publisher`]: the 650 Hz publishing loop of the `glance-sim` process.
+//! - [`publisher`]: the 650 Hz publishing loop of the `glance-sim` process;
+//! - [`touch`]: paper A's touch world (objects, Kinect view, tactile hand);
+//! - [`grasp`]: paper D's grasp dataset (bottles and mugs, noisy execution, task labels,
+//!   Table I features, CSV).
 
 #![warn(missing_docs)]
 
@@ -20,6 +23,7 @@ pub mod camera_sim;
 pub mod campaign;
 pub mod depth_noise;
 pub mod ft_sensor;
+pub mod grasp;
 pub mod object;
 pub mod publisher;
 pub mod scenario;

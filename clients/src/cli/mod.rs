@@ -4,6 +4,9 @@
 pub mod bench_render;
 pub mod camera;
 pub mod demo;
+pub mod experiment_gate;
+pub mod experiment_gate_maps;
+pub mod experiment_gate_plots;
 pub mod experiment_slip;
 pub mod experiment_touch;
 pub mod experiment_touch_plots;
@@ -136,6 +139,9 @@ pub enum ExperimentWhat {
     /// Paper A, Section IV: touch exploration of the ten objects, ordered vs random; Fig. 3,
     /// 4, 5, 7 and accuracy against the true shapes.
     Touch(experiment_touch::ExperimentTouchArgs),
+    /// Paper D, Sec. IV–VI: grasp dataset, model selection, 50 hold-out trials of the
+    /// Bayesian network and KLR (Table II, Fig. 4–6); writes the trained gate model.
+    Gate(experiment_gate::ExperimentGateArgs),
     /// Paper C, Table I: VVS accuracy from random initial offsets, 2-D vs 2-D + 3-D.
     Vvs(experiment_vvs::ExperimentVvsArgs),
 }
@@ -178,5 +184,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Experiment {
             what: ExperimentWhat::Vvs(a),
         } => experiment_vvs::run(&a),
+        Command::Experiment {
+            what: ExperimentWhat::Gate(a),
+        } => experiment_gate::run(&a),
     }
 }

@@ -39,7 +39,7 @@ use parry3d::shape::{TriMesh as ParryMesh, TriMeshBuilderError, TriMeshFlags};
 // The one line to swap for `glance::model::TriMesh` (same fields).
 use glance::model::TriMesh;
 
-mod build;
+pub(crate) mod build;
 
 use build::{SPRAYS, cuboid, cylinder, spray};
 

@@ -1,5 +1,6 @@
 //! Simulated sensing of paper A: the Kinect's one-sided object cloud ([`camera_cloud`]) and
-//! a tactile touch with the three-finger hand ([`TactileHand::touch`]).
+//! a tactile touch with the three-finger hand ([`TactileHand::touch`]); and paper D's grasp
+//! from any direction ([`TactileHand::grasp`]), which shares the approach and closing code.
 //!
 //! A touch (paper A, Sec. IV: "the hand is set to a fixed initial joint configuration where
 //! the thumb opposes the other two fingers, then fingers are closed until contact is
@@ -263,14 +264,7 @@ impl TactileHand {
         let dir = start_pose.transform_vector3(DVec3::Z).as_vec3();
 
         let scene = Scene::new(object);
-        let toi = m
-            .link_boxes(&start_pose, m.preshape())
-            .iter()
-            .filter_map(|b| scene.time_of_impact(b, dir, start as f32))
-            .fold(None, |acc: Option<f32>, t| {
-                Some(acc.map_or(t, |a| a.min(t)))
-            });
-        let travel = toi.map_or(start, |t| (f64::from(t) - self.standoff).max(0.0));
+        let travel = self.approach_travel(&scene, &start_pose, dir, start);
         let palm_distance = start - travel;
         let hand_pose = m.approach_pose(action, axis_xy, palm_distance);
 
@@ -300,6 +294,59 @@ impl TactileHand {
             shift,
             palm_distance,
         }
+    }
+
+    /// A grasp (paper D, Sec. IV-A: the hand goes to the planned pose and closes): from
+    /// `start_pose` (the preshape, clear of the object) the hand moves along its own +z until
+    /// any part would touch, stopping `standoff` short, or until it has travelled
+    /// `max_travel` (m); then every finger closes until contact, and the cells are read.
+    ///
+    /// Unlike [`Self::touch`] the approach may come from any direction (side, top, oblique)
+    /// and the object is never pushed (paper D's object is fixed during the grasp): no
+    /// [`ShiftNoise`] is drawn, `shift` is zero and `palm_distance` is the part of
+    /// `max_travel` left unused (0 when the hand went all the way).
+    pub fn grasp<R: Rng + ?Sized>(
+        &self,
+        object: &TouchObject,
+        start_pose: DAffine3,
+        max_travel: f64,
+        rng: &mut R,
+    ) -> TouchOutcome {
+        let m = &self.model;
+        let dir = start_pose.transform_vector3(DVec3::Z).normalize();
+        let scene = Scene::new(object);
+        let travel = self.approach_travel(&scene, &start_pose, dir.as_vec3(), max_travel);
+        let hand_pose = DAffine3::from_translation(dir * travel) * start_pose;
+        let (angles, touched) = self.close_all(&scene, &hand_pose, m.preshape());
+        let cells = self.read_cells(&scene, &hand_pose, angles, rng);
+        TouchOutcome {
+            cells,
+            hand_pose,
+            finger_angles: angles,
+            finger_touched: touched,
+            shift: (0.0, 0.0, 0.0),
+            palm_distance: max_travel - travel,
+        }
+    }
+
+    /// How far (m) the preshaped hand at `start_pose` may move along unit world `dir`: to
+    /// `standoff` short of the first contact of the palm or any link, at most `max_travel`.
+    fn approach_travel(
+        &self,
+        scene: &Scene,
+        start_pose: &DAffine3,
+        dir: Vec3,
+        max_travel: f64,
+    ) -> f64 {
+        let m = &self.model;
+        let toi = m
+            .link_boxes(start_pose, m.preshape())
+            .iter()
+            .filter_map(|b| scene.time_of_impact(b, dir, max_travel as f32))
+            .fold(None, |acc: Option<f32>, t| {
+                Some(acc.map_or(t, |a| a.min(t)))
+            });
+        toi.map_or(max_travel, |t| (f64::from(t) - self.standoff).max(0.0))
     }
 
     /// Close every finger from `start` (see [`Self::close_finger`]).

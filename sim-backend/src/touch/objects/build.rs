@@ -7,7 +7,7 @@ use super::TriMesh;
 /// Closed mesh through horizontal rings (`z`, CCW points seen from +z, all of equal length,
 /// each star-shaped about the z axis), capped with fans at both ends. Consecutive rings may
 /// share a z: that gives a flat step (an overhang or a shoulder).
-fn loft(rings: &[(f32, Vec<Vec2>)]) -> TriMesh {
+pub(crate) fn loft(rings: &[(f32, Vec<Vec2>)]) -> TriMesh {
     let n = rings.first().map_or(0, |r| r.1.len());
     let mut positions: Vec<Vec3> = Vec::with_capacity(rings.len() * n + 2);
     for (z, ring) in rings {
@@ -40,7 +40,7 @@ fn loft(rings: &[(f32, Vec<Vec2>)]) -> TriMesh {
     }
 }
 
-fn circle(r: f32, n: usize) -> Vec<Vec2> {
+pub(crate) fn circle(r: f32, n: usize) -> Vec<Vec2> {
     (0..n)
         .map(|k| Vec2::from_angle(std::f32::consts::TAU * k as f32 / n as f32) * r)
         .collect()

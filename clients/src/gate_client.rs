@@ -1,0 +1,100 @@
+//! A client of `glance-gated`: send a grasp hypothesis, wait for the verdict.
+
+use std::time::{Duration, Instant};
+
+use glance_ipc::{GraspQuery, GraspVerdict, Header, qos};
+use iceoryx2::port::client::Client;
+use iceoryx2::prelude::ipc;
+
+use crate::{AttachError, Glance};
+
+/// A request–response client of the task gate (`<prefix>/gate/grasp`).
+pub struct GateClient {
+    client: Client<ipc::Service, GraspQuery, (), GraspVerdict, ()>,
+    service: String,
+    seq: u64,
+}
+
+/// Why a query got no verdict.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum GateQueryError {
+    /// Sending failed (e.g. too many unanswered queries in flight).
+    #[error("sending to {service}: {message}")]
+    Send {
+        /// The service.
+        service: String,
+        /// The iceoryx2 error.
+        message: String,
+    },
+    /// No answer within the timeout (is `glance-gated` running with this prefix?).
+    #[error("no answer from {service} within {timeout:?} (is glance-gated running?)")]
+    Timeout {
+        /// The service.
+        service: String,
+        /// The timeout.
+        timeout: Duration,
+    },
+    /// Receiving failed.
+    #[error("receiving from {service}: {message}")]
+    Receive {
+        /// The service.
+        service: String,
+        /// The iceoryx2 error.
+        message: String,
+    },
+}
+
+impl GateClient {
+    /// Opens the gate service of `glance`.
+    pub fn open(glance: &Glance) -> Result<Self, AttachError> {
+        let name = glance.names().gate();
+        let service = name.to_string();
+        let err = |e: String| AttachError::Service {
+            service: service.clone(),
+            message: e,
+        };
+        let client = qos::open_request_response::<ipc::Service, GraspQuery, GraspVerdict>(glance.node(), &name)
+            .map_err(|e| err(format!("{e:?}")))?
+            .client_builder()
+            .create()
+            .map_err(|e| err(format!("{e:?}")))?;
+        Ok(Self {
+            client,
+            service,
+            seq: 0,
+        })
+    }
+
+    /// Sends `query` (header filled in here) and waits up to `timeout` for the verdict.
+    /// Polls every 50 µs: a gate answer takes tens of microseconds.
+    pub fn ask(&mut self, mut query: GraspQuery, timeout: Duration) -> Result<GraspVerdict, GateQueryError> {
+        let now = glance::rt::monotonic_ns();
+        query.header = Header::new(self.seq, now, now);
+        self.seq += 1;
+        let pending = self.client.send_copy(query).map_err(|e| GateQueryError::Send {
+            service: self.service.clone(),
+            message: format!("{e:?}"),
+        })?;
+        let deadline = Instant::now() + timeout;
+        loop {
+            match pending.receive() {
+                Ok(Some(r)) => return Ok(*r.payload()),
+                Ok(None) => {}
+                Err(e) => {
+                    return Err(GateQueryError::Receive {
+                        service: self.service.clone(),
+                        message: format!("{e:?}"),
+                    });
+                }
+            }
+            if Instant::now() >= deadline {
+                return Err(GateQueryError::Timeout {
+                    service: self.service.clone(),
+                    timeout,
+                });
+            }
+            std::thread::sleep(Duration::from_micros(50));
+        }
+    }
+}

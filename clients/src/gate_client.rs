@@ -54,11 +54,14 @@ impl GateClient {
             service: service.clone(),
             message: e,
         };
-        let client = qos::open_request_response::<ipc::Service, GraspQuery, GraspVerdict>(glance.node(), &name)
-            .map_err(|e| err(format!("{e:?}")))?
-            .client_builder()
-            .create()
-            .map_err(|e| err(format!("{e:?}")))?;
+        let client = qos::open_request_response::<ipc::Service, GraspQuery, GraspVerdict>(
+            glance.node(),
+            &name,
+        )
+        .map_err(|e| err(format!("{e:?}")))?
+        .client_builder()
+        .create()
+        .map_err(|e| err(format!("{e:?}")))?;
         Ok(Self {
             client,
             service,
@@ -68,14 +71,21 @@ impl GateClient {
 
     /// Sends `query` (header filled in here) and waits up to `timeout` for the verdict.
     /// Polls every 50 µs: a gate answer takes tens of microseconds.
-    pub fn ask(&mut self, mut query: GraspQuery, timeout: Duration) -> Result<GraspVerdict, GateQueryError> {
+    pub fn ask(
+        &mut self,
+        mut query: GraspQuery,
+        timeout: Duration,
+    ) -> Result<GraspVerdict, GateQueryError> {
         let now = glance::rt::monotonic_ns();
         query.header = Header::new(self.seq, now, now);
         self.seq += 1;
-        let pending = self.client.send_copy(query).map_err(|e| GateQueryError::Send {
-            service: self.service.clone(),
-            message: format!("{e:?}"),
-        })?;
+        let pending = self
+            .client
+            .send_copy(query)
+            .map_err(|e| GateQueryError::Send {
+                service: self.service.clone(),
+                message: format!("{e:?}"),
+            })?;
         let deadline = Instant::now() + timeout;
         loop {
             match pending.receive() {

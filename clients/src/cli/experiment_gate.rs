@@ -90,7 +90,10 @@ pub struct TaskResult {
     pub evaluation: TaskEvaluation,
 }
 
-fn dataset(args: &ExperimentGateArgs, threads: usize) -> anyhow::Result<(Vec<GraspRecord>, String)> {
+fn dataset(
+    args: &ExperimentGateArgs,
+    threads: usize,
+) -> anyhow::Result<(Vec<GraspRecord>, String)> {
     if let Some(path) = &args.dataset {
         let records = read_csv(path).with_context(|| format!("reading {}", path.display()))?;
         return Ok((records, format!("read from `{}`", path.display())));
@@ -130,7 +133,8 @@ fn dataset(args: &ExperimentGateArgs, threads: usize) -> anyhow::Result<(Vec<Gra
 /// Runs the experiment.
 pub fn run(args: &ExperimentGateArgs) -> anyhow::Result<()> {
     let start = Instant::now();
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     let threads = args
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
@@ -139,7 +143,8 @@ pub fn run(args: &ExperimentGateArgs) -> anyhow::Result<()> {
     let (records, origin) = dataset(args, threads)?;
     let csv_path = args.out.join("grasps.csv");
     if args.dataset.is_none() {
-        write_csv(&csv_path, &records).with_context(|| format!("writing {}", csv_path.display()))?;
+        write_csv(&csv_path, &records)
+            .with_context(|| format!("writing {}", csv_path.display()))?;
     }
     let t_data = start.elapsed().as_secs_f64();
 
@@ -165,8 +170,14 @@ pub fn run(args: &ExperimentGateArgs) -> anyhow::Result<()> {
                 idx.len()
             );
         }
-        let raw: Vec<Vec<f64>> = idx.iter().map(|&i| records[i].features.values().to_vec()).collect();
-        let labels: Vec<bool> = idx.iter().map(|&i| records[i].positive(sim_task(task))).collect();
+        let raw: Vec<Vec<f64>> = idx
+            .iter()
+            .map(|&i| records[i].features.values().to_vec())
+            .collect();
+        let labels: Vec<bool> = idx
+            .iter()
+            .map(|&i| records[i].positive(sim_task(task)))
+            .collect();
         eprintln!("{}: {} grasps, model selection…", task.column(), idx.len());
         let representation = Representation::fit(&raw, selection.kpca_fit, args.seed)
             .with_context(|| format!("task {}: kernel PCA", task.column()))?;
@@ -175,7 +186,11 @@ pub fn run(args: &ExperimentGateArgs) -> anyhow::Result<()> {
         eprintln!(
             "  selected {:?} (blanket {:?}), {} trials…",
             report.selected.iter().map(|g| g.name()).collect::<Vec<_>>(),
-            report.markov_blanket.iter().map(|g| g.name()).collect::<Vec<_>>(),
+            report
+                .markov_blanket
+                .iter()
+                .map(|g| g.name())
+                .collect::<Vec<_>>(),
             args.trials
         );
         let done = AtomicUsize::new(0);
@@ -185,8 +200,15 @@ pub fn run(args: &ExperimentGateArgs) -> anyhow::Result<()> {
                 eprintln!("  trial {d}/{}", args.trials);
             }
         };
-        let evaluation = evaluate_task(&representation, &labels, &model, &selection, &trial_params, &progress)
-            .with_context(|| format!("task {}: hold-out trials", task.column()))?;
+        let evaluation = evaluate_task(
+            &representation,
+            &labels,
+            &model,
+            &selection,
+            &trial_params,
+            &progress,
+        )
+        .with_context(|| format!("task {}: hold-out trials", task.column()))?;
         eprintln!("  {:.0} s", t_task.elapsed().as_secs_f64());
         results.push(TaskResult {
             task,
@@ -204,7 +226,14 @@ pub fn run(args: &ExperimentGateArgs) -> anyhow::Result<()> {
     let model_path = args.out.join("gate-model.json");
     model.save(&model_path)?;
     write_outputs(args, &records, &results)?;
-    let md = table(&results, &records, &origin, t_data, t_learn, start.elapsed().as_secs_f64());
+    let md = table(
+        &results,
+        &records,
+        &origin,
+        t_data,
+        t_learn,
+        start.elapsed().as_secs_f64(),
+    );
     std::fs::write(args.out.join("table.md"), &md)?;
     println!("{md}");
     eprintln!(
@@ -217,7 +246,12 @@ pub fn run(args: &ExperimentGateArgs) -> anyhow::Result<()> {
 }
 
 /// Balanced indices for `task`: as many positives as negatives, at most `per_class` each.
-pub fn balanced(records: &[GraspRecord], task: Task, per_class: usize, rng: &mut SmallRng) -> Vec<usize> {
+pub fn balanced(
+    records: &[GraspRecord],
+    task: Task,
+    per_class: usize,
+    rng: &mut SmallRng,
+) -> Vec<usize> {
     use rand::seq::SliceRandom;
     let (mut pos, mut neg): (Vec<usize>, Vec<usize>) =
         (0..records.len()).partition(|&i| records[i].positive(sim_task(task)));
@@ -229,7 +263,11 @@ pub fn balanced(records: &[GraspRecord], task: Task, per_class: usize, rng: &mut
     out
 }
 
-fn write_outputs(args: &ExperimentGateArgs, records: &[GraspRecord], results: &[TaskResult]) -> anyhow::Result<()> {
+fn write_outputs(
+    args: &ExperimentGateArgs,
+    records: &[GraspRecord],
+    results: &[TaskResult],
+) -> anyhow::Result<()> {
     let _ = records;
     // AUC per trial.
     let mut csv = String::from("task,trial,klr_full,klr_partial,bn_full,bn_partial\n");
@@ -256,7 +294,15 @@ fn write_outputs(args: &ExperimentGateArgs, records: &[GraspRecord], results: &[
         for (k, c) in Condition::ALL.iter().enumerate() {
             let (mean, sd) = &e.mean_roc[k];
             for i in 0..e.fpr.len() {
-                let _ = writeln!(roc, "{},{},{:.4},{:.6},{:.6}", r.task.column(), c.label(), e.fpr[i], mean[i], sd[i]);
+                let _ = writeln!(
+                    roc,
+                    "{},{},{:.4},{:.6},{:.6}",
+                    r.task.column(),
+                    c.label(),
+                    e.fpr[i],
+                    mean[i],
+                    sd[i]
+                );
             }
             bands.push(plots::RocBand {
                 label: c.label().to_string(),
@@ -278,7 +324,9 @@ fn write_outputs(args: &ExperimentGateArgs, records: &[GraspRecord], results: &[
         .collect();
     let mut pictures = Vec::new();
     for r in results {
-        let Some(best) = r.evaluation.best_dag() else { continue };
+        let Some(best) = r.evaluation.best_dag() else {
+            continue;
+        };
         let names = r.evaluation.nodes.clone();
         let square: Vec<bool> = names.iter().map(|n| n == "T" || n == "obcl").collect();
         let highlight: Vec<bool> = names
@@ -292,13 +340,19 @@ fn write_outputs(args: &ExperimentGateArgs, records: &[GraspRecord], results: &[
             square,
             highlight,
         };
-        std::fs::write(args.out.join(format!("dag_{}.dot", r.task.column())), plots::dag_dot(&pic))?;
+        std::fs::write(
+            args.out.join(format!("dag_{}.dot", r.task.column())),
+            plots::dag_dot(&pic),
+        )?;
         pictures.push(pic);
     }
     plots::dags(&args.out.join("dags.png"), &pictures)?;
     maps::likelihood_maps(&args.out, results)?;
     let reports: Vec<&SelectionReport> = results.iter().map(|r| &r.selection).collect();
-    std::fs::write(args.out.join("selection.json"), serde_json::to_string_pretty(&reports)?)?;
+    std::fs::write(
+        args.out.join("selection.json"),
+        serde_json::to_string_pretty(&reports)?,
+    )?;
     Ok(())
 }
 
@@ -309,21 +363,43 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
     (m, var.sqrt())
 }
 
-fn table(results: &[TaskResult], records: &[GraspRecord], origin: &str, t_data: f64, t_learn: f64, total: f64) -> String {
+fn table(
+    results: &[TaskResult],
+    records: &[GraspRecord],
+    origin: &str,
+    t_data: f64,
+    t_learn: f64,
+    total: f64,
+) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# Task gating (paper D) — `glance experiment gate`\n");
     let _ = writeln!(md, "Grasp dataset: {} grasps, {origin}.\n", records.len());
-    let _ = writeln!(md, "| task | positives | negatives | balanced rows |\n|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "| task | positives | negatives | balanced rows |\n|---|---|---|---|"
+    );
     for r in results {
-        let p = records.iter().filter(|g| g.positive(sim_task(r.task))).count();
-        let _ = writeln!(md, "| {} | {p} | {} | {} |", r.task.title(), records.len() - p, r.rows);
+        let p = records
+            .iter()
+            .filter(|g| g.positive(sim_task(r.task)))
+            .count();
+        let _ = writeln!(
+            md,
+            "| {} | {p} | {} | {} |",
+            r.task.title(),
+            records.len() - p,
+            r.rows
+        );
     }
     let _ = writeln!(
         md,
         "\n## Table II — AUC mean (sd) over {} trials of 20 % hold-out\n",
         results.first().map_or(0, |r| r.evaluation.trials.len())
     );
-    let _ = writeln!(md, "| task | | KLR full | KLR partial | BN full | BN partial |\n|---|---|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "| task | | KLR full | KLR partial | BN full | BN partial |\n|---|---|---|---|---|---|"
+    );
     for (i, r) in results.iter().enumerate() {
         let ours: Vec<String> = Condition::ALL
             .iter()
@@ -332,7 +408,10 @@ fn table(results: &[TaskResult], records: &[GraspRecord], origin: &str, t_data: 
                 format!("{m:.3} ({s:.3})")
             })
             .collect();
-        let paper: Vec<String> = PAPER_TABLE_II[i].iter().map(|(m, s)| format!("{m:.2} ({s:.2})")).collect();
+        let paper: Vec<String> = PAPER_TABLE_II[i]
+            .iter()
+            .map(|(m, s)| format!("{m:.2} ({s:.2})"))
+            .collect();
         let _ = writeln!(md, "| {} | glance | {} |", r.task.title(), ours.join(" | "));
         let _ = writeln!(md, "| | paper | {} |", paper.join(" | "));
     }
@@ -340,7 +419,10 @@ fn table(results: &[TaskResult], records: &[GraspRecord], origin: &str, t_data: 
         md,
         "\n## t-test \"full Δ{T_TEST_DELTA} > partial\" (one-sided Welch, α = 0.05)\n\nPaper: accepted for KLR on every task, rejected for the BN.\n"
     );
-    let _ = writeln!(md, "| task | model | mean full − partial | t | p | hypothesis |\n|---|---|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "| task | model | mean full − partial | t | p | hypothesis |\n|---|---|---|---|---|---|"
+    );
     for r in results {
         for (name, full, partial) in [
             ("KLR", Condition::KlrFull, Condition::KlrPartial),
@@ -357,23 +439,40 @@ fn table(results: &[TaskResult], records: &[GraspRecord], origin: &str, t_data: 
                         t.mean_difference,
                         t.t,
                         t.p_value,
-                        if t.p_value < 0.05 { "accepted" } else { "rejected" }
+                        if t.p_value < 0.05 {
+                            "accepted"
+                        } else {
+                            "rejected"
+                        }
                     );
                 }
                 Err(e) => {
-                    let _ = writeln!(md, "| {} | {name} | – | – | – | not computed: {e} |", r.task.title());
+                    let _ = writeln!(
+                        md,
+                        "| {} | {name} | – | – | – | not computed: {e} |",
+                        r.task.title()
+                    );
                 }
             }
         }
     }
     let _ = writeln!(md, "\n## Model selection (Table I, Fig. 4)\n");
-    let _ = writeln!(md, "| task | Markov blanket (HITON) | selected | states M | wrapper accuracy |\n|---|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "| task | Markov blanket (HITON) | selected | states M | wrapper accuracy |\n|---|---|---|---|---|"
+    );
     for r in results {
         let s = &r.selection;
         let names = |g: &[FeatureGroup]| g.iter().map(|g| g.name()).collect::<Vec<_>>().join(", ");
-        let states: Vec<String> = s.states.iter().map(|(g, m)| format!("{} {m}", g.name())).collect();
+        let states: Vec<String> = s
+            .states
+            .iter()
+            .map(|(g, m)| format!("{} {m}", g.name()))
+            .collect();
         let acc = s.wrapper_steps.last().map_or(f64::NAN, |w| w.1);
-        let added = s.added_haptic.map_or(String::new(), |g| format!(" (+{} added: no haptic group picked)", g.name()));
+        let added = s.added_haptic.map_or(String::new(), |g| {
+            format!(" (+{} added: no haptic group picked)", g.name())
+        });
         let _ = writeln!(
             md,
             "| {} | {} | {}{added} | {} | {acc:.3} |",
@@ -386,15 +485,28 @@ fn table(results: &[TaskResult], records: &[GraspRecord], origin: &str, t_data: 
     let h: Vec<String> = results
         .iter()
         .map(|r| {
-            let hs: Vec<&str> = r.selection.selected.iter().filter(|g| g.set() == FeatureSet::H).map(|g| g.name()).collect();
+            let hs: Vec<&str> = r
+                .selection
+                .selected
+                .iter()
+                .filter(|g| g.set() == FeatureSet::H)
+                .map(|g| g.name())
+                .collect();
             format!("{}: {}", r.task.title(), hs.join(", "))
         })
         .collect();
-    let _ = writeln!(md, "\nHaptic groups selected — {} (paper: hand-over iC, pouring and dish-washing aNV).", h.join("; "));
+    let _ = writeln!(
+        md,
+        "\nHaptic groups selected — {} (paper: hand-over iC, pouring and dish-washing aNV).",
+        h.join("; ")
+    );
     let _ = writeln!(
         md,
         "\nFigures: `roc.png` (Fig. 5), `dags.png` and `dag_<task>.dot` (Fig. 4), `npos_maps.png` and `haptic_<task>.png` (Fig. 6). Data: `auc.csv`, `roc.csv`, `grasps.csv`, `selection.json`; model: `gate-model.json`.\n"
     );
-    let _ = writeln!(md, "Time: dataset {t_data:.0} s, selection and trials {t_learn:.0} s, total {total:.0} s.");
+    let _ = writeln!(
+        md,
+        "Time: dataset {t_data:.0} s, selection and trials {t_learn:.0} s, total {total:.0} s."
+    );
     md
 }

@@ -18,19 +18,28 @@ const CLASSES: [&str; 2] = ["bottles", "mugs"];
 
 /// p(state | T = true, obcl = class) of the node of `group`, or `None` when the model
 /// lacks the group or the evidence is impossible.
-fn state_posterior(model: &TaskModel, group: FeatureGroup, class: usize) -> Option<(Vec<f64>, &Gmm)> {
+fn state_posterior(
+    model: &TaskModel,
+    group: FeatureGroup,
+    class: usize,
+) -> Option<(Vec<f64>, &Gmm)> {
     let node = model.variables.iter().position(|v| v.group == group)? + 1;
     let Encoder::Continuous { discretiser, .. } = &model.variables[node - 1].encoder else {
         return None;
     };
-    let obcl = model.variables.iter().position(|v| v.group == FeatureGroup::Obcl)? + 1;
+    let obcl = model
+        .variables
+        .iter()
+        .position(|v| v.group == FeatureGroup::Obcl)?
+        + 1;
     let Encoder::Categorical { values } = &model.variables[obcl - 1].encoder else {
         return None;
     };
     let state = values.iter().position(|&v| v == class as f64)?;
     let mut jt = JunctionTree::new(&model.network).ok()?;
     let mut post = vec![0.0; model.network.cardinality(node)];
-    jt.posterior(&[(0, 1), (obcl, state)], node, &mut post).ok()?;
+    jt.posterior(&[(0, 1), (obcl, state)], node, &mut post)
+        .ok()?;
     Some((post, discretiser.gmm()))
 }
 
@@ -56,7 +65,9 @@ pub fn likelihood_maps(out: &Path, results: &[TaskResult]) -> anyhow::Result<()>
         for (c, name) in CLASSES.iter().enumerate() {
             let title = format!("{}, {name}", r.task.title());
             match state_posterior(&r.model, FeatureGroup::Npos, c) {
-                Some((post, gmm)) => sphere.push((title, Box::new(move |d| density(gmm, &post, &d)))),
+                Some((post, gmm)) => {
+                    sphere.push((title, Box::new(move |d| density(gmm, &post, &d))))
+                }
                 None => sphere.push((format!("{title}: –"), Box::new(|_| 0.0))),
             }
         }
@@ -64,20 +75,34 @@ pub fn likelihood_maps(out: &Path, results: &[TaskResult]) -> anyhow::Result<()>
     plots::sphere_maps(&out.join("npos_maps.png"), &sphere)?;
 
     for r in results {
-        let Some(h) = r.model.variables.iter().map(|v| v.group).find(|g| g.set() == FeatureSet::H) else {
+        let Some(h) = r
+            .model
+            .variables
+            .iter()
+            .map(|v| v.group)
+            .find(|g| g.set() == FeatureSet::H)
+        else {
             continue;
         };
         let d = r.representation.dim(h);
         let values = &r.representation.values[&h];
         let n = (values.len() / d.max(1)).max(1);
-        let mean: Vec<f64> = (0..d).map(|k| values.iter().skip(k).step_by(d).sum::<f64>() / n as f64).collect();
+        let mean: Vec<f64> = (0..d)
+            .map(|k| values.iter().skip(k).step_by(d).sum::<f64>() / n as f64)
+            .collect();
         let span = |k: usize| {
             let (lo, hi) = values
                 .iter()
                 .skip(k)
                 .step_by(d)
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-            if hi > lo { [lo, hi] } else { [lo - 1.0, lo + 1.0] }
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                });
+            if hi > lo {
+                [lo, hi]
+            } else {
+                [lo - 1.0, lo + 1.0]
+            }
         };
         let range = (span(0), if d > 1 { span(1) } else { [0.0, 1.0] });
         let mut panels: Vec<(String, Box<dyn Fn([f64; 2]) -> f64 + '_>)> = Vec::new();
@@ -99,7 +124,12 @@ pub fn likelihood_maps(out: &Path, results: &[TaskResult]) -> anyhow::Result<()>
             }
         }
         let file = out.join(format!("haptic_{}.png", r.task.column()));
-        plots::plane_maps(&file, (&format!("{} 1", h.name()), &format!("{} 2", h.name())), range, &panels)?;
+        plots::plane_maps(
+            &file,
+            (&format!("{} 1", h.name()), &format!("{} 2", h.name())),
+            range,
+            &panels,
+        )?;
     }
     Ok(())
 }

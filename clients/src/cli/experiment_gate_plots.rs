@@ -33,9 +33,14 @@ pub const ROC_COLOURS: [RGBColor; 4] = [
 /// Fig. 5: one panel per task with the averaged ROC curves and their ±1 sd bands.
 pub fn roc_panels(path: &Path, panels: &[(String, Vec<RocBand>)]) -> anyhow::Result<()> {
     super::plot::register_font();
-    let root = BitMapBackend::new(path, (480 * panels.len().max(1) as u32, 500)).into_drawing_area();
+    let root =
+        BitMapBackend::new(path, (480 * panels.len().max(1) as u32, 500)).into_drawing_area();
     root.fill(&WHITE)?;
-    for (area, (title, bands)) in root.split_evenly((1, panels.len().max(1))).iter().zip(panels) {
+    for (area, (title, bands)) in root
+        .split_evenly((1, panels.len().max(1)))
+        .iter()
+        .zip(panels)
+    {
         let mut chart = ChartBuilder::on(area)
             .caption(title, ("sans-serif", 20))
             .margin(12)
@@ -48,10 +53,22 @@ pub fn roc_panels(path: &Path, panels: &[(String, Vec<RocBand>)]) -> anyhow::Res
             .y_desc("true positive rate")
             .draw()?;
         for b in bands {
-            let upper = b.fpr.iter().zip(b.mean.iter().zip(&b.sd)).map(|(&x, (&m, &s))| (x, (m + s).min(1.0)));
-            let lower = b.fpr.iter().zip(b.mean.iter().zip(&b.sd)).rev().map(|(&x, (&m, &s))| (x, (m - s).max(0.0)));
+            let upper = b
+                .fpr
+                .iter()
+                .zip(b.mean.iter().zip(&b.sd))
+                .map(|(&x, (&m, &s))| (x, (m + s).min(1.0)));
+            let lower = b
+                .fpr
+                .iter()
+                .zip(b.mean.iter().zip(&b.sd))
+                .rev()
+                .map(|(&x, (&m, &s))| (x, (m - s).max(0.0)));
             let poly: Vec<(f64, f64)> = upper.chain(lower).collect();
-            chart.draw_series(std::iter::once(Polygon::new(poly, b.colour.mix(0.18).filled())))?;
+            chart.draw_series(std::iter::once(Polygon::new(
+                poly,
+                b.colour.mix(0.18).filled(),
+            )))?;
         }
         for b in bands {
             let colour = b.colour;
@@ -61,10 +78,11 @@ pub fn roc_panels(path: &Path, panels: &[(String, Vec<RocBand>)]) -> anyhow::Res
                     colour.stroke_width(2),
                 ))?
                 .label(b.label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
+                });
         }
-        chart
-            .draw_series(LineSeries::new([(0.0, 0.0), (1.0, 1.0)], BLACK.mix(0.3)))?;
+        chart.draw_series(LineSeries::new([(0.0, 0.0), (1.0, 1.0)], BLACK.mix(0.3)))?;
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::LowerRight)
@@ -121,7 +139,11 @@ pub fn dags(path: &Path, pictures: &[DagPicture]) -> anyhow::Result<()> {
     let root = BitMapBackend::new(path, (w as u32 * pictures.len().max(1) as u32, h as u32))
         .into_drawing_area();
     root.fill(&WHITE)?;
-    for (area, pic) in root.split_evenly((1, pictures.len().max(1))).iter().zip(pictures) {
+    for (area, pic) in root
+        .split_evenly((1, pictures.len().max(1)))
+        .iter()
+        .zip(pictures)
+    {
         area.draw(&Text::new(pic.title.clone(), (12, 10), ("sans-serif", 20)))?;
         let depth = layers(&pic.parents);
         let rows = depth.iter().copied().max().unwrap_or(0) + 1;
@@ -144,7 +166,10 @@ pub fn dags(path: &Path, pictures: &[DagPicture]) -> anyhow::Result<()> {
                 let start = (x0 + ux * r as f64, y0 + uy * r as f64);
                 let tip = (x1 - ux * r as f64, y1 - uy * r as f64);
                 area.draw(&PathElement::new(
-                    vec![(start.0 as i32, start.1 as i32), (tip.0 as i32, tip.1 as i32)],
+                    vec![
+                        (start.0 as i32, start.1 as i32),
+                        (tip.0 as i32, tip.1 as i32),
+                    ],
                     BLACK.stroke_width(2),
                 ))?;
                 let (bx, by) = (tip.0 - ux * 11.0, tip.1 - uy * 11.0);
@@ -161,14 +186,24 @@ pub fn dags(path: &Path, pictures: &[DagPicture]) -> anyhow::Result<()> {
             let stroke = if pic.highlight[v] { 4 } else { 1 };
             let fill = RGBColor(235, 240, 250);
             if pic.square[v] {
-                area.draw(&Rectangle::new([(x - r, y - r), (x + r, y + r)], fill.filled()))?;
-                area.draw(&Rectangle::new([(x - r, y - r), (x + r, y + r)], BLACK.stroke_width(stroke)))?;
+                area.draw(&Rectangle::new(
+                    [(x - r, y - r), (x + r, y + r)],
+                    fill.filled(),
+                ))?;
+                area.draw(&Rectangle::new(
+                    [(x - r, y - r), (x + r, y + r)],
+                    BLACK.stroke_width(stroke),
+                ))?;
             } else {
                 area.draw(&Circle::new((x, y), r, fill.filled()))?;
                 area.draw(&Circle::new((x, y), r, BLACK.stroke_width(stroke)))?;
             }
             let tw = (name.chars().count() as i32) * 4;
-            area.draw(&Text::new(name.clone(), (x - tw, y - 8), ("sans-serif", 15)))?;
+            area.draw(&Text::new(
+                name.clone(),
+                (x - tw, y - 8),
+                ("sans-serif", 15),
+            ))?;
         }
     }
     root.present()?;
@@ -185,7 +220,10 @@ pub fn dag_dot(pic: &DagPicture) -> String {
     }
     for (v, ps) in pic.parents.iter().enumerate() {
         for &p in ps {
-            s.push_str(&format!("  \"{}\" -> \"{}\";\n", pic.names[p], pic.names[v]));
+            s.push_str(&format!(
+                "  \"{}\" -> \"{}\";\n",
+                pic.names[p], pic.names[v]
+            ));
         }
     }
     s.push_str("}\n");
@@ -206,12 +244,19 @@ pub fn sphere_maps(
 ) -> anyhow::Result<()> {
     super::plot::register_font();
     let size = 260i32;
-    let root = BitMapBackend::new(path, (size as u32 * panels.len().max(1) as u32, size as u32 + 30))
-        .into_drawing_area();
+    let root = BitMapBackend::new(
+        path,
+        (size as u32 * panels.len().max(1) as u32, size as u32 + 30),
+    )
+    .into_drawing_area();
     root.fill(&WHITE)?;
     let elevation = 30f64.to_radians();
     let (se, ce) = elevation.sin_cos();
-    for (area, (title, f)) in root.split_evenly((1, panels.len().max(1))).iter().zip(panels) {
+    for (area, (title, f)) in root
+        .split_evenly((1, panels.len().max(1)))
+        .iter()
+        .zip(panels)
+    {
         area.draw(&Text::new(title.clone(), (8, 4), ("sans-serif", 15)))?;
         let r = (size / 2 - 14) as f64;
         let (cx, cy) = (size as f64 / 2.0, size as f64 / 2.0 + 22.0);
@@ -231,7 +276,11 @@ pub fn sphere_maps(
                 values.push((px, py, f(d)));
             }
         }
-        let hi = values.iter().map(|v| v.2).fold(0.0f64, f64::max).max(1e-300);
+        let hi = values
+            .iter()
+            .map(|v| v.2)
+            .fold(0.0f64, f64::max)
+            .max(1e-300);
         for (px, py, v) in values {
             area.draw_pixel((px, py), &shade(v / hi))?;
         }
@@ -249,17 +298,27 @@ pub fn plane_maps(
 ) -> anyhow::Result<()> {
     super::plot::register_font();
     let size = 260u32;
-    let root = BitMapBackend::new(path, (size * panels.len().max(1) as u32, size + 40)).into_drawing_area();
+    let root = BitMapBackend::new(path, (size * panels.len().max(1) as u32, size + 40))
+        .into_drawing_area();
     root.fill(&WHITE)?;
     let n = 120usize;
-    for (area, (title, f)) in root.split_evenly((1, panels.len().max(1))).iter().zip(panels) {
+    for (area, (title, f)) in root
+        .split_evenly((1, panels.len().max(1)))
+        .iter()
+        .zip(panels)
+    {
         let mut chart = ChartBuilder::on(area)
             .caption(title, ("sans-serif", 15))
             .margin(6)
             .x_label_area_size(26)
             .y_label_area_size(34)
             .build_cartesian_2d(range.0[0]..range.0[1], range.1[0]..range.1[1])?;
-        chart.configure_mesh().x_desc(axes.0).y_desc(axes.1).disable_mesh().draw()?;
+        chart
+            .configure_mesh()
+            .x_desc(axes.0)
+            .y_desc(axes.1)
+            .disable_mesh()
+            .draw()?;
         let dx = (range.0[1] - range.0[0]) / n as f64;
         let dy = (range.1[1] - range.1[0]) / n as f64;
         let mut cells = Vec::with_capacity(n * n);

@@ -2,6 +2,7 @@
 //! `bin/glance.rs` only parses and dispatches.
 
 pub mod bench_render;
+pub mod bn;
 pub mod camera;
 pub mod demo;
 pub mod experiment_gate;
@@ -11,6 +12,7 @@ pub mod experiment_slip;
 pub mod experiment_touch;
 pub mod experiment_touch_plots;
 pub mod experiment_vvs;
+pub mod gate;
 pub mod mesh_picture;
 pub mod monitor;
 pub mod plot;
@@ -76,6 +78,18 @@ pub enum Command {
         /// What to do.
         #[command(subcommand)]
         command: TouchCommand,
+    },
+    /// Bayesian networks on your own data: learn from a CSV table, query, sample.
+    Bn {
+        /// What to do.
+        #[command(subcommand)]
+        command: bn::BnCommand,
+    },
+    /// Task gating: the double-guarded grasp loop against a running glance-gated.
+    Gate {
+        /// What to do.
+        #[command(subcommand)]
+        command: gate::GateCommand,
     },
     /// Timing checks that the design depends on.
     Bench {
@@ -150,6 +164,8 @@ pub enum ExperimentWhat {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Demo(a) => demo::run(&cli.prefix, &a),
+        Command::Bn { command } => bn::run(&command),
+        Command::Gate { command } => gate::run(&cli.prefix, &command),
         Command::Render(a) => render::run(&a),
         Command::Vvs {
             command: VvsCommand::Track(a),

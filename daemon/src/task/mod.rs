@@ -11,7 +11,8 @@
 //! - [`select`]: kernel PCA, Gaussian-mixture discretisation, HITON Markov blankets;
 //! - [`representation`], [`selection`]: paper D's model selection for one task;
 //! - [`gate`]: the trained model file and the engine that answers both guards;
-//! - [`evaluation`]: the 50 hold-out trials of Table II and Fig. 5.
+//! - [`evaluation`]: the 50 hold-out trials of Table II and Fig. 5;
+//! - [`table_model`]: a network learned from any table (`glance bn learn`).
 
 pub mod bn;
 pub mod classify;
@@ -21,3 +22,4 @@ pub mod gate;
 pub mod representation;
 pub mod select;
 pub mod selection;
+pub mod table_model;

@@ -216,9 +216,15 @@ mod tests {
         assert!(matches!(q.validate(), Err(InvalidSample::NotFinite { .. })));
         q.features[PLANNED_FEATURES] = 0.0;
         q.task = 3;
-        assert!(matches!(q.validate(), Err(InvalidSample::BadCount { field: "task", .. })));
+        assert!(matches!(
+            q.validate(),
+            Err(InvalidSample::BadCount { field: "task", .. })
+        ));
         q.task = 0;
         q.stage = 0;
-        assert!(matches!(q.validate(), Err(InvalidSample::BadCount { field: "stage", .. })));
+        assert!(matches!(
+            q.validate(),
+            Err(InvalidSample::BadCount { field: "stage", .. })
+        ));
     }
 }

@@ -25,8 +25,8 @@ pub use camera::{
     RgbdFrame,
 };
 pub use gate::{
-    GRASP_FEATURE_LAYOUT, GRASP_FEATURES, GateStage, GateTask, GateVerdict, GraspQuery, GraspVerdict,
-    PLANNED_FEATURES, PLANNED_GROUPS,
+    GRASP_FEATURE_LAYOUT, GRASP_FEATURES, GateStage, GateTask, GateVerdict, GraspQuery,
+    GraspVerdict, PLANNED_FEATURES, PLANNED_GROUPS,
 };
 pub use header::{Header, SCHEMA_VERSION};
 pub use pose::{PoseEstimate, PoseStatus};

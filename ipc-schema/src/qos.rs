@@ -111,8 +111,7 @@ pub fn open_request_response<
 >(
     node: &Node<S>,
     name: &ServiceName,
-) -> Result<request_response::PortFactory<S, Req, (), Resp, ()>, RequestResponseOpenOrCreateError>
-{
+) -> Result<request_response::PortFactory<S, Req, (), Resp, ()>, RequestResponseOpenOrCreateError> {
     node.service_builder(name)
         .request_response::<Req, Resp>()
         .max_active_requests_per_client(MAX_ACTIVE_REQUESTS)

@@ -1,5 +1,7 @@
-//! Dataset generation (paper D, Sec. IV-A, Fig. 1): for each object, N hypotheses; each is
-//! planned in simulation (failed when fewer than two fingers read contact on their pads), labelled by the tutor's
+//! Dataset generation (paper D, Sec. IV-A, Fig. 1): for each object, its share of the
+//! hypotheses ([`allocation`]); each is planned in simulation (re-drawn up to
+//! `SamplerParams::attempts` times, and failed, when fewer than two fingers read contact on
+//! their pads), labelled by the tutor's
 //! geometric constraints, executed with pose noise, assessed for the three manipulations,
 //! and described by Table I's features.
 //!
@@ -20,7 +22,7 @@ use super::objects::GraspObject;
 use super::sampler::{SamplerParams, sample};
 use super::stability::{Manipulation, StabilityParams, assess, contacts};
 use crate::touch::objects::{ObjectPose, TouchObject};
-use crate::touch::touch_sim::{ShiftNoise, TactileHand};
+use crate::touch::touch_sim::{ShiftNoise, TactileHand, TouchOutcome};
 
 /// One grasp of the dataset.
 #[derive(Debug, Clone, PartialEq)]
@@ -51,8 +53,15 @@ impl GraspRecord {
 /// Generation settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DatasetParams {
-    /// Hypotheses drawn per object.
+    /// Hypotheses per object on average: `hypotheses_per_object × objects` are drawn in all
+    /// and shared out by `class_weights`.
     pub hypotheses_per_object: usize,
+    /// Relative share of the hypotheses per object of each class, indexed by `obcl`
+    /// (bottle, mug). Mugs weigh more by default (1 : 3, so a mug gets 3 times the
+    /// hypotheses of a bottle): they are the only dish-washing positives (paper D, Sec.
+    /// IV-A: "only the mugs afford dishwashing"), and their rim, hole and handle make a
+    /// smaller share of their grasps good for pouring and dish-washing than a bottle's.
+    pub class_weights: [f64; 2],
     /// Base seed.
     pub seed: u64,
     /// Worker threads (0: all available cores).
@@ -76,6 +85,7 @@ impl Default for DatasetParams {
     fn default() -> Self {
         Self {
             hypotheses_per_object: 100,
+            class_weights: [1.0, 3.0],
             seed: 1,
             threads: 0,
             sampler: SamplerParams::default(),
@@ -105,7 +115,7 @@ pub struct Progress {
 pub struct GraspDataset {
     /// Successful grasps, by object then hypothesis index.
     pub records: Vec<GraspRecord>,
-    /// Per object: (name, hypotheses whose planned grasp had tactile contact on fewer than 2 fingers).
+    /// Per object: (name, hypotheses none of whose draws had tactile contact on 2 fingers or more).
     pub failed: Vec<(String, usize)>,
 }
 
@@ -129,17 +139,20 @@ pub fn run_hypothesis(
 ) -> Option<GraspRecord> {
     let hand = &params.hand;
     let model = &hand.model;
-    let h = sample(object, &params.sampler, rng);
-    let planned = plan(hand, object, placed, &h, rng);
     // A finger holds the object when its pads read contact (a link touching with its back
-    // or side does not count).
-    let mut holding = [false; 3];
-    for c in &planned.cells {
-        holding[c.finger] = true;
-    }
-    if holding.iter().filter(|&&t| t).count() < 2 {
-        return None;
-    }
+    // or side does not count); the planner re-draws grasps held by fewer than two.
+    let holds = |o: &TouchOutcome| {
+        let mut holding = [false; 3];
+        for c in &o.cells {
+            holding[c.finger] = true;
+        }
+        holding.iter().filter(|&&t| t).count() >= 2
+    };
+    let planned = (0..params.sampler.attempts.max(1)).find_map(|_| {
+        let h = sample(object, &params.sampler, rng);
+        let planned = plan(hand, object, placed, &h, rng);
+        holds(&planned).then_some(planned)
+    })?;
     let to_object = object_to_world(placed).inverse();
     let planned_hand = to_object * planned.hand_pose;
     let geom = geometric(
@@ -168,6 +181,36 @@ pub fn run_hypothesis(
     })
 }
 
+/// How many hypotheses each object gets: `hypotheses_per_object × objects.len()` shared in
+/// proportion to the class weights (largest remainders round up, ties to the earlier
+/// object), so the split depends on nothing but the objects and the parameters. Weights that
+/// are all zero, negative or not finite fall back to an equal split.
+pub fn allocation(objects: &[GraspObject], params: &DatasetParams) -> Vec<usize> {
+    let total = params.hypotheses_per_object * objects.len();
+    let weight = |o: &GraspObject| {
+        let w = params.class_weights[o.class().code() as usize];
+        if w.is_finite() && w > 0.0 { w } else { 0.0 }
+    };
+    let mut w: Vec<f64> = objects.iter().map(weight).collect();
+    let mut sum: f64 = w.iter().sum();
+    if sum <= 0.0 {
+        w = vec![1.0; objects.len()];
+        sum = objects.len() as f64;
+    }
+    let exact: Vec<f64> = w.iter().map(|w| w / sum * total as f64).collect();
+    let mut counts: Vec<usize> = exact.iter().map(|e| e.floor() as usize).collect();
+    let short = total.saturating_sub(counts.iter().sum());
+    let mut order: Vec<usize> = (0..objects.len()).collect();
+    order.sort_by(|&a, &b| {
+        let (ra, rb) = (exact[a] - exact[a].floor(), exact[b] - exact[b].floor());
+        rb.total_cmp(&ra).then(a.cmp(&b))
+    });
+    for &k in order.iter().take(short) {
+        counts[k] += 1;
+    }
+    counts
+}
+
 /// Generate the dataset for `objects`, in parallel; `progress` is called after every
 /// hypothesis (from the worker threads).
 pub fn generate(
@@ -175,8 +218,17 @@ pub fn generate(
     params: &DatasetParams,
     progress: Option<&(dyn Fn(Progress) + Sync)>,
 ) -> GraspDataset {
-    let n = params.hypotheses_per_object;
-    let total = n * objects.len();
+    let counts = allocation(objects, params);
+    // First job of each object: job j is hypothesis j − start[k] of object k.
+    let start: Vec<usize> = counts
+        .iter()
+        .scan(0, |acc, c| {
+            let s = *acc;
+            *acc += c;
+            Some(s)
+        })
+        .collect();
+    let total: usize = counts.iter().sum();
     let threads = if params.threads == 0 {
         std::thread::available_parallelism().map_or(1, |t| t.get())
     } else {
@@ -198,7 +250,8 @@ pub fn generate(
                     if j >= total {
                         break;
                     }
-                    let (k, i) = (j / n, j % n);
+                    let k = start.partition_point(|&s| s <= j) - 1;
+                    let i = j - start[k];
                     let mut rng = hypothesis_rng(params.seed, k, i);
                     let r = run_hypothesis(&objects[k], &placed[k], params, &mut rng, i as u64);
                     if let Ok(mut slot) = results[j].lock() {
@@ -214,7 +267,7 @@ pub fn generate(
     });
     let mut out = GraspDataset::default();
     let mut slots = results.into_iter().map(|m| m.into_inner().ok().flatten());
-    for o in objects {
+    for (o, &n) in objects.iter().zip(&counts) {
         let mut failed = 0;
         for _ in 0..n {
             match slots.next().flatten() {

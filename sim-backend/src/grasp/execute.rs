@@ -19,7 +19,8 @@ use crate::touch::touch_sim::{TactileHand, TouchOutcome};
 /// Pose noise of the real execution, in the object frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PoseNoise {
-    /// σ (m) of the palm position along object x, y, z (paper D: 0.4–1.1 cm).
+    /// σ (m) of the palm position along object x, y, z (paper D: 0.4–1.1 cm; by default
+    /// 1.1, 0.7, 0.4 cm: the vertical is the smallest, see [`PoseNoise::default`]).
     pub position_std: DVec3,
     /// σ (degrees) of a rotation about each object axis, about the palm centre.
     pub rotation_std_deg: f64,
@@ -39,7 +40,10 @@ impl PoseNoise {
 impl Default for PoseNoise {
     fn default() -> Self {
         Self {
-            position_std: DVec3::new(0.004, 0.007, 0.011),
+            // Largest in the table plane, where the manual placement errs (paper D places
+            // the object by hand, turning it in 45° steps); smallest vertically, where only
+            // the arm errs (the object stands on the table).
+            position_std: DVec3::new(0.011, 0.007, 0.004),
             rotation_std_deg: 2.0,
             backoff: 0.03,
         }

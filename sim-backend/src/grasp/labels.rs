@@ -9,6 +9,16 @@
 //! | hand-over | Tr | a mug's handle free (no hand box within `handle_clearance`), or at least `free_fraction` of the outer surface farther than `regrasp_clearance` from every hand box (room for the receiver's hand) |
 //! | pouring | R90 | not a top grasp (approach within `top_angle_deg` of straight down), and no hand box within `opening_clearance` of the opening (a bottle's top disc, a mug's rim and hole) |
 //! | dish-washing | R180 | mugs only; not a top grasp, no hand box within `rim_clearance` of the rim, and no part of the hand more than `rim_overhang` beyond the rim plane, so the mug can be put down upside down on its rim |
+//!
+//! Defaults, and why they changed:
+//! - `opening_clearance` and `rim_clearance` 5 mm (were 10 mm): the tutor rejects a hand
+//!   that covers or touches the opening ("should not cover opening part", Sec. IV-A); a palm
+//!   resting against the wall beside the rim stops `standoff` = 5 mm from the wall, ≥ 7 mm
+//!   from the mid-wall rim ring, and does not cover it, but at 10 mm it counted as covering
+//!   (every side grasp on the two short mugs failed pouring and dish-washing);
+//! - `rim_overhang` 10 cm (was 3 cm): "the grasp should allow placing the object
+//!   upside-down" is, in essence, rim clear and not from the top; a rack or a sink leaves
+//!   room beside the rim, so only a hand reaching far past the rim plane blocks it.
 
 use glam::{DAffine3, DVec3};
 
@@ -72,9 +82,10 @@ impl Default for LabelParams {
             regrasp_clearance: 0.025,
             free_fraction: 0.4,
             top_angle_deg: 45.0,
-            opening_clearance: 0.01,
-            rim_clearance: 0.01,
-            rim_overhang: 0.03,
+            // 5 mm: see the module documentation (a palm beside the rim is ≥ 7 mm away).
+            opening_clearance: 0.005,
+            rim_clearance: 0.005,
+            rim_overhang: 0.10,
         }
     }
 }

@@ -5,14 +5,16 @@
 //!
 //! 1. [`objects`]: one of the seven objects (three bottles, four mugs) or a user's mesh;
 //! 2. [`sampler`]: a hypothesis (approach direction, target, roll) in place of the planner;
-//! 3. [`execute`]: the planned grasp (approach until contact, close) and the "real" one,
-//!    from the planned pose with Gaussian pose noise (0.4–1.1 cm, Sec. IV-A);
+//! 3. [`execute`]: the planned grasp (approach until contact, close; a draw that does not
+//!    close on the object is drawn again, as a planner would) and the "real" one, from the
+//!    planned pose with Gaussian pose noise (0.4–1.1 cm, Sec. IV-A; largest in the table
+//!    plane);
 //! 4. [`labels`]: the tutor's geometric constraint T_sim on the planned grasp;
 //! 5. [`stability`]: transport, 90° and 180° rotation of the executed grasp against friction
 //!    limits (paper B's soft-finger model) and the grip force; T = T_sim ∧ stable;
 //! 6. [`features`]: Table I's O, A, H features;
-//! 7. [`dataset`]: parallel, seed-deterministic generation, task balancing; [`csv`]: export
-//!    and import.
+//! 7. [`dataset`]: parallel, seed-deterministic generation with more hypotheses on mugs
+//!    (`DatasetParams::class_weights`), task balancing; [`csv`]: export and import.
 //!
 //! # CSV schema
 //!

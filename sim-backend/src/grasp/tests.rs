@@ -324,15 +324,18 @@ fn balanced_subsets_have_equal_classes() {
     }
 }
 
-/// Generation statistics and time (release: `cargo test -p glance-sim --release grasp --
-/// --ignored --nocapture`).
+/// Generation statistics and time, and paper D's yield (release: `cargo test --release -p
+/// glance-sim --lib grasp::tests::generation_statistics -- --ignored --nocapture`; `GRASP_N`
+/// hypotheses per object on average, 1000 by default = 7000 in all). Paper D's balanced sets
+/// have 1026, 1143 and 831 positives (Sec. IV-A); the default run must give ≥ 850 positives
+/// and at least as many negatives per task, with under 5 % of the hypotheses failed.
 #[test]
 #[ignore = "timing; run in release"]
 fn generation_statistics() {
     let n: usize = std::env::var("GRASP_N")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(858);
+        .unwrap_or(1000);
     let objects = grasp_objects();
     let params = DatasetParams {
         hypotheses_per_object: n,
@@ -349,6 +352,13 @@ fn generation_statistics() {
         d.records.len(),
         d.failed
     );
+    let failed: usize = d.failed.iter().map(|f| f.1).sum();
+    let total = n * objects.len();
+    eprintln!(
+        "failure rate {:.1} % ({failed} of {total})",
+        100.0 * failed as f64 / total as f64
+    );
+    let mut counts = Vec::new();
     for t in Task::ALL {
         let (p, q) = d.counts(t);
         let geo = d.records.iter().filter(|r| r.geometric[t.index()]).count();
@@ -357,6 +367,7 @@ fn generation_statistics() {
             "{:>12}: positive {p}, negative {q}; geometric {geo}, stable {st}",
             t.name()
         );
+        counts.push((t, p, q));
     }
     for k in 0..=6 {
         let rs: Vec<_> = d
@@ -393,5 +404,50 @@ fn generation_statistics() {
             c(&|r| r.label[1]),
             c(&|r| r.label[2]),
         );
+    }
+    // The yield goals hold for the default run only (a smaller GRASP_N is for quick looks).
+    if n >= 1000 {
+        assert!(20 * failed < total, "{failed} of {total} hypotheses failed");
+        for (t, p, q) in counts {
+            assert!(
+                p >= 850 && q >= p,
+                "{}: {p} positives, {q} negatives",
+                t.name()
+            );
+        }
+    }
+}
+
+#[test]
+fn allocation_follows_the_class_weights() {
+    use super::dataset::allocation;
+    let objects = grasp_objects();
+    let params = DatasetParams {
+        hypotheses_per_object: 101,
+        ..DatasetParams::default()
+    };
+    let counts = allocation(&objects, &params);
+    assert_eq!(counts.iter().sum::<usize>(), 101 * objects.len());
+    let [wb, wm] = params.class_weights;
+    for (o, &c) in objects.iter().zip(&counts) {
+        let w = if o.class() == ObjectClass::Mug {
+            wm
+        } else {
+            wb
+        };
+        let exact = 101.0 * 7.0 * w / (3.0 * wb + 4.0 * wm);
+        assert!(
+            (c as f64 - exact).abs() < 1.0,
+            "{}: {c} vs {exact}",
+            o.name()
+        );
+    }
+    // Equal weights give every object the same share; unusable weights fall back to that.
+    for w in [[1.0, 1.0], [0.0, 0.0], [f64::NAN, -1.0]] {
+        let p = DatasetParams {
+            class_weights: w,
+            ..params.clone()
+        };
+        assert_eq!(allocation(&objects, &p), vec![101; 7], "{w:?}");
     }
 }

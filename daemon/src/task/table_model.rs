@@ -325,3 +325,6 @@ impl TableModel {
         Ok(out)
     }
 }
+
+#[cfg(test)]
+mod tests;

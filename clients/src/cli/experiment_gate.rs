@@ -62,6 +62,10 @@ pub struct ExperimentGateArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Structure search without the arcs from T to the selected groups (paper D's plain
+    /// spanning tree + hill climbing; see `SelectionParams::link_target`).
+    #[arg(long)]
+    pub free_structure: bool,
 }
 
 fn sim_task(t: Task) -> SimTask {
@@ -150,6 +154,7 @@ pub fn run(args: &ExperimentGateArgs) -> anyhow::Result<()> {
 
     let selection = SelectionParams {
         seed: args.seed,
+        link_target: !args.free_structure,
         ..SelectionParams::default()
     };
     let trial_params = TrialParams {

@@ -25,13 +25,13 @@ use super::select::hiton::{HitonParams, hiton_mb};
 #[non_exhaustive]
 pub enum SelectionError {
     /// Projection or discretisation failed.
-    #[error("features: {0}")]
+    #[error(transparent)]
     Features(#[from] super::select::FeatureError),
     /// Structure or parameter learning failed.
-    #[error("network: {0}")]
+    #[error(transparent)]
     Network(#[from] BnError),
     /// The SVM wrapper failed.
-    #[error("svm: {0}")]
+    #[error(transparent)]
     Classifier(#[from] LearnerError),
     /// A feature could not be encoded.
     #[error(transparent)]
@@ -70,10 +70,21 @@ pub struct SelectionParams {
     pub max_per_set: usize,
     /// Candidate numbers of states for the tuned groups (paper D, Sec. V-3).
     pub state_grid: Vec<usize>,
+    /// Tune the number of states of every selected continuous group except npos (fixed at
+    /// Table I's 16), not only paper D's {cvox, rad, fcon, iC, aNV}: our selections include
+    /// groups the paper's did not (size, dir, pG, pC), and 5 states lose what separates
+    /// them (size is the object's identity: 7 objects).
+    pub tune_all_states: bool,
     /// Dirichlet equivalent sample size of the CPTs.
     pub dirichlet: f64,
     /// Largest parent set in structure search.
     pub max_parents: usize,
+    /// Keep an arc from T to every selected group during structure search (a white list
+    /// for hill climbing). The groups were selected as T's Markov blanket; with BIC's
+    /// penalty on many-state variables (npos has 16 states) a free search on ~2000 rows
+    /// often routes them through the object variables instead, and the network then
+    /// ignores them given the object (see the README's gate figures for both variants).
+    pub link_target: bool,
     /// Seed.
     pub seed: u64,
 }
@@ -90,9 +101,11 @@ impl Default for SelectionParams {
             svm_c: 4.0,
             stop_accuracy: 0.95,
             max_per_set: 2,
-            state_grid: vec![2, 3, 5, 7, 9, 11, 14],
+            state_grid: vec![2, 3, 5, 7, 9, 12],
             dirichlet: 1.0,
             max_parents: 3,
+            link_target: true,
+            tune_all_states: true,
             seed: 1,
         }
     }
@@ -121,8 +134,14 @@ pub struct SelectionReport {
 /// Learns a network over `data` with node 0 = T: Chow–Liu tree rooted at T, hill climbing
 /// on BIC, CPTs with Dirichlet smoothing (paper D, Sec. III-B).
 pub fn learn_network(data: &DiscreteData, params: &SelectionParams) -> Result<Network, BnError> {
+    let required = if params.link_target {
+        (1..data.width()).map(|v| (0, v)).collect()
+    } else {
+        Vec::new()
+    };
     let options = HillClimbOptions {
         max_parents: Some(params.max_parents),
+        required,
         ..HillClimbOptions::default()
     };
     let result = learn_dag(data, 0, &options)?;
@@ -305,10 +324,19 @@ pub fn select_task(
         .map(|&g| (g, encoders[&g].clone()))
         .collect();
     let mut state_trials = Vec::new();
-    for &g in selected.iter().filter(|g| g.tuned_states()) {
+    let tuned = |g: &FeatureGroup| {
+        g.tuned_states()
+            || (params.tune_all_states && !matches!(g, FeatureGroup::Obcl | FeatureGroup::Npos))
+    };
+    for &g in selected.iter().filter(|g| tuned(g)) {
         let mut best_here = (states[&g], f64::NEG_INFINITY);
         for &m in &params.state_grid {
-            let enc = rep.encoder(g, m, params.gmm_starts, params.seed)?;
+            let enc = match rep.encoder(g, m, params.gmm_starts, params.seed) {
+                Ok(e) => e,
+                // More states than distinct values (e.g. size: one value per object).
+                Err(super::select::FeatureError::TooFewDistinct { .. }) => continue,
+                Err(e) => return Err(e.into()),
+            };
             let groups: Vec<(FeatureGroup, &Encoder)> = selected
                 .iter()
                 .map(|&h| (h, if h == g { &enc } else { &chosen[&h] }))

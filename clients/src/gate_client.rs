@@ -79,14 +79,29 @@ impl GateClient {
         let now = glance::rt::monotonic_ns();
         query.header = Header::new(self.seq, now, now);
         self.seq += 1;
-        let pending = self
-            .client
-            .send_copy(query)
-            .map_err(|e| GateQueryError::Send {
-                service: self.service.clone(),
-                message: format!("{e:?}"),
-            })?;
         let deadline = Instant::now() + timeout;
+        // A request sent while no server is connected reaches nobody: resend until one is
+        // (a gate that is starting up) or the timeout passes.
+        let pending = loop {
+            let pending = self
+                .client
+                .send_copy(query)
+                .map_err(|e| GateQueryError::Send {
+                    service: self.service.clone(),
+                    message: format!("{e:?}"),
+                })?;
+            if pending.number_of_server_connections() > 0 {
+                break pending;
+            }
+            drop(pending);
+            if Instant::now() >= deadline {
+                return Err(GateQueryError::Timeout {
+                    service: self.service.clone(),
+                    timeout,
+                });
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
         loop {
             match pending.receive() {
                 Ok(Some(r)) => return Ok(*r.payload()),

@@ -113,7 +113,7 @@ fn dataset(
     let step = (total / 20).max(1);
     let t0 = Instant::now();
     let report = |p: glance_sim::grasp::dataset::Progress| {
-        if p.done % step == 0 || p.done == p.total {
+        if p.done.is_multiple_of(step) || p.done == p.total {
             eprintln!(
                 "  grasps {:>5}/{} ({:.0} s)",
                 p.done,
@@ -201,7 +201,7 @@ pub fn run(args: &ExperimentGateArgs) -> anyhow::Result<()> {
         let done = AtomicUsize::new(0);
         let progress = || {
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-            if d % 10 == 0 || d == args.trials {
+            if d.is_multiple_of(10) || d == args.trials {
                 eprintln!("  trial {d}/{}", args.trials);
             }
         };

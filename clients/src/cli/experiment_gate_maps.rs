@@ -60,7 +60,7 @@ fn density(gmm: &Gmm, post: &[f64], x: &[f64]) -> f64 {
 /// `haptic_<task>.png` (the task's first selected haptic group, its first two low-D
 /// coordinates, the others at the data mean).
 pub fn likelihood_maps(out: &Path, results: &[TaskResult]) -> anyhow::Result<()> {
-    let mut sphere: Vec<(String, Box<dyn Fn([f64; 3]) -> f64 + '_>)> = Vec::new();
+    let mut sphere: Vec<plots::SpherePanel<'_>> = Vec::new();
     for r in results {
         for (c, name) in CLASSES.iter().enumerate() {
             let title = format!("{}, {name}", r.task.title());
@@ -105,7 +105,7 @@ pub fn likelihood_maps(out: &Path, results: &[TaskResult]) -> anyhow::Result<()>
             }
         };
         let range = (span(0), if d > 1 { span(1) } else { [0.0, 1.0] });
-        let mut panels: Vec<(String, Box<dyn Fn([f64; 2]) -> f64 + '_>)> = Vec::new();
+        let mut panels: Vec<plots::PlanePanel<'_>> = Vec::new();
         for (c, name) in CLASSES.iter().enumerate() {
             let title = format!("p({} | {}, {name})", h.name(), r.task.title());
             if let Some((post, gmm)) = state_posterior(&r.model, h, c) {

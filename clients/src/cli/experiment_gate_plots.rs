@@ -230,6 +230,11 @@ pub fn dag_dot(pic: &DagPicture) -> String {
     s
 }
 
+/// A titled function on the unit sphere (a panel of [`sphere_maps`]).
+pub type SpherePanel<'a> = (String, Box<dyn Fn([f64; 3]) -> f64 + 'a>);
+/// A titled function on the plane (a panel of [`plane_maps`]).
+pub type PlanePanel<'a> = (String, Box<dyn Fn([f64; 2]) -> f64 + 'a>);
+
 /// A grey level for a value in 0…1 (bright = likely, as in Fig. 6).
 fn shade(v: f64) -> RGBColor {
     let g = (v.clamp(0.0, 1.0) * 255.0) as u8;
@@ -238,10 +243,7 @@ fn shade(v: f64) -> RGBColor {
 
 /// Fig. 6 left: values on the unit sphere, seen from an oblique viewpoint (30° above the
 /// horizon), one disc per panel; `value(direction)` in 0…1 after normalisation per panel.
-pub fn sphere_maps(
-    path: &Path,
-    panels: &[(String, Box<dyn Fn([f64; 3]) -> f64 + '_>)],
-) -> anyhow::Result<()> {
+pub fn sphere_maps(path: &Path, panels: &[SpherePanel<'_>]) -> anyhow::Result<()> {
     super::plot::register_font();
     let size = 260i32;
     let root = BitMapBackend::new(
@@ -294,7 +296,7 @@ pub fn plane_maps(
     path: &Path,
     axes: (&str, &str),
     range: ([f64; 2], [f64; 2]),
-    panels: &[(String, Box<dyn Fn([f64; 2]) -> f64 + '_>)],
+    panels: &[PlanePanel<'_>],
 ) -> anyhow::Result<()> {
     super::plot::register_font();
     let size = 260u32;

@@ -159,19 +159,39 @@ pub fn dags(path: &Path, pictures: &[DagPicture]) -> anyhow::Result<()> {
         let r = 26i32;
         for (v, ps) in pic.parents.iter().enumerate() {
             for &p in ps {
-                let (x0, y0) = (pos[p].0 as f64, pos[p].1 as f64);
-                let (x1, y1) = (pos[v].0 as f64, pos[v].1 as f64);
-                let len = ((x1 - x0).powi(2) + (y1 - y0).powi(2)).sqrt().max(1.0);
-                let (ux, uy) = ((x1 - x0) / len, (y1 - y0) / len);
-                let start = (x0 + ux * r as f64, y0 + uy * r as f64);
-                let tip = (x1 - ux * r as f64, y1 - uy * r as f64);
+                let a = (pos[p].0 as f64, pos[p].1 as f64);
+                let b = (pos[v].0 as f64, pos[v].1 as f64);
+                // An arc spanning more than one layer bends sideways, so it does not run
+                // hidden behind the nodes between its ends.
+                let bend = if depth[v].abs_diff(depth[p]) > 1 { 45.0 } else { 0.0 };
+                let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt().max(1.0);
+                let (nx, ny) = (-(b.1 - a.1) / len, (b.0 - a.0) / len);
+                let c = ((a.0 + b.0) / 2.0 + nx * bend, (a.1 + b.1) / 2.0 + ny * bend);
+                let point = |t: f64| {
+                    let u = 1.0 - t;
+                    (
+                        u * u * a.0 + 2.0 * u * t * c.0 + t * t * b.0,
+                        u * u * a.1 + 2.0 * u * t * c.1 + t * t * b.1,
+                    )
+                };
+                let outside = |q: (f64, f64), centre: (f64, f64)| {
+                    ((q.0 - centre.0).powi(2) + (q.1 - centre.1).powi(2)).sqrt() > r as f64 + 1.0
+                };
+                let path: Vec<(f64, f64)> = (0..=40)
+                    .map(|i| point(i as f64 / 40.0))
+                    .filter(|&q| outside(q, a) && outside(q, b))
+                    .collect();
+                if path.len() < 2 {
+                    continue;
+                }
                 area.draw(&PathElement::new(
-                    vec![
-                        (start.0 as i32, start.1 as i32),
-                        (tip.0 as i32, tip.1 as i32),
-                    ],
+                    path.iter().map(|q| (q.0 as i32, q.1 as i32)).collect::<Vec<_>>(),
                     BLACK.stroke_width(2),
                 ))?;
+                let tip = path[path.len() - 1];
+                let prev = path[path.len() - 2];
+                let l = ((tip.0 - prev.0).powi(2) + (tip.1 - prev.1).powi(2)).sqrt().max(1e-9);
+                let (ux, uy) = ((tip.0 - prev.0) / l, (tip.1 - prev.1) / l);
                 let (bx, by) = (tip.0 - ux * 11.0, tip.1 - uy * 11.0);
                 let head = vec![
                     (tip.0 as i32, tip.1 as i32),

@@ -43,6 +43,11 @@ pub struct DemoArgs {
     /// using one already running.
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Acceptance threshold on p(success) for the glance-gated this command starts
+    /// (default: the model's, 0.5 — the networks are trained on balanced data, so a
+    /// cautious user raises it).
+    #[arg(long)]
+    pub threshold: Option<f64>,
     /// Give up after this many hypotheses.
     #[arg(long, default_value_t = 60)]
     pub max_hypotheses: usize,
@@ -100,12 +105,15 @@ pub fn run(prefix: &str, command: &GateCommand) -> anyhow::Result<()> {
     let _gated = match &a.model {
         Some(m) => {
             let exe = sibling("glance-gated")?;
-            let args = vec![
+            let mut args = vec![
                 "--model".to_string(),
                 m.display().to_string(),
                 "--prefix".into(),
                 prefix.to_string(),
             ];
+            if let Some(t) = a.threshold {
+                args.extend(["--threshold".to_string(), t.to_string()]);
+            }
             Some(ChildGuard::spawn("glance-gated", &exe, &args, false)?)
         }
         None => None,

@@ -113,6 +113,7 @@ pub fn run_gated(config: GatedConfig, stop: Arc<AtomicBool>) -> Result<GatedSumm
     let tasks: Vec<&str> = model.tasks().map(|t| t.column()).collect();
     tracing::info!(model = %path.display(), ?tasks, "gate model loaded");
     let mut engine = GateEngine::new(model)?;
+    super::daemon::quiet_iceoryx2_log();
     let node = NodeBuilder::new()
         .name(&NodeName::new("glance-gated").map_err(|e| ipc_err("node name")(format!("{e:?}")))?)
         .signal_handling_mode(SignalHandlingMode::Disabled)

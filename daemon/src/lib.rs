@@ -11,6 +11,7 @@ pub mod node;
 pub mod render;
 pub mod rt;
 pub mod slip;
+pub mod special;
 pub mod task;
 pub mod touch;
 pub mod vvs;

@@ -44,8 +44,9 @@ pub struct ExperimentGateArgs {
     /// Output folder.
     #[arg(long, default_value = "experiment-gate")]
     pub out: PathBuf,
-    /// Grasp hypotheses per object (seven objects).
-    #[arg(long, default_value_t = 900)]
+    /// Grasp hypotheses per object on average (seven objects; mugs get three times the
+    /// bottles' share, as only mugs afford dish-washing).
+    #[arg(long, default_value_t = 1400)]
     pub hypotheses: usize,
     /// Use this grasp CSV (as written by an earlier run) instead of simulating.
     #[arg(long)]

@@ -163,7 +163,11 @@ pub fn dags(path: &Path, pictures: &[DagPicture]) -> anyhow::Result<()> {
                 let b = (pos[v].0 as f64, pos[v].1 as f64);
                 // An arc spanning more than one layer bends sideways, so it does not run
                 // hidden behind the nodes between its ends.
-                let bend = if depth[v].abs_diff(depth[p]) > 1 { 45.0 } else { 0.0 };
+                let bend = if depth[v].abs_diff(depth[p]) > 1 {
+                    45.0
+                } else {
+                    0.0
+                };
                 let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt().max(1.0);
                 let (nx, ny) = (-(b.1 - a.1) / len, (b.0 - a.0) / len);
                 let c = ((a.0 + b.0) / 2.0 + nx * bend, (a.1 + b.1) / 2.0 + ny * bend);
@@ -185,12 +189,16 @@ pub fn dags(path: &Path, pictures: &[DagPicture]) -> anyhow::Result<()> {
                     continue;
                 }
                 area.draw(&PathElement::new(
-                    path.iter().map(|q| (q.0 as i32, q.1 as i32)).collect::<Vec<_>>(),
+                    path.iter()
+                        .map(|q| (q.0 as i32, q.1 as i32))
+                        .collect::<Vec<_>>(),
                     BLACK.stroke_width(2),
                 ))?;
                 let tip = path[path.len() - 1];
                 let prev = path[path.len() - 2];
-                let l = ((tip.0 - prev.0).powi(2) + (tip.1 - prev.1).powi(2)).sqrt().max(1e-9);
+                let l = ((tip.0 - prev.0).powi(2) + (tip.1 - prev.1).powi(2))
+                    .sqrt()
+                    .max(1e-9);
                 let (ux, uy) = ((tip.0 - prev.0) / l, (tip.1 - prev.1) / l);
                 let (bx, by) = (tip.0 - ux * 11.0, tip.1 - uy * 11.0);
                 let head = vec![

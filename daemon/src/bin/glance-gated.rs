@@ -2,8 +2,7 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 
 use clap::Parser;
 use glance::node::GatedConfig;
@@ -65,23 +64,7 @@ fn real_main() -> anyhow::Result<()> {
             .unwrap_or(std::path::Path::new("command line")),
     )?;
     glance::node::signals::install();
-    let stop = Arc::new(AtomicBool::new(false));
-    let watcher = {
-        let stop = stop.clone();
-        let deadline = args
-            .duration
-            .map(|s| std::time::Instant::now() + std::time::Duration::from_secs_f64(s.max(0.0)));
-        std::thread::spawn(move || {
-            while !stop.load(Ordering::Relaxed) {
-                if glance::node::signals::stop_requested()
-                    || deadline.is_some_and(|d| std::time::Instant::now() >= d)
-                {
-                    stop.store(true, Ordering::Relaxed);
-                }
-                std::thread::sleep(std::time::Duration::from_millis(20));
-            }
-        })
-    };
+    let (stop, watcher) = glance::node::process::stop_flag(args.duration);
     let result = run_gated(config, stop.clone());
     stop.store(true, Ordering::Relaxed);
     let _ = watcher.join();

@@ -41,6 +41,19 @@ pub enum ConfigError {
     },
 }
 
+/// Reads the TOML file `path` into `T`: an unreadable file, bad TOML, an unknown key or a
+/// wrong type is an error naming the file (and, from the TOML parser, the line).
+pub(crate) fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        path: path.into(),
+        source,
+    })?;
+    toml::from_str(&text).map_err(|e| ConfigError::Parse {
+        path: path.into(),
+        message: e.to_string().trim_end().replace('\n', "\n  "),
+    })
+}
+
 /// `[ipc]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

@@ -25,3 +25,30 @@ pub fn run_main(
         }
     }
 }
+
+/// A stop flag for a daemon's main loop: set on SIGINT / SIGTERM (once
+/// [`super::signals::install`] ran) or when `duration_s` seconds have passed. The watcher
+/// thread polls every 20 ms and ends once the flag is set; join it after the loop.
+pub fn stop_flag(
+    duration_s: Option<f64>,
+) -> (
+    std::sync::Arc<std::sync::atomic::AtomicBool>,
+    std::thread::JoinHandle<()>,
+) {
+    use std::sync::atomic::Ordering;
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = stop.clone();
+    let deadline = duration_s
+        .map(|s| std::time::Instant::now() + std::time::Duration::from_secs_f64(s.max(0.0)));
+    let watcher = std::thread::spawn(move || {
+        while !flag.load(Ordering::Relaxed) {
+            if super::signals::stop_requested()
+                || deadline.is_some_and(|d| std::time::Instant::now() >= d)
+            {
+                flag.store(true, Ordering::Relaxed);
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+    });
+    (stop, watcher)
+}

@@ -56,14 +56,7 @@ pub struct TouchdConfig {
 impl TouchdConfig {
     /// Reads and validates a config file; a relative `touch.references` is relative to it.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-            path: path.into(),
-            source,
-        })?;
-        let mut cfg: Self = toml::from_str(&text).map_err(|e| ConfigError::Parse {
-            path: path.into(),
-            message: e.to_string().trim_end().replace('\n', "\n  "),
-        })?;
+        let mut cfg: Self = super::config::read_toml(path)?;
         if let Some(r) = &cfg.touch.references
             && r.is_relative()
         {

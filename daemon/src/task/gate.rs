@@ -310,6 +310,14 @@ impl GateEngine {
         })
     }
 
+    fn index(&self, task: Task) -> Result<usize, GateError> {
+        self.model
+            .models
+            .iter()
+            .position(|m| m.task == task)
+            .ok_or(GateError::NoTask(task))
+    }
+
     /// The model.
     pub fn model(&self) -> &GateModel {
         &self.model
@@ -323,12 +331,7 @@ impl GateEngine {
         executed: bool,
         raw: &[f64],
     ) -> Result<&[(usize, usize)], GateError> {
-        let m = self
-            .model
-            .models
-            .iter()
-            .position(|m| m.task == task)
-            .ok_or(GateError::NoTask(task))?;
+        let m = self.index(task)?;
         if raw.len() != glance_ipc::GRASP_FEATURES {
             return Err(GateError::FeatureLength {
                 expected: glance_ipc::GRASP_FEATURES,
@@ -355,12 +358,7 @@ impl GateEngine {
         raw: &[f64],
     ) -> Result<(f64, f64), GateError> {
         self.evidence(task, executed, raw)?;
-        let m = self
-            .model
-            .models
-            .iter()
-            .position(|m| m.task == task)
-            .ok_or(GateError::NoTask(task))?;
+        let m = self.index(task)?;
         self.trees[m].posterior(&self.evidence, 0, &mut self.posterior)?;
         Ok((self.posterior[1], self.model.models[m].threshold))
     }

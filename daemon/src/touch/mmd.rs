@@ -2,6 +2,8 @@
 //! of 2-D principal-curvature samples, with Gaussian kernel `k(x,y) = exp(−|x−y|²/(2σ²))`
 //! (Björkman et al. use σ = 0.25).
 
+use crate::special::gamma::gamma_q;
+
 /// Gaussian kernel value for 2-D points; `inv` = 1/(2σ²).
 fn kernel(x: &[f64; 2], y: &[f64; 2], inv: f64) -> f64 {
     let (dx, dy) = (x[0] - y[0], x[1] - y[1]);
@@ -114,75 +116,6 @@ pub fn similarity_matrix(sets: &[Vec<[f64; 2]>], sigma: f64) -> Vec<Vec<f64>> {
         }
     }
     s
-}
-
-/// ln Γ(x) for x > 0 (Lanczos, g = 7, n = 9), with reflection below ½.
-fn ln_gamma(x: f64) -> f64 {
-    const C: [f64; 9] = [
-        0.999_999_999_999_809_9,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_1,
-        -176.615_029_162_140_6,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_572e-6,
-        1.505_632_735_149_311_6e-7,
-    ];
-    if x < 0.5 {
-        let pi = std::f64::consts::PI;
-        return (pi / (pi * x).sin()).ln() - ln_gamma(1.0 - x);
-    }
-    let x = x - 1.0;
-    let t = x + 7.5;
-    let s = C[0]
-        + C[1..]
-            .iter()
-            .enumerate()
-            .map(|(i, c)| c / (x + i as f64 + 1.0))
-            .sum::<f64>();
-    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + s.ln()
-}
-
-/// Regularised upper incomplete gamma Q(a, x) = Γ(a, x)/Γ(a) for a > 0, x ≥ 0: series for
-/// x < a + 1, Lentz continued fraction otherwise (Numerical Recipes §6.2).
-fn gamma_q(a: f64, x: f64) -> f64 {
-    if x <= 0.0 {
-        return 1.0;
-    }
-    let front = (-x + a * x.ln() - ln_gamma(a)).exp();
-    if x < a + 1.0 {
-        let (mut term, mut sum, mut ap) = (1.0 / a, 1.0 / a, a);
-        for _ in 0..10_000 {
-            ap += 1.0;
-            term *= x / ap;
-            sum += term;
-            if term.abs() < sum.abs() * 1e-15 {
-                break;
-            }
-        }
-        (1.0 - sum * front).clamp(0.0, 1.0)
-    } else {
-        const TINY: f64 = 1e-300;
-        let mut b = x + 1.0 - a;
-        let (mut c, mut d) = (1.0 / TINY, 1.0 / b);
-        let mut h = d;
-        for i in 1..10_000 {
-            let an = -(i as f64) * (i as f64 - a);
-            b += 2.0;
-            d = an * d + b;
-            d = if d.abs() < TINY { TINY } else { d };
-            c = b + an / c;
-            c = if c.abs() < TINY { TINY } else { c };
-            d = 1.0 / d;
-            let del = d * c;
-            h *= del;
-            if (del - 1.0).abs() < 1e-15 {
-                break;
-            }
-        }
-        (front * h).clamp(0.0, 1.0)
-    }
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@ pub mod kernel;
 pub mod klr;
 pub mod roc;
 mod simd_state;
-mod special;
+
 pub mod standardise;
 pub mod svm;
 pub mod ttest;

@@ -37,7 +37,7 @@ pub struct TTestResult {
 /// P(T ≥ t) for Student's t with `df` > 0 degrees of freedom, via the
 /// regularised incomplete beta function.
 pub fn student_t_sf(t: f64, df: f64) -> f64 {
-    crate::task::classify::special::student_t_sf(t, df)
+    crate::special::beta::student_t_sf(t, df)
 }
 
 fn mean_var(v: &[f64]) -> (f64, f64) {

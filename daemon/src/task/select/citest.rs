@@ -9,7 +9,7 @@
 
 use crate::task::bn::DiscreteData;
 
-use crate::task::select::chi2::chi2_sf;
+use crate::special::gamma::chi2_sf;
 
 /// Outcome of one G² test.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -2,7 +2,6 @@
 //! reduction (V-1), Gaussian-mixture discretisation (Eq. 4, V-3) and HITON Markov-blanket
 //! variable selection (V-2) with the G² conditional-independence test.
 
-pub mod chi2;
 pub mod citest;
 pub mod discretise;
 pub mod error;

@@ -28,7 +28,7 @@ fn g2_matches_hand_computation_on_a_2x2_table() {
             + 2.0 * 10.0 * (10.0f64 * 80.0 / 1600.0).ln());
     assert!((r.statistic - expect).abs() < 1e-10);
     assert_eq!(r.df, 1);
-    assert!((r.p_value - crate::task::select::chi2::chi2_sf(expect, 1.0)).abs() < 1e-15);
+    assert!((r.p_value - crate::special::gamma::chi2_sf(expect, 1.0)).abs() < 1e-15);
     assert!(r.p_value < 1e-4 && r.reliable);
 }
 

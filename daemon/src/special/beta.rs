@@ -1,36 +1,14 @@
-//! Special functions for the Student-t distribution: log-gamma, the regularised
-//! incomplete beta function (continued fraction evaluated by the modified Lentz
+//! The Student-t distribution: the regularised incomplete beta function (continued fraction evaluated by the modified Lentz
 //! method, Lentz 1976 / Thompson & Barnett 1986) and the t survival function.
 
-/// ½ ln(2π).
-const HALF_LN_2PI: f64 = 0.918_938_533_204_672_8;
-/// Argument above which the Stirling series is accurate to ~1e-14.
-const STIRLING_MIN: f64 = 10.0;
+use super::gamma::ln_gamma;
+
 /// Convergence threshold and "tiny" guard of Lentz's method.
 const CF_EPS: f64 = 1e-15;
 const CF_TINY: f64 = 1e-300;
 /// Continued-fraction terms allowed; convergence needs O(√max(a, b)) terms,
 /// so this covers degrees of freedom far beyond any realistic sample.
 const CF_MAX_TERMS: usize = 100_000;
-
-/// ln Γ(x) for x > 0: the recurrence Γ(x) = Γ(x + k) / (x (x+1) … (x+k−1)) moves the
-/// argument to ≥ 10, where the Stirling series with Bernoulli-number terms up to
-/// z⁻⁹ is accurate to about 1e-14.
-pub(crate) fn ln_gamma(x: f64) -> f64 {
-    let mut z = x;
-    let mut prod = 1.0;
-    while z < STIRLING_MIN {
-        prod *= z;
-        z += 1.0;
-    }
-    let inv = 1.0 / z;
-    let inv2 = inv * inv;
-    // Σ B_{2k} / (2k (2k−1) z^{2k−1}) for k = 1..5.
-    let series = inv
-        * (1.0 / 12.0
-            - inv2 * (1.0 / 360.0 - inv2 * (1.0 / 1260.0 - inv2 * (1.0 / 1680.0 - inv2 / 1188.0))));
-    (z - 0.5) * z.ln() - z + HALF_LN_2PI + series - prod.ln()
-}
 
 /// Continued fraction of I_x(a, b) (without its prefactor): with coefficients
 /// d_{2m+1} = −(a+m)(a+b+m)x / ((a+2m)(a+2m+1)) and d_{2m} = m(b−m)x / ((a+2m−1)(a+2m)),
@@ -66,7 +44,7 @@ fn beta_cf(a: f64, b: f64, x: f64) -> f64 {
 
 /// Regularised incomplete beta I_x(a, b) for a, b > 0, given x and y = 1 − x
 /// separately so callers can pass a precise complement.
-pub(crate) fn inc_beta(a: f64, b: f64, x: f64, y: f64) -> f64 {
+pub fn inc_beta(a: f64, b: f64, x: f64, y: f64) -> f64 {
     if x <= 0.0 {
         return 0.0;
     }
@@ -85,7 +63,7 @@ pub(crate) fn inc_beta(a: f64, b: f64, x: f64, y: f64) -> f64 {
 
 /// P(T ≥ t) for Student's t with ν > 0 degrees of freedom:
 /// for t ≥ 0 it is ½ I_{ν/(ν+t²)}(ν/2, ½), and 1 minus that for t < 0.
-pub(crate) fn student_t_sf(t: f64, nu: f64) -> f64 {
+pub fn student_t_sf(t: f64, nu: f64) -> f64 {
     if t.is_nan() || nu.is_nan() || nu <= 0.0 {
         return f64::NAN;
     }

@@ -32,10 +32,14 @@ fn experiment_model_served_by_glance_gated() {
             out.to_str().unwrap(),
         ])
         .env("RUST_LOG", "warn")
-        .stdout(std::process::Stdio::null())
-        .status()
+        .output()
         .expect("running glance experiment gate");
-    assert!(status.success(), "glance experiment gate failed: {status}");
+    assert!(
+        status.status.success(),
+        "glance experiment gate failed: {}\n{}",
+        status.status,
+        String::from_utf8_lossy(&status.stderr)
+    );
     for f in [
         "table.md",
         "auc.csv",

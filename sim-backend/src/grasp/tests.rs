@@ -326,7 +326,8 @@ fn balanced_subsets_have_equal_classes() {
 
 /// Generation statistics and time, and paper D's yield (release: `cargo test --release -p
 /// glance-sim --lib grasp::tests::generation_statistics -- --ignored --nocapture`; `GRASP_N`
-/// hypotheses per object on average, 1000 by default = 7000 in all). Paper D's balanced sets
+/// hypotheses per object on average, 1400 by default = 9800 in all, as `glance experiment
+/// gate` runs). Paper D's balanced sets
 /// have 1026, 1143 and 831 positives (Sec. IV-A); the default run must give ≥ 850 positives
 /// and at least as many negatives per task, with under 5 % of the hypotheses failed.
 #[test]
@@ -335,7 +336,7 @@ fn generation_statistics() {
     let n: usize = std::env::var("GRASP_N")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(1000);
+        .unwrap_or(1400);
     let objects = grasp_objects();
     let params = DatasetParams {
         hypotheses_per_object: n,
@@ -406,7 +407,7 @@ fn generation_statistics() {
         );
     }
     // The yield goals hold for the default run only (a smaller GRASP_N is for quick looks).
-    if n >= 1000 {
+    if n >= 1400 {
         assert!(20 * failed < total, "{failed} of {total} hypotheses failed");
         for (t, p, q) in counts {
             assert!(

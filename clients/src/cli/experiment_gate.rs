@@ -69,14 +69,6 @@ pub struct ExperimentGateArgs {
     pub free_structure: bool,
 }
 
-fn sim_task(t: Task) -> SimTask {
-    match t {
-        Task::HandOver => SimTask::HandOver,
-        Task::Pouring => SimTask::Pouring,
-        Task::DishWashing => SimTask::DishWashing,
-    }
-}
-
 /// One task's dataset, selection and evaluation.
 pub struct TaskResult {
     /// The task.
@@ -146,10 +138,14 @@ pub fn run(args: &ExperimentGateArgs) -> anyhow::Result<()> {
         .max(1);
     eprintln!("grasp dataset…");
     let (records, origin) = dataset(args, threads)?;
+    let dataset = GraspDataset {
+        records,
+        failed: Vec::new(),
+    };
+    let records = &dataset.records;
     let csv_path = args.out.join("grasps.csv");
     if args.dataset.is_none() {
-        write_csv(&csv_path, &records)
-            .with_context(|| format!("writing {}", csv_path.display()))?;
+        write_csv(&csv_path, records).with_context(|| format!("writing {}", csv_path.display()))?;
     }
     let t_data = start.elapsed().as_secs_f64();
 
@@ -168,7 +164,7 @@ pub fn run(args: &ExperimentGateArgs) -> anyhow::Result<()> {
     for task in Task::ALL {
         let t_task = Instant::now();
         let mut rng = SmallRng::seed_from_u64(args.seed ^ u64::from(task.id() + 1));
-        let idx = balanced(&records, task, args.per_class, &mut rng);
+        let idx = dataset.balanced(SimTask::from(task), args.per_class, &mut rng);
         if idx.len() < 20 {
             anyhow::bail!(
                 "task {}: only {} balanced grasps; simulate more hypotheses (--hypotheses)",
@@ -182,7 +178,7 @@ pub fn run(args: &ExperimentGateArgs) -> anyhow::Result<()> {
             .collect();
         let labels: Vec<bool> = idx
             .iter()
-            .map(|&i| records[i].positive(sim_task(task)))
+            .map(|&i| records[i].positive(SimTask::from(task)))
             .collect();
         eprintln!("{}: {} grasps, model selection…", task.column(), idx.len());
         let representation = Representation::fit(&raw, selection.kpca_fit, args.seed)
@@ -231,10 +227,10 @@ pub fn run(args: &ExperimentGateArgs) -> anyhow::Result<()> {
     let model = GateModel::new(results.iter().map(|r| r.model.clone()).collect());
     let model_path = args.out.join("gate-model.json");
     model.save(&model_path)?;
-    write_outputs(args, &records, &results)?;
+    write_outputs(args, &results)?;
     let md = table(
         &results,
-        &records,
+        records,
         &origin,
         t_data,
         t_learn,
@@ -251,30 +247,7 @@ pub fn run(args: &ExperimentGateArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Balanced indices for `task`: as many positives as negatives, at most `per_class` each.
-pub fn balanced(
-    records: &[GraspRecord],
-    task: Task,
-    per_class: usize,
-    rng: &mut SmallRng,
-) -> Vec<usize> {
-    use rand::seq::SliceRandom;
-    let (mut pos, mut neg): (Vec<usize>, Vec<usize>) =
-        (0..records.len()).partition(|&i| records[i].positive(sim_task(task)));
-    pos.shuffle(rng);
-    neg.shuffle(rng);
-    let k = pos.len().min(neg.len()).min(per_class);
-    let mut out: Vec<usize> = pos[..k].iter().chain(&neg[..k]).copied().collect();
-    out.sort_unstable();
-    out
-}
-
-fn write_outputs(
-    args: &ExperimentGateArgs,
-    records: &[GraspRecord],
-    results: &[TaskResult],
-) -> anyhow::Result<()> {
-    let _ = records;
+fn write_outputs(args: &ExperimentGateArgs, results: &[TaskResult]) -> anyhow::Result<()> {
     // AUC per trial.
     let mut csv = String::from("task,trial,klr_full,klr_partial,bn_full,bn_partial\n");
     for r in results {
@@ -387,7 +360,7 @@ fn table(
     for r in results {
         let p = records
             .iter()
-            .filter(|g| g.positive(sim_task(r.task)))
+            .filter(|g| g.positive(SimTask::from(r.task)))
             .count();
         let _ = writeln!(
             md,

@@ -46,7 +46,7 @@ pub struct DemoArgs {
     /// Acceptance threshold on p(success) for the glance-gated this command starts
     /// (default: the model's, 0.5 — the networks are trained on balanced data, so a
     /// cautious user raises it).
-    #[arg(long)]
+    #[arg(long, requires = "model")]
     pub threshold: Option<f64>,
     /// Give up after this many hypotheses.
     #[arg(long, default_value_t = 60)]
@@ -54,22 +54,6 @@ pub struct DemoArgs {
     /// Seed of the hypotheses.
     #[arg(long, default_value_t = 7)]
     pub seed: u64,
-}
-
-/// How one hypothesis fared.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Step {
-    /// Hypothesis index.
-    pub hypothesis: usize,
-    /// p(success) at the PLANNED stage.
-    pub planned: f64,
-    /// p(success) at the EXECUTED stage (NaN if not executed).
-    pub executed: f64,
-    /// Passed both guards.
-    pub accepted: bool,
-    /// The simulated manipulation's outcome (geometric constraint and stability), for
-    /// executed grasps.
-    pub truth: Option<bool>,
 }
 
 fn query(task: Task, stage: u32, hypothesis: usize, values: &[f64]) -> GraspQuery {
@@ -133,7 +117,7 @@ pub fn run(prefix: &str, command: &GateCommand) -> anyhow::Result<()> {
         a.object
     );
     let mut timeout = first_timeout;
-    let mut steps = Vec::new();
+    let mut judged = 0usize;
     for i in 0..a.max_hypotheses {
         let mut rng = hypothesis_rng(a.seed, 0, i);
         let h = sample(&object, &params.sampler, &mut rng);
@@ -163,13 +147,7 @@ pub fn run(prefix: &str, command: &GateCommand) -> anyhow::Result<()> {
                 "  #{i:<3} PLANNED  p = {p_plan:.3} < {:.2}: rejected before execution",
                 v.threshold
             );
-            steps.push(Step {
-                hypothesis: i,
-                planned: p_plan,
-                executed: f64::NAN,
-                accepted: false,
-                truth: None,
-            });
+            judged += 1;
             continue;
         }
         let executed = execute(hand, &placed, &planned.hand_pose, &params.noise, &mut rng);
@@ -195,13 +173,7 @@ pub fn run(prefix: &str, command: &GateCommand) -> anyhow::Result<()> {
         )
         .stable();
         let truth = geom && stable;
-        steps.push(Step {
-            hypothesis: i,
-            planned: p_plan,
-            executed: p_exec,
-            accepted: ok,
-            truth: Some(truth),
-        });
+        judged += 1;
         if !ok {
             println!(
                 "  #{i:<3} PLANNED  p = {p_plan:.3} accepted; EXECUTED p = {p_exec:.3} < {:.2}: release and replan (simulation: {})",
@@ -227,7 +199,7 @@ pub fn run(prefix: &str, command: &GateCommand) -> anyhow::Result<()> {
                 "FAILED (the gate was wrong)"
             }
         );
-        println!("{} hypotheses judged until both guards passed", steps.len());
+        println!("{} hypotheses judged until both guards passed", judged);
         return Ok(());
     }
     anyhow::bail!(

@@ -54,7 +54,8 @@ impl GatedConfig {
         Ok(cfg)
     }
 
-    /// Checks the values.
+    /// Checks the values (a missing `gate.model` is reported when the gate starts, after
+    /// command-line overrides).
     pub fn validate(&self, path: &Path) -> Result<(), ConfigError> {
         let bad = |field: &str, message: String| ConfigError::Invalid {
             path: path.into(),
@@ -71,12 +72,6 @@ impl GatedConfig {
             return Err(bad(
                 "gate.idle_poll_us",
                 format!("{} is not in 1…100000", self.gate.idle_poll_us),
-            ));
-        }
-        if self.gate.model.is_none() {
-            return Err(bad(
-                "gate.model",
-                "no model file given (train one with `glance experiment gate`)".into(),
             ));
         }
         Ok(())
@@ -104,9 +99,9 @@ mod tests {
         std::fs::write(&path, "[gate]\nthreshold = 1.5\nmodel = \"m.json\"\n").unwrap();
         let e = GatedConfig::load(&path).unwrap_err().to_string();
         assert!(e.contains("g.toml") && e.contains("gate.threshold"), "{e}");
+        // No model in the file is fine: `--model` may give it.
         std::fs::write(&path, "[gate]\n").unwrap();
-        let e = GatedConfig::load(&path).unwrap_err().to_string();
-        assert!(e.contains("gate.model"), "{e}");
+        assert_eq!(GatedConfig::load(&path).unwrap().gate.model, None);
         std::fs::write(&path, "[gate]\nmodel = \"m.json\"\nmistake = 1\n").unwrap();
         let e = GatedConfig::load(&path).unwrap_err().to_string();
         assert!(e.contains("mistake"), "{e}");

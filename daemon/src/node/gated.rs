@@ -25,7 +25,9 @@ pub enum GatedError {
     #[error("gate.model: {0}")]
     Model(#[from] GateError),
     /// No model configured.
-    #[error("gate.model is not set")]
+    #[error(
+        "no gate model: set gate.model or pass --model (train one with `glance experiment gate`)"
+    )]
     NoModel,
     /// iceoryx2 failed.
     #[error("glance-gated, {what}: {message}")]

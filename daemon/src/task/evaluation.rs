@@ -286,6 +286,16 @@ pub fn evaluate_task(
     for r in results.into_iter().flatten() {
         trials.push(r?);
     }
+    if trials.len() != params.trials {
+        return Err(SelectionError::Data {
+            task: model.task,
+            message: format!(
+                "{} of {} trials finished (a worker thread failed)",
+                trials.len(),
+                params.trials
+            ),
+        });
+    }
     let fpr = fpr_grid(params.roc_points);
     let mut curves = Vec::with_capacity(4);
     for k in 0..4 {

@@ -190,6 +190,36 @@ impl TaskModel {
                 ));
             }
         }
+        for v in &self.variables {
+            let name = v.group.name();
+            match &v.encoder {
+                Encoder::Categorical { values } if values.is_empty() => {
+                    return Err(format!(
+                        "task '{}': '{name}' has no states",
+                        self.task.column()
+                    ));
+                }
+                Encoder::Categorical { .. } => {}
+                Encoder::Continuous {
+                    projection,
+                    discretiser,
+                } => {
+                    let input = projection
+                        .as_ref()
+                        .map_or(v.group.raw_dim(), |k| k.input_dim());
+                    if input != v.group.raw_dim() || discretiser.dim() != v.encoder.low_dim(v.group)
+                    {
+                        return Err(format!(
+                            "task '{}': '{name}' encoder takes {input} values into {} dimensions, the group has {} raw values and its mixture {} dimensions",
+                            self.task.column(),
+                            v.encoder.low_dim(v.group),
+                            v.group.raw_dim(),
+                            discretiser.dim()
+                        ));
+                    }
+                }
+            }
+        }
         if !(0.0..=1.0).contains(&self.threshold) {
             return Err(format!(
                 "task '{}': threshold {} not in 0…1",
@@ -240,8 +270,11 @@ impl GateModel {
                 model.version
             )));
         }
-        for m in &model.models {
+        for (i, m) in model.models.iter().enumerate() {
             m.check().map_err(&bad)?;
+            if model.models[..i].iter().any(|o| o.task == m.task) {
+                return Err(bad(format!("two networks for task '{}'", m.task.column())));
+            }
         }
         Ok(model)
     }

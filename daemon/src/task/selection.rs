@@ -329,7 +329,7 @@ pub fn select_task(
             || (params.tune_all_states && !matches!(g, FeatureGroup::Obcl | FeatureGroup::Npos))
     };
     for &g in selected.iter().filter(|g| tuned(g)) {
-        let mut best_here = (states[&g], f64::NEG_INFINITY);
+        let mut best_here: Option<(usize, f64, Encoder)> = None;
         for &m in &params.state_grid {
             let enc = match rep.encoder(g, m, params.gmm_starts, params.seed) {
                 Ok(e) => e,
@@ -343,15 +343,14 @@ pub fn select_task(
                 .collect();
             let a = bn_cv_auc(rep, labels, &groups, params)?;
             state_trials.push((g, m, a));
-            if a > best_here.1 {
-                best_here = (m, a);
+            if best_here.as_ref().is_none_or(|b| a > b.1) {
+                best_here = Some((m, a, enc));
             }
         }
-        states.insert(g, best_here.0);
-        chosen.insert(
-            g,
-            rep.encoder(g, best_here.0, params.gmm_starts, params.seed)?,
-        );
+        if let Some((m, _, enc)) = best_here {
+            states.insert(g, m);
+            chosen.insert(g, enc);
+        }
     }
 
     let groups: Vec<(FeatureGroup, &Encoder)> =

@@ -7,6 +7,7 @@ use std::path::Path;
 
 use rand::SeedableRng;
 use rand::rngs::SmallRng;
+use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
 
 use super::bn::{
@@ -158,11 +159,18 @@ fn cv_target_loglik(
     let mut total = 0.0;
     let mut post = vec![0.0; data.cardinality(target)];
     let mut evidence = Vec::with_capacity(data.width());
+    // Seeded shuffled folds: a sorted table must not put one class in one fold.
+    let mut order: Vec<usize> = (0..n).collect();
+    order.shuffle(&mut SmallRng::seed_from_u64(params.seed));
+    let mut fold = vec![0usize; n];
+    for (k, &i) in order.iter().enumerate() {
+        fold[i] = k % 3;
+    }
     for f in 0..3 {
-        let train: Vec<usize> = (0..n).filter(|i| i % 3 != f).collect();
+        let train: Vec<usize> = (0..n).filter(|&i| fold[i] != f).collect();
         let (net, _) = learn_network(&data.select_rows(&train), target, params)?;
         let mut jt = JunctionTree::new(&net)?;
-        for i in (0..n).filter(|i| i % 3 == f) {
+        for i in (0..n).filter(|&i| fold[i] == f) {
             evidence.clear();
             evidence.extend(
                 (0..data.width())
@@ -272,6 +280,18 @@ impl TableModel {
                 model.codings.len(),
                 model.network.len()
             )));
+        }
+        for (v, c) in model.codings.iter().enumerate() {
+            if let ColumnCoding::Continuous(d) = c
+                && (d.states() != model.network.cardinality(v) || d.dim() != 1)
+            {
+                return Err(bad(format!(
+                    "node '{}' has {} states, its mixture {} components",
+                    model.network.variables()[v].name,
+                    model.network.cardinality(v),
+                    d.states()
+                )));
+            }
         }
         Ok(model)
     }

@@ -55,6 +55,16 @@ impl Task {
     }
 }
 
+impl From<glance::task::features::Task> for Task {
+    fn from(t: glance::task::features::Task) -> Self {
+        match t {
+            glance::task::features::Task::HandOver => Self::HandOver,
+            glance::task::features::Task::Pouring => Self::Pouring,
+            glance::task::features::Task::DishWashing => Self::DishWashing,
+        }
+    }
+}
+
 /// Thresholds of the constraints (see the module table).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LabelParams {

@@ -45,12 +45,31 @@ impl Variable {
     }
 }
 
-/// A discrete Bayesian network (validated: acyclic, CPT shapes, rows normalised).
+/// A discrete Bayesian network (validated: acyclic, CPT shapes, rows normalised). A
+/// deserialised network goes through [`Network::new`] too, so a malformed model file is an
+/// error, never a network that panics later.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "NetworkFile")]
 pub struct Network {
     variables: Vec<Variable>,
     parents: Vec<Vec<usize>>,
     cpts: Vec<Vec<f64>>,
+}
+
+/// A network as stored, before validation.
+#[derive(Deserialize)]
+struct NetworkFile {
+    variables: Vec<Variable>,
+    parents: Vec<Vec<usize>>,
+    cpts: Vec<Vec<f64>>,
+}
+
+impl TryFrom<NetworkFile> for Network {
+    type Error = BnError;
+
+    fn try_from(f: NetworkFile) -> Result<Self, BnError> {
+        Network::new(f.variables, f.parents, f.cpts)
+    }
 }
 
 /// Tolerance on CPT row sums.

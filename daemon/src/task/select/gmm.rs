@@ -221,10 +221,19 @@ impl Gmm {
     /// The MAP component of `x`: its discrete state for the Bayesian network.
     pub fn predict(&self, x: &[f64]) -> Result<usize, FeatureError> {
         check_point(x, self.dim)?;
-        let mut z = vec![0.0; self.dim];
+        // A stack scratch for the gate's query path (low-D variables, ≤ 16 values); the
+        // heap only for larger inputs.
+        let mut stack = [0.0; 16];
+        let mut heap = Vec::new();
+        let z: &mut [f64] = if self.dim <= stack.len() {
+            &mut stack[..self.dim]
+        } else {
+            heap.resize(self.dim, 0.0);
+            &mut heap
+        };
         let mut best = (0, f64::NEG_INFINITY);
         for (j, c) in self.components.iter().enumerate() {
-            let v = c.log_weighted(x, &mut z);
+            let v = c.log_weighted(x, z);
             if v > best.1 {
                 best = (j, v);
             }

@@ -1,5 +1,5 @@
-//! Paper D, Fig. 6: likelihood maps of a feature given the task succeeds and the object
-//! class, p(x | T = true, obcl) = Σ_s p(s | T = true, obcl) · N_s(x), where s runs over
+//! Paper D, Fig. 6: likelihood maps of a feature and the task's success given the object
+//! class, p(x, T = true | obcl) = p(T = true | obcl) Σ_s p(s | T = true, obcl) · N_s(x), where s runs over
 //! the feature's discrete states (mixture components, Eq. 4) and the state posterior comes
 //! from the task's network by junction-tree inference.
 
@@ -40,6 +40,12 @@ fn state_posterior(
     let mut post = vec![0.0; model.network.cardinality(node)];
     jt.posterior(&[(0, 1), (obcl, state)], node, &mut post)
         .ok()?;
+    // Weighted by p(T = true | obcl), so a class that never serves the task is dark.
+    let mut task = [0.0; 2];
+    jt.posterior(&[(obcl, state)], 0, &mut task).ok()?;
+    for p in &mut post {
+        *p *= task[1];
+    }
     Some((post, discretiser.gmm()))
 }
 
@@ -72,7 +78,7 @@ pub fn likelihood_maps(out: &Path, results: &[TaskResult]) -> anyhow::Result<()>
             }
         }
     }
-    plots::sphere_maps(&out.join("npos_maps.png"), &sphere)?;
+    plots::sphere_maps(&out.join("npos_maps.png"), &sphere, CLASSES.len())?;
 
     for r in results {
         let Some(h) = r
@@ -107,7 +113,7 @@ pub fn likelihood_maps(out: &Path, results: &[TaskResult]) -> anyhow::Result<()>
         let range = (span(0), if d > 1 { span(1) } else { [0.0, 1.0] });
         let mut panels: Vec<plots::PlanePanel<'_>> = Vec::new();
         for (c, name) in CLASSES.iter().enumerate() {
-            let title = format!("p({} | {}, {name})", h.name(), r.task.title());
+            let title = format!("p({}, {} | {name})", h.name(), r.task.title());
             if let Some((post, gmm)) = state_posterior(&r.model, h, c) {
                 let mean = mean.clone();
                 panels.push((

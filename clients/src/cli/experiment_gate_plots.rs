@@ -270,8 +270,9 @@ fn shade(v: f64) -> RGBColor {
 }
 
 /// Fig. 6 left: values on the unit sphere, seen from an oblique viewpoint (30° above the
-/// horizon), one disc per panel; `value(direction)` in 0…1 after normalisation per panel.
-pub fn sphere_maps(path: &Path, panels: &[SpherePanel<'_>]) -> anyhow::Result<()> {
+/// horizon), one disc per panel; panels are normalised to a shared maximum in consecutive
+/// groups of `group` (e.g. the object classes of one task), so they compare within a group.
+pub fn sphere_maps(path: &Path, panels: &[SpherePanel<'_>], group: usize) -> anyhow::Result<()> {
     super::plot::register_font();
     let size = 260i32;
     let root = BitMapBackend::new(
@@ -282,11 +283,9 @@ pub fn sphere_maps(path: &Path, panels: &[SpherePanel<'_>]) -> anyhow::Result<()
     root.fill(&WHITE)?;
     let elevation = 30f64.to_radians();
     let (se, ce) = elevation.sin_cos();
-    for (area, (title, f)) in root
-        .split_evenly((1, panels.len().max(1)))
-        .iter()
-        .zip(panels)
-    {
+    let areas = root.split_evenly((1, panels.len().max(1)));
+    let mut panel_values = Vec::with_capacity(panels.len());
+    for (area, (title, f)) in areas.iter().zip(panels) {
         area.draw(&Text::new(title.clone(), (8, 4), ("sans-serif", 15)))?;
         let r = (size / 2 - 14) as f64;
         let (cx, cy) = (size as f64 / 2.0, size as f64 / 2.0 + 22.0);
@@ -306,20 +305,25 @@ pub fn sphere_maps(path: &Path, panels: &[SpherePanel<'_>]) -> anyhow::Result<()
                 values.push((px, py, f(d)));
             }
         }
-        let hi = values
+        panel_values.push(values);
+    }
+    let group = group.max(1);
+    for (k, values) in panel_values.iter().enumerate() {
+        let first = k / group * group;
+        let hi = panel_values[first..(first + group).min(panel_values.len())]
             .iter()
-            .map(|v| v.2)
+            .flat_map(|v| v.iter().map(|p| p.2))
             .fold(0.0f64, f64::max)
             .max(1e-300);
-        for (px, py, v) in values {
-            area.draw_pixel((px, py), &shade(v / hi))?;
+        for &(px, py, v) in values {
+            areas[k].draw_pixel((px, py), &shade(v / hi))?;
         }
     }
     root.present()?;
     Ok(())
 }
 
-/// Fig. 6 right: a 2-D density map per panel over `[lo, hi]²`, normalised per panel.
+/// Fig. 6 right: a 2-D density map per panel over `[lo, hi]²`, all panels to one maximum.
 pub fn plane_maps(
     path: &Path,
     axes: (&str, &str),
@@ -332,6 +336,23 @@ pub fn plane_maps(
         .into_drawing_area();
     root.fill(&WHITE)?;
     let n = 120usize;
+    // One maximum for all panels, found on the same grid first.
+    let grid = |f: &dyn Fn([f64; 2]) -> f64| -> f64 {
+        let mut hi = 0.0f64;
+        for i in 0..n {
+            for j in 0..n {
+                let x = range.0[0] + (i as f64 + 0.5) * (range.0[1] - range.0[0]) / n as f64;
+                let y = range.1[0] + (j as f64 + 0.5) * (range.1[1] - range.1[0]) / n as f64;
+                hi = hi.max(f([x, y]));
+            }
+        }
+        hi
+    };
+    let hi = panels
+        .iter()
+        .map(|(_, f)| grid(f.as_ref()))
+        .fold(0.0f64, f64::max)
+        .max(1e-300);
     for (area, (title, f)) in root
         .split_evenly((1, panels.len().max(1)))
         .iter()
@@ -359,7 +380,6 @@ pub fn plane_maps(
                 cells.push((x, y, f([x, y])));
             }
         }
-        let hi = cells.iter().map(|c| c.2).fold(0.0f64, f64::max).max(1e-300);
         chart.draw_series(cells.into_iter().map(|(x, y, v)| {
             Rectangle::new(
                 [(x - dx / 2.0, y - dy / 2.0), (x + dx / 2.0, y + dy / 2.0)],

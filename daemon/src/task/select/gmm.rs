@@ -193,27 +193,25 @@ impl Gmm {
         Ok(g)
     }
 
-    /// `ln p(x)` under the mixture.
-    pub fn log_density(&self, x: &[f64]) -> Result<f64, FeatureError> {
+    /// `ln(λ_k N_k(x))` per component.
+    fn log_weighted(&self, x: &[f64]) -> Result<Vec<f64>, FeatureError> {
         check_point(x, self.dim)?;
         let mut z = vec![0.0; self.dim];
-        let mut lp: Vec<f64> = self
+        Ok(self
             .components
             .iter()
             .map(|c| c.log_weighted(x, &mut z))
-            .collect();
-        Ok(normalise_log(&mut lp))
+            .collect())
+    }
+
+    /// `ln p(x)` under the mixture.
+    pub fn log_density(&self, x: &[f64]) -> Result<f64, FeatureError> {
+        Ok(normalise_log(&mut self.log_weighted(x)?))
     }
 
     /// Posterior component probabilities `p(k | x)` (log-sum-exp normalised).
     pub fn responsibilities(&self, x: &[f64]) -> Result<Vec<f64>, FeatureError> {
-        check_point(x, self.dim)?;
-        let mut z = vec![0.0; self.dim];
-        let mut lp: Vec<f64> = self
-            .components
-            .iter()
-            .map(|c| c.log_weighted(x, &mut z))
-            .collect();
+        let mut lp = self.log_weighted(x)?;
         normalise_log(&mut lp);
         Ok(lp)
     }

@@ -8,6 +8,7 @@
 pub mod gp;
 pub mod model;
 pub mod node;
+pub mod recording;
 pub mod render;
 pub mod rt;
 pub mod slip;

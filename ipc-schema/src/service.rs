@@ -163,6 +163,12 @@ impl ServiceNames {
         self.name("gate/grasp")
     }
 
+    /// Every verdict of task gating, [`crate::GraspVerdict`], published beside the
+    /// request–response service so that recorders and monitors see them.
+    pub fn gate_verdicts(&self) -> ServiceName {
+        self.name("gate/verdicts")
+    }
+
     /// Every service name with the message type it carries, for tools that list services.
     pub fn all(&self) -> Vec<(ServiceName, &'static str)> {
         vec![
@@ -179,6 +185,7 @@ impl ServiceNames {
             (self.touch_action(), "glance::TouchAction"),
             (self.touch_shape(), "glance::ShapeSummary"),
             (self.gate(), "glance::GraspQuery -> glance::GraspVerdict"),
+            (self.gate_verdicts(), "glance::GraspVerdict"),
         ]
     }
 }

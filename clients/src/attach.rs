@@ -121,6 +121,12 @@ impl Glance {
 }
 
 impl<T: Debug + ZeroCopySend + 'static> Subscription<T> {
+    /// Applies `f` to the next queued sample where it lies in shared memory; `None` when
+    /// nothing is queued. Never blocks.
+    pub fn poll_with<R>(&self, mut f: impl FnMut(&T) -> R) -> Result<Option<R>, AttachError> {
+        self.receive_map(&mut f)
+    }
+
     /// Applies `f` to the next queued sample in shared memory, without copying it.
     fn receive_map<R>(&self, f: &mut impl FnMut(&T) -> R) -> Result<Option<R>, AttachError> {
         self.subscriber

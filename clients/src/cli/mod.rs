@@ -17,7 +17,9 @@ pub mod mesh_picture;
 pub mod monitor;
 pub mod plot;
 pub mod procs;
+pub mod record;
 pub mod render;
+pub mod replay;
 pub mod robot_args;
 pub mod slip_add;
 pub mod slip_fit;
@@ -46,6 +48,12 @@ pub enum Command {
     /// Run the simulator and the daemon, play a grasp-and-manipulate scenario and show the
     /// slip margin live; leaves no processes or shared memory behind.
     Demo(demo::DemoArgs),
+    /// Record glance services to an MCAP file (opens in Foxglove; replays with `glance
+    /// replay`).
+    Record(record::RecordArgs),
+    /// Publish the sensor streams of a recording again, paced as recorded or as fast as
+    /// possible.
+    Replay(replay::ReplayArgs),
     /// Camera tools: write RGB-D frames to the RGB-D folder format.
     Camera {
         /// What to do.
@@ -164,6 +172,8 @@ pub enum ExperimentWhat {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Demo(a) => demo::run(&cli.prefix, &a),
+        Command::Record(a) => record::run(&cli.prefix, &a),
+        Command::Replay(a) => replay::run(&cli.prefix, &a),
         Command::Bn { command } => bn::run(&command),
         Command::Gate { command } => gate::run(&cli.prefix, &command),
         Command::Render(a) => render::run(&a),

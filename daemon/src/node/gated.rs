@@ -12,6 +12,7 @@ use std::time::Duration;
 use glance_ipc::{GateVerdict, GraspQuery, GraspVerdict, Header, qos};
 use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
 
+use super::Publication;
 use super::gate_config::GatedConfig;
 use crate::rt::monotonic_ns;
 use crate::task::features::Task;
@@ -127,6 +128,9 @@ pub fn run_gated(config: GatedConfig, stop: Arc<AtomicBool>) -> Result<GatedSumm
             .server_builder()
             .create()
             .map_err(|e| ipc_err("gate server")(format!("{e:?}")))?;
+    // Every verdict is also published, for recorders and monitors.
+    let verdicts = Publication::<ipc::Service, GraspVerdict>::open(&node, names.gate_verdicts())
+        .map_err(|e| ipc_err("gate verdict service")(e.to_string()))?;
 
     let idle = Duration::from_micros(config.gate.idle_poll_us);
     let mut summary = GatedSummary::default();
@@ -152,6 +156,9 @@ pub fn run_gated(config: GatedConfig, stop: Arc<AtomicBool>) -> Result<GatedSumm
             if let Err(e) = request.send_copy(verdict) {
                 summary.send_failures += 1;
                 tracing::warn!("cannot answer hypothesis {}: {e:?}", q.hypothesis);
+            }
+            if let Err(e) = verdicts.publish(verdict) {
+                tracing::warn!("cannot publish verdict of hypothesis {}: {e}", q.hypothesis);
             }
         }
         if !served {

@@ -52,24 +52,31 @@ pub struct SlipLoopSettings {
 /// Time constant of the running bias estimate while nothing is held, s.
 const TARE_TIME_CONSTANT_S: f64 = 0.1;
 
-/// The slip loop's ports and state.
-pub struct SlipLoop<S: Service> {
+/// The slip loop's algorithm without IPC: newest valid wrench and grasp in, one
+/// [`SlipState`] per [`SlipCore::compute`]. Time is passed in, so the same core runs live
+/// (on the monotonic clock) and offline (on a recording's stamps, deterministically).
+pub struct SlipCore {
     settings: SlipLoopSettings,
-    wrench_sub: Subscriber<S, WrenchSample, ()>,
-    grasp_sub: Subscriber<S, GraspState, ()>,
-    slip_pub: Publication<S, SlipState>,
-    stats_pub: Publication<S, LoopStatistics>,
     monitor: Option<SlipMonitor>,
     wrench: Option<(WrenchSample, u64)>,
     grasp: Option<(GraspState, u64)>,
     seq: u64,
+    /// Running mean of the unloaded wrench (sensor bias), `[f; τ]`.
+    bias: Option<[f64; 6]>,
+}
+
+/// The slip loop's ports and state.
+pub struct SlipLoop<S: Service> {
+    core: SlipCore,
+    wrench_sub: Subscriber<S, WrenchSample, ()>,
+    grasp_sub: Subscriber<S, GraspState, ()>,
+    slip_pub: Publication<S, SlipState>,
+    stats_pub: Publication<S, LoopStatistics>,
     stats_seq: u64,
     last_stats_ns: u64,
     recorder: LoopRecorder,
     was_stale: bool,
     receive_errors: u64,
-    /// Running mean of the unloaded wrench (sensor bias), `[f; τ]`.
-    bias: Option<[f64; 6]>,
     loans: u64,
 }
 
@@ -80,111 +87,41 @@ fn service_err(service: &impl core::fmt::Display, e: impl core::fmt::Debug) -> S
     }
 }
 
-impl<S: Service> SlipLoop<S> {
-    /// Opens every service of the loop on `node`.
-    pub fn new(
-        node: &Node<S>,
-        settings: SlipLoopSettings,
-        monitor: Option<SlipMonitor>,
-        recorder: LoopRecorder,
-    ) -> Result<Self, SlipLoopError> {
-        let n = &settings.names;
-        let (wn, gn, sn, tn) = (n.wrench(), n.grasp(), n.slip(), n.slip_stats());
-        let wrench_sub = qos::open_data::<S, WrenchSample>(node, &wn)
-            .map_err(|e| service_err(&wn, e))?
-            .subscriber_builder()
-            .create()
-            .map_err(|e| service_err(&wn, e))?;
-        let grasp_sub = qos::open_data::<S, GraspState>(node, &gn)
-            .map_err(|e| service_err(&gn, e))?
-            .subscriber_builder()
-            .create()
-            .map_err(|e| service_err(&gn, e))?;
-        let slip_pub = Publication::open(node, sn)?;
-        let stats_pub = Publication::open(node, tn)?;
-        Ok(Self {
+impl SlipCore {
+    /// A core with `monitor` (none: every state says NO_MODEL).
+    pub fn new(settings: SlipLoopSettings, monitor: Option<SlipMonitor>) -> Self {
+        Self {
             settings,
-            wrench_sub,
-            grasp_sub,
-            slip_pub,
-            stats_pub,
             monitor,
             wrench: None,
             grasp: None,
             seq: 0,
-            stats_seq: 0,
-            last_stats_ns: monotonic_ns(),
-            recorder,
-            was_stale: false,
-            receive_errors: 0,
             bias: None,
-            loans: 0,
-        })
-    }
-
-    /// Statistics so far.
-    pub fn statistics(&self) -> LoopStatistics {
-        self.recorder.statistics()
-    }
-
-    /// Samples loaned from iceoryx2 so far (slip states and statistics). iceoryx2 0.10 heap-
-    /// allocates one small shared-state object per loan (`Rc::new` in
-    /// `port/details/chunk_mut_shared_state.rs`); this count lets the allocation test tell
-    /// those apart from glance's own code, which allocates nothing per tick.
-    pub fn samples_loaned(&self) -> u64 {
-        self.loans
-    }
-
-    /// Receive errors so far (e.g. a dead publisher's segment that could not be read).
-    pub fn receive_errors(&self) -> u64 {
-        self.receive_errors
-    }
-
-    /// Takes every new sample, keeps the newest valid one, counts the rest. Returns whether a
-    /// sample was rejected.
-    fn ingest(&mut self, now: u64) -> bool {
-        let mut rejected = false;
-        let mut fresh = 0u64;
-        loop {
-            match self.wrench_sub.receive() {
-                Ok(Some(sample)) => {
-                    let w = *sample;
-                    if w.validate(&self.settings.limits).is_ok() {
-                        self.track_bias(&w);
-                        self.wrench = Some((w, now));
-                        fresh += 1;
-                    } else {
-                        rejected = true;
-                        self.recorder.rejected(1);
-                    }
-                }
-                Ok(None) => break,
-                Err(_) => {
-                    self.receive_errors += 1;
-                    break;
-                }
-            }
         }
-        self.recorder.superseded(fresh.saturating_sub(1));
-        loop {
-            match self.grasp_sub.receive() {
-                Ok(Some(sample)) => {
-                    let g = *sample;
-                    if g.validate().is_ok() {
-                        self.grasp = Some((g, now));
-                    } else {
-                        rejected = true;
-                        self.recorder.rejected(1);
-                    }
-                }
-                Ok(None) => break,
-                Err(_) => {
-                    self.receive_errors += 1;
-                    break;
-                }
-            }
+    }
+
+    /// Offers a wrench sample that arrived at `now`; false (and nothing kept) if invalid.
+    pub fn offer_wrench(&mut self, w: &WrenchSample, now: u64) -> bool {
+        if w.validate(&self.settings.limits).is_err() {
+            return false;
         }
-        rejected
+        self.track_bias(w);
+        self.wrench = Some((*w, now));
+        true
+    }
+
+    /// Offers a grasp state that arrived at `now`; false (and nothing kept) if invalid.
+    pub fn offer_grasp(&mut self, g: &GraspState, now: u64) -> bool {
+        if g.validate().is_err() {
+            return false;
+        }
+        self.grasp = Some((*g, now));
+        true
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &SlipLoopSettings {
+        &self.settings
     }
 
     /// While nothing is held, follows the sensor's unloaded reading; frozen during a grasp.
@@ -219,8 +156,9 @@ impl<S: Service> SlipLoop<S> {
         self.bias.unwrap_or([0.0; 6])
     }
 
-    /// The slip state for the current inputs at time `now`.
-    fn compute(&mut self, now: u64, rejected: bool) -> SlipState {
+    /// The slip state for the current inputs at time `now` (the next sequence number);
+    /// `rejected` marks that an input was rejected since the last state.
+    pub fn compute(&mut self, now: u64, rejected: bool) -> SlipState {
         let mut status = 0;
         if rejected {
             status |= SlipStatus::REJECTED_INPUT;
@@ -304,7 +242,111 @@ impl<S: Service> SlipLoop<S> {
             state.mode = SlipMode::Unknown as u32;
         }
         state.status = SlipStatus(status);
+        self.seq += 1;
         state
+    }
+
+}
+
+impl<S: Service> SlipLoop<S> {
+    /// Opens every service of the loop on `node`.
+    pub fn new(
+        node: &Node<S>,
+        settings: SlipLoopSettings,
+        monitor: Option<SlipMonitor>,
+        recorder: LoopRecorder,
+    ) -> Result<Self, SlipLoopError> {
+        let n = &settings.names;
+        let (wn, gn, sn, tn) = (n.wrench(), n.grasp(), n.slip(), n.slip_stats());
+        let wrench_sub = qos::open_data::<S, WrenchSample>(node, &wn)
+            .map_err(|e| service_err(&wn, e))?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| service_err(&wn, e))?;
+        let grasp_sub = qos::open_data::<S, GraspState>(node, &gn)
+            .map_err(|e| service_err(&gn, e))?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| service_err(&gn, e))?;
+        let slip_pub = Publication::open(node, sn)?;
+        let stats_pub = Publication::open(node, tn)?;
+        Ok(Self {
+            core: SlipCore::new(settings, monitor),
+            wrench_sub,
+            grasp_sub,
+            slip_pub,
+            stats_pub,
+            stats_seq: 0,
+            last_stats_ns: monotonic_ns(),
+            recorder,
+            was_stale: false,
+            receive_errors: 0,
+            loans: 0,
+        })
+    }
+
+    /// Statistics so far.
+    pub fn statistics(&self) -> LoopStatistics {
+        self.recorder.statistics()
+    }
+
+    /// Samples loaned from iceoryx2 so far (slip states and statistics). iceoryx2 0.10 heap-
+    /// allocates one small shared-state object per loan (`Rc::new` in
+    /// `port/details/chunk_mut_shared_state.rs`); this count lets the allocation test tell
+    /// those apart from glance's own code, which allocates nothing per tick.
+    pub fn samples_loaned(&self) -> u64 {
+        self.loans
+    }
+
+    /// Receive errors so far (e.g. a dead publisher's segment that could not be read).
+    pub fn receive_errors(&self) -> u64 {
+        self.receive_errors
+    }
+
+    /// Takes every new sample, keeps the newest valid one, counts the rest. Returns whether a
+    /// sample was rejected.
+    fn ingest(&mut self, now: u64) -> bool {
+        let mut rejected = false;
+        let mut fresh = 0u64;
+        loop {
+            match self.wrench_sub.receive() {
+                Ok(Some(sample)) => {
+                    if self.core.offer_wrench(&sample, now) {
+                        fresh += 1;
+                    } else {
+                        rejected = true;
+                        self.recorder.rejected(1);
+                    }
+                }
+                Ok(None) => break,
+                Err(_) => {
+                    self.receive_errors += 1;
+                    break;
+                }
+            }
+        }
+        self.recorder.superseded(fresh.saturating_sub(1));
+        loop {
+            match self.grasp_sub.receive() {
+                Ok(Some(sample)) => {
+                    if !self.core.offer_grasp(&sample, now) {
+                        rejected = true;
+                        self.recorder.rejected(1);
+                    }
+                }
+                Ok(None) => break,
+                Err(_) => {
+                    self.receive_errors += 1;
+                    break;
+                }
+            }
+        }
+        rejected
+    }
+
+    /// The current sensor bias `[f; τ]` (zero before any sample or without taring).
+    pub fn bias(&self) -> [f64; 6] {
+        self.core.bias()
     }
 
     /// One tick: ingest, compute, publish, and every `stats_interval` the statistics.
@@ -312,7 +354,7 @@ impl<S: Service> SlipLoop<S> {
         self.recorder.tick(tick);
         let start = monotonic_ns();
         let rejected = self.ingest(start);
-        let state = self.compute(start, rejected);
+        let state = self.core.compute(start, rejected);
         let stale = state.status.has(SlipStatus::STALE_WRENCH);
         if stale {
             self.recorder.stale();
@@ -320,18 +362,17 @@ impl<S: Service> SlipLoop<S> {
         if stale != self.was_stale {
             // A rare transition, not the steady state: logging may allocate here.
             if stale {
-                tracing::warn!(service = %self.settings.names.wrench(), "wrench stream stale: margins are marked STALE");
+                tracing::warn!(service = %self.core.settings.names.wrench(), "wrench stream stale: margins are marked STALE");
             } else {
-                tracing::info!(service = %self.settings.names.wrench(), "wrench stream fresh again");
+                tracing::info!(service = %self.core.settings.names.wrench(), "wrench stream fresh again");
             }
             self.was_stale = stale;
         }
         self.loans += 1;
         self.slip_pub.publish(state)?;
-        self.seq += 1;
         let end = monotonic_ns();
         self.recorder.compute(end - start);
-        if end.saturating_sub(self.last_stats_ns) >= self.settings.stats_interval_ns {
+        if end.saturating_sub(self.last_stats_ns) >= self.core.settings.stats_interval_ns {
             self.last_stats_ns = end;
             self.publish_stats(end)?;
         }

@@ -155,6 +155,32 @@ impl RecordingWriter {
         Ok(())
     }
 
+    /// Writes channel `channel` of a message of `stream` that was already encoded (with
+    /// [`Recorded::encode`]), e.g. on another thread. Counts the message once, on channel 0.
+    pub fn write_encoded(
+        &mut self,
+        stream: Stream,
+        channel: usize,
+        log_time_ns: u64,
+        header: &glance_ipc::Header,
+        json: &[u8],
+    ) -> Result<(), RecordingError> {
+        let channel_id = self.channel(stream, channel)?;
+        let h = mcap::records::MessageHeader {
+            channel_id,
+            sequence: header.seq as u32,
+            log_time: log_time_ns,
+            publish_time: header.stamp_ns,
+        };
+        self.mcap
+            .write_to_known_channel(&h, json)
+            .map_err(self.mcap_err("writing a message"))?;
+        if channel == 0 {
+            *self.counts.entry(stream).or_default() += 1;
+        }
+        Ok(())
+    }
+
     /// Messages written so far, per stream.
     pub fn counts(&self) -> &StreamCounts {
         &self.counts

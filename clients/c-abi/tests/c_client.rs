@@ -21,8 +21,11 @@ fn cc() -> String {
 /// `target/<profile>/deps`, where `cargo test` leaves the library this test was built with.
 fn lib_dir() -> PathBuf {
     let profile = profile_dir();
-    let has_both =
-        |d: &Path| ["libglance_c.so", "libglance_c.a"].iter().all(|l| d.join(l).is_file());
+    let has_both = |d: &Path| {
+        ["libglance_c.so", "libglance_c.a"]
+            .iter()
+            .all(|l| d.join(l).is_file())
+    };
     [profile.join("deps"), profile.clone()]
         .into_iter()
         .find(|d| has_both(d))

@@ -17,8 +17,8 @@ use anyhow::Context;
 use glance::recording::{Recorded, RecordingWriter, Stream};
 use glance_ipc::{
     CameraPoseTruth, GraspState, GraspVerdict, Header, JointState, LoopStatistics, ObjectCloud,
-    PoseEstimate, RgbdFrame, ServicePrefix, ShapeSummary, SlipState, TactileContacts,
-    TouchAction, WrenchSample, qos::Qos,
+    PoseEstimate, RgbdFrame, ServicePrefix, ShapeSummary, SlipState, TactileContacts, TouchAction,
+    WrenchSample, qos::Qos,
 };
 
 use crate::{Glance, Subscription};
@@ -95,17 +95,48 @@ struct Encoded {
     json: String,
 }
 
+/// What the receiving thread hands to the writing thread: small messages already encoded,
+/// camera frames as copies (encoding 2.5 MB of base64 would hold up the receiving thread
+/// longer than the 650 Hz streams' buffers last).
+enum Item {
+    Encoded(Encoded),
+    Frame(u64, Box<RgbdFrame>),
+}
+
+/// Camera frames that may wait for the writer (a frame is 1.5 MB).
+const FRAME_POOL: usize = 16;
+
 /// Bytes of encoded messages that may wait for the writer (about 50 camera frames).
 const QUEUE_BYTES: usize = 256 << 20;
 
 struct Sink {
-    tx: mpsc::Sender<Encoded>,
+    tx: mpsc::Sender<Item>,
     recycled: mpsc::Receiver<String>,
+    free_frames: mpsc::Receiver<Box<RgbdFrame>>,
+    frames_out: usize,
     queued: Arc<AtomicUsize>,
-    encoded_bytes: u64,
+    encoded_bytes: Arc<AtomicUsize>,
 }
 
 impl Sink {
+    /// Copies `frame` for the writing thread; false if all pooled frames are waiting.
+    fn push_frame(&mut self, log_time_ns: u64, frame: &RgbdFrame) -> bool {
+        let mut copy = match self.free_frames.try_recv() {
+            Ok(f) => f,
+            Err(_) if self.frames_out < FRAME_POOL => {
+                self.frames_out += 1;
+                RgbdFrame::boxed_zeroed()
+            }
+            Err(_) => return false,
+        };
+        copy.header = frame.header;
+        copy.intrinsics = frame.intrinsics;
+        copy.depth_scale = frame.depth_scale;
+        copy.rgb.copy_from_slice(&frame.rgb);
+        copy.depth.copy_from_slice(&frame.depth);
+        self.tx.send(Item::Frame(log_time_ns, copy)).is_ok()
+    }
+
     /// Encodes every channel of `msg` and queues it; false if the queue is over budget.
     fn push<M: Recorded>(&mut self, log_time_ns: u64, msg: &M) -> bool {
         if self.queued.load(Ordering::Relaxed) > QUEUE_BYTES {
@@ -116,7 +147,7 @@ impl Sink {
             json.clear();
             msg.encode(channel, &mut json);
             self.queued.fetch_add(json.len(), Ordering::Relaxed);
-            self.encoded_bytes += json.len() as u64;
+            self.encoded_bytes.fetch_add(json.len(), Ordering::Relaxed);
             let item = Encoded {
                 stream: M::STREAM,
                 channel,
@@ -124,7 +155,7 @@ impl Sink {
                 header: *msg.header(),
                 json,
             };
-            if self.tx.send(item).is_err() {
+            if self.tx.send(Item::Encoded(item)).is_err() {
                 return false;
             }
         }
@@ -155,7 +186,12 @@ impl<T: Recorded> Tap for Typed<T> {
             let now = glance::rt::monotonic_ns();
             let got = self.sub.poll_with(|m: &T| {
                 let seq = m.header().seq;
-                (seq, sink.push(now, m))
+                let any: &dyn std::any::Any = m;
+                let kept = match any.downcast_ref::<RgbdFrame>() {
+                    Some(frame) => sink.push_frame(now, frame),
+                    None => sink.push(now, m),
+                };
+                (seq, kept)
             })?;
             let Some((seq, kept)) = got else {
                 return Ok(n);
@@ -182,7 +218,10 @@ fn tap<T: Recorded>(glance: &Glance, qos: Qos) -> anyhow::Result<Box<dyn Tap>> {
     let sub = glance
         .subscribe_with::<T>(service, qos)
         .with_context(|| format!("subscribing to the {} stream", T::STREAM.name()))?;
-    Ok(Box::new(Typed { sub, last_seq: None }))
+    Ok(Box::new(Typed {
+        sub,
+        last_seq: None,
+    }))
 }
 
 fn open_tap(glance: &Glance, stream: Stream) -> anyhow::Result<Box<dyn Tap>> {
@@ -213,7 +252,10 @@ pub fn parse_streams(names: &[String]) -> anyhow::Result<Vec<Stream>> {
         .map(|n| {
             Stream::parse(n.trim()).with_context(|| {
                 let all: Vec<_> = Stream::ALL.iter().map(|s| s.name()).collect();
-                format!("unknown stream `{n}` in --services (streams: {})", all.join(", "))
+                format!(
+                    "unknown stream `{n}` in --services (streams: {})",
+                    all.join(", ")
+                )
             })
         })
         .collect()
@@ -233,24 +275,47 @@ pub fn record(
         .map(|s| open_tap(&glance, *s))
         .collect::<anyhow::Result<Vec<_>>>()?;
     let mut writer = RecordingWriter::create(&args.file, &service_prefix)?;
-    let (tx, rx) = mpsc::channel::<Encoded>();
+    let (tx, rx) = mpsc::channel::<Item>();
     let (recycle_tx, recycled) = mpsc::channel::<String>();
+    let (frame_tx, free_frames) = mpsc::channel::<Box<RgbdFrame>>();
     let queued = Arc::new(AtomicUsize::new(0));
+    let encoded_bytes = Arc::new(AtomicUsize::new(0));
     let writer_queued = Arc::clone(&queued);
+    let writer_encoded = Arc::clone(&encoded_bytes);
     let writing = std::thread::Builder::new()
         .name("glance-record-write".into())
         .spawn(move || -> anyhow::Result<RecordingWriter> {
             let mut last_flush = Instant::now();
-            for m in rx {
-                writer.write_encoded(
-                    m.stream,
-                    m.channel,
-                    m.log_time_ns,
-                    &m.header,
-                    m.json.as_bytes(),
-                )?;
-                writer_queued.fetch_sub(m.json.len(), Ordering::Relaxed);
-                let _ = recycle_tx.send(m.json);
+            let mut json = String::new();
+            for item in rx {
+                match item {
+                    Item::Encoded(m) => {
+                        writer.write_encoded(
+                            m.stream,
+                            m.channel,
+                            m.log_time_ns,
+                            &m.header,
+                            m.json.as_bytes(),
+                        )?;
+                        writer_queued.fetch_sub(m.json.len(), Ordering::Relaxed);
+                        let _ = recycle_tx.send(m.json);
+                    }
+                    Item::Frame(log_time_ns, frame) => {
+                        for channel in 0..Stream::Rgbd.channels().len() {
+                            json.clear();
+                            frame.encode(channel, &mut json);
+                            writer_encoded.fetch_add(json.len(), Ordering::Relaxed);
+                            writer.write_encoded(
+                                Stream::Rgbd,
+                                channel,
+                                log_time_ns,
+                                &frame.header,
+                                json.as_bytes(),
+                            )?;
+                        }
+                        let _ = frame_tx.send(frame);
+                    }
+                }
                 // Whole chunks every two seconds: a killed recorder leaves a readable file.
                 if last_flush.elapsed() > Duration::from_secs(2) {
                     writer.flush()?;
@@ -263,8 +328,10 @@ pub fn record(
     let mut sink = Sink {
         tx,
         recycled,
+        free_frames,
+        frames_out: 0,
         queued,
-        encoded_bytes: 0,
+        encoded_bytes: Arc::clone(&encoded_bytes),
     };
     let mut stats: Vec<StreamSummary> = vec![StreamSummary::default(); taps.len()];
     let started = Instant::now();
@@ -291,7 +358,7 @@ pub fn record(
             eprint!(
                 "\rrecording {:>6.1} s  {total:>9} messages  {:>8.1} MB encoded  {lost} lost   ",
                 started.elapsed().as_secs_f64(),
-                sink.encoded_bytes as f64 / 1e6
+                sink.encoded_bytes.load(Ordering::Relaxed) as f64 / 1e6
             );
         }
         if got == 0 {
@@ -299,11 +366,11 @@ pub fn record(
         }
     }
     let seconds = started.elapsed().as_secs_f64();
-    let encoded_bytes = sink.encoded_bytes;
     drop(sink);
     let writer = writing
         .join()
         .map_err(|_| anyhow::anyhow!("the writing thread panicked"))??;
+    let encoded_bytes = encoded_bytes.load(Ordering::Relaxed) as u64;
     writer.finish()?;
     if live {
         eprintln!();

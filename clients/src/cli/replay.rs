@@ -172,49 +172,67 @@ pub fn replay(
     let start_ns = monotonic_ns();
     let mut first_log: Option<u64> = None;
     let mut last_log = 0u64;
-    for item in reader.messages() {
-        if stop() {
-            break;
-        }
-        let m = match item {
-            Ok(m) => m,
-            Err(e @ RecordingError::Decode { .. }) => {
-                summary.undecodable += 1;
-                tracing::warn!("{e}");
-                continue;
+    // Decoding (an RGB-D frame is 2.5 MB of base64) runs ahead on its own thread, so the
+    // pacing thread only sleeps and publishes.
+    std::thread::scope(|scope| -> anyhow::Result<()> {
+        let (tx, rx) = std::sync::mpsc::sync_channel(256);
+        let reader = &reader;
+        scope.spawn(move || {
+            for item in reader.messages() {
+                if tx.send(item).is_err() {
+                    break;
+                }
             }
-            Err(e) => {
-                summary.file_error = Some(e.to_string());
+        });
+        for item in rx {
+            if stop() {
                 break;
             }
-        };
-        let stream = m.message.stream();
-        if !selected.contains(&stream) {
-            summary.skipped += 1;
-            continue;
-        }
-        let first = *first_log.get_or_insert(m.log_time_ns);
-        last_log = last_log.max(m.log_time_ns);
-        if !args.max {
-            let offset = (m.log_time_ns.saturating_sub(first) as f64 / args.rate) as u64;
-            let target = start_ns + offset;
-            let now = monotonic_ns();
-            if target > now {
-                std::thread::sleep(Duration::from_nanos(target - now));
+            let m = match item {
+                Ok(m) => m,
+                Err(e @ RecordingError::Decode { .. }) => {
+                    summary.undecodable += 1;
+                    tracing::warn!("{e}");
+                    continue;
+                }
+                Err(e) => {
+                    summary.file_error = Some(e.to_string());
+                    break;
+                }
+            };
+            let stream = m.message.stream();
+            if !selected.contains(&stream) {
+                summary.skipped += 1;
+                continue;
             }
-            let late = monotonic_ns().saturating_sub(target);
-            errors.push(late as f64 * 1e-3);
-        }
-        publishers.publish(m.message, |h| {
-            let now = monotonic_ns();
-            Header {
-                stamp_ns: now,
-                source_stamp_ns: now.saturating_sub(h.stamp_ns.saturating_sub(h.source_stamp_ns)),
-                ..*h
+            let first = *first_log.get_or_insert(m.log_time_ns);
+            last_log = last_log.max(m.log_time_ns);
+            if !args.max {
+                let offset = (m.log_time_ns.saturating_sub(first) as f64 / args.rate) as u64;
+                let target = start_ns + offset;
+                let now = monotonic_ns();
+                if target > now {
+                    std::thread::sleep(Duration::from_nanos(target - now));
+                }
+                let late = monotonic_ns().saturating_sub(target);
+                errors.push(late as f64 * 1e-3);
             }
-        })?;
-        *summary.published.entry(stream.name().to_string()).or_default() += 1;
-    }
+            publishers.publish(m.message, |h| {
+                let now = monotonic_ns();
+                Header {
+                    stamp_ns: now,
+                    source_stamp_ns: now
+                        .saturating_sub(h.stamp_ns.saturating_sub(h.source_stamp_ns)),
+                    ..*h
+                }
+            })?;
+            *summary
+                .published
+                .entry(stream.name().to_string())
+                .or_default() += 1;
+        }
+        Ok(())
+    })?;
     summary.wall_seconds = (monotonic_ns() - start_ns) as f64 * 1e-9;
     summary.recorded_seconds = first_log.map_or(0.0, |f| (last_log - f) as f64 * 1e-9);
     errors.sort_by(f64::total_cmp);

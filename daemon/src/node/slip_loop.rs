@@ -245,7 +245,6 @@ impl SlipCore {
         self.seq += 1;
         state
     }
-
 }
 
 impl<S: Service> SlipLoop<S> {

@@ -47,6 +47,13 @@ struct Args {
     /// Print the default configuration and exit.
     #[arg(long)]
     print_config: bool,
+    /// Run the slip estimator over this recording (from `glance record`) as fast as possible,
+    /// instead of on live services; needs `--out`.
+    #[arg(long, value_name = "IN.mcap", requires = "out")]
+    offline: Option<PathBuf>,
+    /// Where `--offline` writes the slip states (MCAP).
+    #[arg(long, value_name = "OUT.mcap", requires = "offline")]
+    out: Option<PathBuf>,
 }
 
 fn main() -> ExitCode {
@@ -85,6 +92,34 @@ fn real_main() -> anyhow::Result<()> {
                 .unwrap_or(std::path::Path::new("<command line>")),
         )
         .context("invalid configuration")?;
+    if let (Some(input), Some(output)) = (&args.offline, &args.out) {
+        let monitor = glance::node::daemon::load_monitor(&config, args.model.as_deref())?;
+        let summary = glance::node::offline::run_offline(
+            glance::node::daemon::slip_settings(&config),
+            monitor,
+            &config.prefix(),
+            input,
+            output,
+        )?;
+        eprintln!(
+            "glanced --offline: {} wrench samples and {} grasp states over {:.1} s → {} slip \
+             states in {} ({} rejected)",
+            summary.wrench_samples,
+            summary.grasp_states,
+            summary.seconds,
+            summary.slip_states,
+            output.display(),
+            summary.rejected
+        );
+        if let Some(p) = args.stats_json {
+            std::fs::write(&p, serde_json::to_string_pretty(&summary)? + "\n")
+                .with_context(|| format!("writing {}", p.display()))?;
+        }
+        if let Some(e) = summary.input_error {
+            anyhow::bail!("the recording ends early (everything before this was used): {e}");
+        }
+        return Ok(());
+    }
     let options = RunOptions {
         duration_s: args.duration,
         no_rt: args.no_rt,

@@ -1,5 +1,6 @@
 //! `glanced`: builds the slip loop from a configuration and runs it until SIGINT/SIGTERM.
 
+use std::path::Path;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -50,39 +51,15 @@ pub fn quiet_iceoryx2_log() {
 pub fn run(config: &GlancedConfig, options: &RunOptions) -> Result<LoopStatistics, DaemonError> {
     signals::install();
     quiet_iceoryx2_log();
-    let model_path = options.model.clone().or_else(|| config.slip.model.clone());
-    let monitor = match &model_path {
-        Some(p) => {
-            let model = SlipModel::load(p)?;
-            tracing::info!(
-                path = %p.display(),
-                f_examples = model.f_slip.len(),
-                tau_examples = model.tau_slip.len(),
-                "slip model loaded"
-            );
-            Some(SlipMonitor::new(model, config.mount()))
-        }
-        None => {
-            tracing::warn!("no slip model configured: every slip state carries NO_MODEL");
-            None
-        }
-    };
+    let monitor = load_monitor(config, options.model.as_deref())?;
     let name = NodeName::new("glanced").map_err(|e| DaemonError::Node(format!("{e:?}")))?;
     let node = NodeBuilder::new()
         .name(&name)
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .map_err(|e| DaemonError::Node(format!("{e:?}")))?;
-    let period_ns = (1e9 / config.slip.rate_hz).round() as u64;
-    let settings = SlipLoopSettings {
-        names: ServiceNames::new(config.prefix()),
-        period_ns,
-        stale_after_ns: (config.slip.stale_periods * period_ns as f64) as u64,
-        grasp_timeout_ns: (config.slip.grasp_timeout_ms * 1e6) as u64,
-        limits: config.wrench_limits(),
-        stats_interval_ns: 1_000_000_000,
-        tare_on_grasp: config.slip.tare_on_grasp,
-    };
+    let settings = slip_settings(config);
+    let period_ns = settings.period_ns;
     let rt = if options.no_rt {
         apply_rt(&RtRequest {
             priority: None,
@@ -137,4 +114,45 @@ pub fn run(config: &GlancedConfig, options: &RunOptions) -> Result<LoopStatistic
         }
     }
     Ok(stats)
+}
+
+/// The slip monitor of `config` (or of the model file `model`, which takes precedence);
+/// `None` without a model.
+pub fn load_monitor(
+    config: &GlancedConfig,
+    model: Option<&Path>,
+) -> Result<Option<SlipMonitor>, DaemonError> {
+    let model_path = model
+        .map(Path::to_path_buf)
+        .or_else(|| config.slip.model.clone());
+    Ok(match &model_path {
+        Some(p) => {
+            let model = SlipModel::load(p)?;
+            tracing::info!(
+                path = %p.display(),
+                f_examples = model.f_slip.len(),
+                tau_examples = model.tau_slip.len(),
+                "slip model loaded"
+            );
+            Some(SlipMonitor::new(model, config.mount()))
+        }
+        None => {
+            tracing::warn!("no slip model configured: every slip state carries NO_MODEL");
+            None
+        }
+    })
+}
+
+/// The slip loop's settings from `config`.
+pub fn slip_settings(config: &GlancedConfig) -> SlipLoopSettings {
+    let period_ns = (1e9 / config.slip.rate_hz).round() as u64;
+    SlipLoopSettings {
+        names: ServiceNames::new(config.prefix()),
+        period_ns,
+        stale_after_ns: (config.slip.stale_periods * period_ns as f64) as u64,
+        grasp_timeout_ns: (config.slip.grasp_timeout_ms * 1e6) as u64,
+        limits: config.wrench_limits(),
+        stats_interval_ns: 1_000_000_000,
+        tare_on_grasp: config.slip.tare_on_grasp,
+    }
 }

@@ -5,6 +5,7 @@ pub mod config;
 pub mod daemon;
 pub mod gate_config;
 pub mod gated;
+pub mod offline;
 pub mod pose_loop;
 pub mod process;
 pub mod publication;

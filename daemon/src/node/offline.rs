@@ -1,0 +1,108 @@
+//! `glanced --offline IN.mcap --out OUT.mcap`: the slip estimator over a recording, as fast
+//! as possible and deterministically.
+//!
+//! Time is the recording's: a slip tick every period from the first sensor message, each
+//! sample arriving at its recorded receive time (MCAP log time). The live loop's algorithm
+//! ([`SlipCore`]) runs unchanged, so two runs over one file write identical files, and an
+//! offline run shows what `glanced` would have computed from the same samples.
+
+use std::path::Path;
+
+use glance_ipc::ServicePrefix;
+
+use super::slip_loop::{SlipCore, SlipLoopSettings};
+use crate::recording::{Message, RecordingError, RecordingReader, RecordingWriter};
+
+/// What an offline run did.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct OfflineSummary {
+    /// Wrench samples read.
+    pub wrench_samples: u64,
+    /// Grasp states read.
+    pub grasp_states: u64,
+    /// Samples rejected by validation.
+    pub rejected: u64,
+    /// Slip states written.
+    pub slip_states: u64,
+    /// Messages of other streams (not inputs of the slip estimator).
+    pub other_messages: u64,
+    /// Recorded seconds covered.
+    pub seconds: f64,
+    /// The error that ended the input early (truncated or damaged file), if any.
+    pub input_error: Option<String>,
+}
+
+/// Runs the slip estimator over `input`, writing slip states to `output` under `prefix`.
+pub fn run_offline(
+    settings: SlipLoopSettings,
+    monitor: Option<crate::slip::SlipMonitor>,
+    prefix: &ServicePrefix,
+    input: &Path,
+    output: &Path,
+) -> Result<OfflineSummary, RecordingError> {
+    let reader = RecordingReader::open(input)?;
+    let mut writer = RecordingWriter::create(output, prefix)?;
+    let period = settings.period_ns.max(1);
+    let mut core = SlipCore::new(settings, monitor);
+    let mut summary = OfflineSummary::default();
+    let mut next_tick: Option<u64> = None;
+    let mut rejected_since_tick = false;
+    let mut first = None;
+    let mut last = 0;
+    for item in reader.messages() {
+        let m = match item {
+            Ok(m) => m,
+            Err(e @ RecordingError::Decode { .. }) => {
+                tracing::warn!("{e}");
+                summary.rejected += 1;
+                continue;
+            }
+            Err(e) => {
+                tracing::warn!("input ends early: {e}");
+                summary.input_error = Some(e.to_string());
+                break;
+            }
+        };
+        let t = m.log_time_ns;
+        let is_input = matches!(m.message, Message::Wrench(_) | Message::Grasp(_));
+        if !is_input {
+            summary.other_messages += 1;
+            continue;
+        }
+        first.get_or_insert(t);
+        last = last.max(t);
+        // Every tick due before this sample arrived.
+        let tick = next_tick.get_or_insert(t);
+        while *tick < t {
+            let state = core.compute(*tick, rejected_since_tick);
+            rejected_since_tick = false;
+            writer.write(*tick, &state)?;
+            summary.slip_states += 1;
+            *tick += period;
+        }
+        let accepted = match &m.message {
+            Message::Wrench(w) => {
+                summary.wrench_samples += 1;
+                core.offer_wrench(w, t)
+            }
+            Message::Grasp(g) => {
+                summary.grasp_states += 1;
+                core.offer_grasp(g, t)
+            }
+            _ => true,
+        };
+        if !accepted {
+            summary.rejected += 1;
+            rejected_since_tick = true;
+        }
+    }
+    if let Some(tick) = next_tick {
+        // The tick at (or just after) the last sample, so its effect is written too.
+        let state = core.compute(tick, rejected_since_tick);
+        writer.write(tick, &state)?;
+        summary.slip_states += 1;
+    }
+    summary.seconds = first.map_or(0.0, |f| (last - f) as f64 * 1e-9);
+    writer.finish()?;
+    Ok(summary)
+}

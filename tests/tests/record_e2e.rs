@@ -1,0 +1,318 @@
+//! Recording and replay with real processes: `glance record` of a live run (simulator with
+//! camera, `glanced` with the pose tracker), the file read back by an independent reader (the
+//! PyPI `mcap` package), `glanced --offline` bit-identical twice, `glance replay` driving a
+//! fresh `glanced`, and a truncated file replayed up to the damage with a clear error.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::{Proc, bin, serial, unique_prefix, write_model};
+use glance::recording::{Message, RecordingReader, Stream};
+use glance_ipc::SlipStatus;
+use serde_json::Value;
+
+const RECORD_S: &str = "5";
+
+fn run_glance(args: &[&str]) -> (bool, String) {
+    let out = Command::new(bin("glance"))
+        .args(args)
+        .env("RUST_LOG", "warn")
+        .output()
+        .expect("running glance");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).to_string(),
+    )
+}
+
+fn json_file(p: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+/// Counts per stream with the Rust reader.
+fn counts(path: &Path) -> BTreeMap<Stream, u64> {
+    let mut c = BTreeMap::new();
+    for m in RecordingReader::open(path).unwrap().messages() {
+        *c.entry(m.unwrap().message.stream()).or_default() += 1;
+    }
+    c
+}
+
+/// Records a live run into `dir/live.mcap`; returns its path and the recorder's summary.
+fn record_live(dir: &Path, model: &Path) -> (PathBuf, Value) {
+    let prefix = unique_prefix("record");
+    let model = model.to_str().unwrap();
+    let mut daemon = Proc::spawn(
+        "glanced",
+        &["--prefix", &prefix, "--model", model, "--pose", "--no-rt"],
+    );
+    let mut sim = Proc::spawn(
+        "glance-sim",
+        &["--prefix", &prefix, "--camera", "--duration", "20"],
+    );
+    let file = dir.join("live.mcap");
+    let summary = dir.join("record.json");
+    let (ok, err) = run_glance(&[
+        "--prefix",
+        &prefix,
+        "record",
+        file.to_str().unwrap(),
+        "--duration",
+        RECORD_S,
+        "--quiet",
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    assert!(ok, "glance record failed: {err}");
+    sim.terminate();
+    daemon.terminate();
+    (file, json_file(&summary))
+}
+
+fn python_with_mcap() -> Option<String> {
+    let python = std::env::var("GLANCE_PYTHON").ok();
+    let required = python.is_some();
+    let python = python.unwrap_or_else(|| "python3".into());
+    let ok = Command::new(&python)
+        .args(["-c", "import mcap.reader"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(
+            !required,
+            "GLANCE_PYTHON={python} cannot import the `mcap` package"
+        );
+        eprintln!("skipped: {python} has no `mcap` package (set GLANCE_PYTHON)");
+        return None;
+    }
+    Some(python)
+}
+
+#[test]
+fn record_read_independently_offline_twice_and_replay() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let (model, _) = write_model(dir.path());
+    let (file, rec) = record_live(dir.path(), &model);
+
+    // The recorder kept what it received; the 650 Hz streams lost (almost) nothing.
+    for (name, s) in rec["streams"].as_object().unwrap() {
+        assert_eq!(s["queue_drops"], 0, "{name}: {s}");
+        assert_eq!(s["received"], s["written"], "{name}: {s}");
+    }
+    let wrench = &rec["streams"]["wrench"];
+    let received = wrench["received"].as_u64().unwrap();
+    assert!(received > 2000, "{wrench}");
+    assert!(
+        wrench["sequence_gaps"].as_u64().unwrap() * 100 < received,
+        "more than 1 % of the wrench samples lost: {wrench}"
+    );
+    assert!(rec["streams"]["rgbd"]["written"].as_u64().unwrap() >= 30);
+
+    // The Rust reader sees what the recorder wrote.
+    let ours = counts(&file);
+    for (name, s) in rec["streams"].as_object().unwrap() {
+        let stream = Stream::parse(name).unwrap();
+        assert_eq!(
+            ours.get(&stream).copied().unwrap_or(0),
+            s["written"].as_u64().unwrap(),
+            "{name}"
+        );
+    }
+
+    // An independent reader: channels, schemas, counts and stamps.
+    if let Some(python) = python_with_mcap() {
+        let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("python/check_recording.py");
+        let out = Command::new(python)
+            .arg(script)
+            .arg(&file)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["chunk_compressions"], serde_json::json!(["zstd"]));
+        let topics = v["topics"].as_object().unwrap();
+        let topic = |suffix: &str| {
+            topics
+                .iter()
+                .find(|(t, _)| t.ends_with(suffix))
+                .unwrap_or_else(|| panic!("no topic …{suffix} in {topics:?}"))
+                .1
+        };
+        for (suffix, schema, stream) in [
+            ("/ft/wrench", "glance.WrenchSample", Stream::Wrench),
+            ("/slip/state", "glance.SlipState", Stream::Slip),
+            ("/joints/state", "glance.JointState", Stream::Joints),
+            ("/camera/rgbd/color", "foxglove.RawImage", Stream::Rgbd),
+            ("/camera/rgbd/depth", "foxglove.RawImage", Stream::Rgbd),
+            (
+                "/camera/rgbd/calibration",
+                "foxglove.CameraCalibration",
+                Stream::Rgbd,
+            ),
+            (
+                "/sim/camera_truth",
+                "foxglove.FrameTransform",
+                Stream::CameraTruth,
+            ),
+            ("/pose/estimate", "glance.PoseEstimate", Stream::Pose),
+            ("/pose/estimate/tf", "foxglove.FrameTransform", Stream::Pose),
+        ] {
+            let t = topic(suffix);
+            assert_eq!(t["schema"], schema, "{suffix}");
+            assert_eq!(t["schema_encoding"], "jsonschema", "{suffix}");
+            assert_eq!(t["message_encoding"], "json", "{suffix}");
+            assert_eq!(t["schema_is_json"], true, "{suffix}");
+            // Every message is JSON and its header stamp is the MCAP publish time.
+            assert_eq!(t["all_json"], true, "{suffix}");
+            assert_eq!(t["log_time_monotonic"], true, "{suffix}");
+            assert_eq!(t["count"].as_u64(), ours.get(&stream).copied(), "{suffix}");
+            assert_eq!(t["metadata"]["glance.stream"], stream.name(), "{suffix}");
+        }
+        assert_eq!(topic("/ft/wrench")["seq_gaps"], wrench["sequence_gaps"]);
+    }
+
+    // Offline: two runs write identical files, with one slip state per period.
+    let mut outputs = Vec::new();
+    for run in 0..2 {
+        let out = dir.path().join(format!("offline-{run}.mcap"));
+        let st = Command::new(bin("glanced"))
+            .args(["--offline", file.to_str().unwrap(), "--out"])
+            .arg(&out)
+            .args(["--model", model.to_str().unwrap()])
+            .env("RUST_LOG", "warn")
+            .status()
+            .unwrap();
+        assert!(st.success());
+        outputs.push(std::fs::read(&out).unwrap());
+    }
+    assert!(outputs[0] == outputs[1], "offline runs differ");
+    let offline = dir.path().join("offline-0.mcap");
+    let states: Vec<_> = RecordingReader::open(&offline)
+        .unwrap()
+        .messages()
+        .filter_map(|m| match m.unwrap().message {
+            Message::Slip(s) => Some(s),
+            _ => None,
+        })
+        .collect();
+    let seconds: f64 = RECORD_S.parse().unwrap();
+    assert!(
+        (states.len() as f64 - 650.0 * seconds).abs() < 0.1 * 650.0 * seconds,
+        "{} slip states from {seconds} s",
+        states.len()
+    );
+    assert!(
+        states
+            .windows(2)
+            .all(|w| w[1].header.seq == w[0].header.seq + 1)
+    );
+    let fresh = states.iter().filter(|s| s.status.is_fresh()).count();
+    assert!(
+        fresh * 10 > states.len() * 8,
+        "{fresh} of {} fresh",
+        states.len()
+    );
+
+    // Replay into a fresh glanced: it computes fresh margins from the recorded samples.
+    let prefix = unique_prefix("replay");
+    let mut daemon = Proc::spawn(
+        "glanced",
+        &[
+            "--prefix",
+            &prefix,
+            "--model",
+            model.to_str().unwrap(),
+            "--no-rt",
+        ],
+    );
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let rerecorded = dir.path().join("replayed.mcap");
+    let recorder = Command::new(bin("glance"))
+        .args(["--prefix", &prefix, "record"])
+        .arg(&rerecorded)
+        .args(["--services", "slip", "--duration", "5.5", "--quiet"])
+        .env("RUST_LOG", "warn")
+        .spawn()
+        .unwrap();
+    let replay_summary = dir.path().join("replay.json");
+    let (ok, err) = run_glance(&[
+        "--prefix",
+        &prefix,
+        "replay",
+        file.to_str().unwrap(),
+        "--summary",
+        replay_summary.to_str().unwrap(),
+    ]);
+    assert!(ok, "glance replay failed: {err}");
+    assert!(recorder.wait_with_output().unwrap().status.success());
+    daemon.terminate();
+    let rep = json_file(&replay_summary);
+    assert_eq!(
+        rep["published"]["wrench"].as_u64(),
+        ours.get(&Stream::Wrench).copied()
+    );
+    assert!(
+        rep["timing_error_median_us"].as_f64().unwrap() < 2000.0,
+        "{rep}"
+    );
+    let replayed: Vec<_> = RecordingReader::open(&rerecorded)
+        .unwrap()
+        .messages()
+        .filter_map(|m| match m.unwrap().message {
+            Message::Slip(s) => Some(s),
+            _ => None,
+        })
+        .collect();
+    let fresh = replayed
+        .iter()
+        .filter(|s| !s.status.has(SlipStatus::STALE_WRENCH))
+        .count();
+    assert!(
+        fresh as f64 > 0.6 * 650.0 * seconds,
+        "{fresh} fresh slip states of {} while replaying",
+        replayed.len()
+    );
+
+    // A truncated copy: the readable part replays, then a clear error naming the file.
+    let bytes = std::fs::read(&file).unwrap();
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let cut_summary = dir.path().join("cut.json");
+    let (ok, err) = run_glance(&[
+        "--prefix",
+        &unique_prefix("cut"),
+        "replay",
+        cut.to_str().unwrap(),
+        "--max",
+        "--summary",
+        cut_summary.to_str().unwrap(),
+    ]);
+    assert!(!ok, "a truncated file must not pass silently");
+    assert!(
+        err.contains("cut.mcap") && err.contains("ends early"),
+        "{err}"
+    );
+    let cut_rep = json_file(&cut_summary);
+    assert!(
+        cut_rep["published"]["wrench"].as_u64().unwrap() > 100,
+        "{cut_rep}"
+    );
+}
+
+#[test]
+fn bad_arguments_name_what_is_wrong() {
+    let (ok, err) = run_glance(&["record", "/tmp/x.mcap", "--services", "wrench,bogus"]);
+    assert!(!ok && err.contains("bogus"), "{err}");
+    let (ok, err) = run_glance(&["replay", "/nonexistent/in.mcap"]);
+    assert!(!ok && err.contains("/nonexistent/in.mcap"), "{err}");
+    let (ok, err) = run_glance(&["replay", "/tmp/x.mcap", "--services", "slip"]);
+    assert!(!ok && err.contains("slip"), "{err}");
+}

@@ -8,7 +8,9 @@
 //! Not a criterion benchmark: the figure is a distribution over one long run, not a per-call
 //! time. Results go to stdout and `target/glance-bench/loop_lateness.{json,md}`.
 
-use std::path::{Path, PathBuf};
+mod support;
+
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
@@ -16,6 +18,7 @@ use glance::gp::FitOptions;
 use glance::rt::LoopSummary;
 use glance_client::cli::slip_train::{TauAction, train};
 use glance_sim::campaign::Campaign;
+use support::{out_dir, release_bin};
 
 const PERIOD_US: u64 = 1538; // 650 Hz
 const PRIORITY: u32 = 80;
@@ -28,20 +31,6 @@ struct Row {
     p99_us: f64,
     max_us: f64,
     missed: u64,
-}
-
-fn release_bin(name: &str) -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let dir = exe.parent().and_then(Path::parent).unwrap();
-    let p = dir.join(name);
-    if !p.is_file() {
-        eprintln!(
-            "{} is missing: run `cargo build --release --workspace` first",
-            p.display()
-        );
-        std::process::exit(2);
-    }
-    p
 }
 
 /// Runs cyclictest and reads its histogram (1 µs bins).
@@ -126,14 +115,7 @@ fn main() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(20);
     let (glanced, sim) = (release_bin("glanced"), release_bin("glance-sim"));
-    let out_dir = std::env::current_exe()
-        .unwrap()
-        .parent()
-        .and_then(Path::parent)
-        .and_then(Path::parent)
-        .unwrap()
-        .join("glance-bench");
-    std::fs::create_dir_all(&out_dir).unwrap();
+    let out_dir = out_dir();
     let model = out_dir.join("slip-model.toml");
     let runs = Campaign {
         tests: 0,

@@ -12,26 +12,15 @@
 //! the figures are distributions over long runs. Results go to stdout and
 //! `target/glance-bench/record.{json,md}`.
 
-use std::path::{Path, PathBuf};
+mod support;
+
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 use glance::rt::LoopSummary;
 use serde_json::Value;
-
-fn release_bin(name: &str) -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let dir = exe.parent().and_then(Path::parent).unwrap();
-    let p = dir.join(name);
-    if !p.is_file() {
-        eprintln!(
-            "{} is missing: run `cargo build --release --workspace` first",
-            p.display()
-        );
-        std::process::exit(2);
-    }
-    p
-}
+use support::{out_dir, release_bin};
 
 fn terminate(mut child: Child) {
     // SAFETY: kill(2) on our own child.
@@ -63,14 +52,7 @@ fn main() {
         release_bin("glance-sim"),
         release_bin("glance"),
     );
-    let out_dir = std::env::current_exe()
-        .unwrap()
-        .parent()
-        .and_then(Path::parent)
-        .and_then(Path::parent)
-        .unwrap()
-        .join("glance-bench");
-    std::fs::create_dir_all(&out_dir).unwrap();
+    let out_dir = out_dir();
     let model = out_dir.join("record-slip-model.toml");
     let st = Command::new(&glance)
         .args(["slip", "train", "--out"])
@@ -111,7 +93,12 @@ fn main() {
             let child = Command::new(&glance)
                 .args(["--prefix", &prefix, "record"])
                 .arg(&file)
-                .args(["--quiet", "--duration", &(seconds - 1).to_string(), "--summary"])
+                .args([
+                    "--quiet",
+                    "--duration",
+                    &(seconds - 1).to_string(),
+                    "--summary",
+                ])
                 .arg(&summary)
                 .stderr(Stdio::null())
                 .spawn()
@@ -122,7 +109,10 @@ fn main() {
         let out = daemon.wait_with_output().unwrap();
         assert!(out.status.success(), "glanced failed");
         if let Some(r) = recorder {
-            assert!(r.wait_with_output().unwrap().status.success(), "glance record failed");
+            assert!(
+                r.wait_with_output().unwrap().status.success(),
+                "glance record failed"
+            );
         }
         let s: LoopSummary =
             serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
@@ -173,7 +163,11 @@ fn main() {
     for r in &rows {
         md += &format!(
             "| {} | {} | {:.0} | {:.0} | {:.0} | {} |\n",
-            if r.recorder { "with recorder" } else { "without" },
+            if r.recorder {
+                "with recorder"
+            } else {
+                "without"
+            },
             r.ticks,
             r.median_us,
             r.p99_us,

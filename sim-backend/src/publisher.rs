@@ -135,7 +135,8 @@ fn camera_loop(
 }
 
 /// Runs the simulator until `stop()` returns true or the duration has passed. Ground-truth
-/// events (slip of the object) are printed to stdout as JSON lines, for evaluation only.
+/// events (scenario phases, slip of the object) are printed to stdout as JSON lines, for
+/// evaluation only.
 pub fn run(options: &SimOptions, stop: impl Fn() -> bool) -> Result<SimSummary, SimError> {
     glance::node::daemon::quiet_iceoryx2_log();
     let node = NodeBuilder::new()
@@ -194,6 +195,11 @@ pub fn run(options: &SimOptions, stop: impl Fn() -> bool) -> Result<SimSummary, 
         if frame.phase != phase {
             phase = frame.phase;
             tracing::info!(t = format!("{t:.3}"), phase, "scenario phase");
+            println!(
+                "{{\"event\":\"phase\",\"phase\":\"{phase}\",\"t\":{t:.6},\"stamp_ns\":{}}}",
+                tick.deadline_ns
+            );
+            let _ = std::io::stdout().flush();
         }
         if frame.slipped && !slipped {
             println!(

@@ -1,4 +1,5 @@
-//! `glance demo` runs to completion and leaves no processes or shared memory behind.
+//! `glance demo` runs through all four capabilities (short mode), writes its recording and
+//! report, and leaves no processes or shared memory behind.
 
 mod common;
 
@@ -11,6 +12,7 @@ fn demo_runs_and_leaves_nothing_behind() {
     let child = Command::new(common::bin("glance"))
         .args([
             "demo",
+            "--short",
             "--duration",
             "6.2",
             "--plain",
@@ -40,6 +42,53 @@ fn demo_runs_and_leaves_nothing_behind() {
         .expect("a warning before the slip");
     assert!(lead > 0.0, "{summary}");
     assert_eq!(summary["predicted_mode"], "rotation");
+    // Every capability ran.
+    assert!(
+        summary["pose"]["estimates"].as_u64().unwrap() > 10,
+        "{summary}"
+    );
+    assert!(
+        summary["pose"]["converged"].as_u64().unwrap() > 0,
+        "{summary}"
+    );
+    let touches = summary["touch"]["touches"].as_u64().unwrap();
+    assert!((1..=3).contains(&touches), "{summary}");
+    assert_eq!(
+        summary["touch"]["best"].as_array().unwrap().len() as u64,
+        touches + 1,
+        "one category per model update: {summary}"
+    );
+    assert_eq!(summary["gate"]["passed"], true, "{summary}");
+    let last = summary["gate"]["steps"]
+        .as_array()
+        .unwrap()
+        .last()
+        .unwrap()
+        .clone();
+    assert!(last["p_executed"].as_f64().unwrap() >= last["threshold"].as_f64().unwrap());
+    // The recording holds the run: slip states at 650 Hz, the gate's verdicts, the touches.
+    let rec = &summary["recording"];
+    assert_eq!(rec["streams"]["slip"]["queue_drops"], 0, "{rec}");
+    let mut counts = std::collections::BTreeMap::<String, u64>::new();
+    for m in glance::recording::RecordingReader::open(&out.join("demo.mcap"))
+        .unwrap()
+        .messages()
+    {
+        *counts
+            .entry(m.unwrap().message.stream().name().to_string())
+            .or_default() += 1;
+    }
+    assert!(counts["slip"] > 3000, "{counts:?}");
+    assert!(counts["gate-verdict"] >= 2, "{counts:?}");
+    assert!(counts["tactile"] as u64 == touches, "{counts:?}");
+    assert!(counts["pose"] > 10, "{counts:?}");
+    assert!(
+        !counts.contains_key("rgbd"),
+        "camera frames only with --record-camera"
+    );
+    for f in ["report.md", "demo.png", "summary.json", "demo.mcap"] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
     // No process of this demo is left: its prefix appears in no command line.
     let prefix = format!("glance-demo-{pid}");
     for entry in std::fs::read_dir("/proc").unwrap().flatten() {

@@ -76,16 +76,170 @@ fn verdict_p(v: &glance_ipc::GraspVerdict) -> anyhow::Result<(f64, bool)> {
     }
 }
 
-/// Runs the demonstration.
-pub fn run(prefix: &str, command: &GateCommand) -> anyhow::Result<()> {
-    let GateCommand::Demo(a) = command;
-    let object = grasp_object(&a.object).with_context(|| {
+/// One judged hypothesis of [`gate_until_pass`].
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct GateStep {
+    /// Hypothesis index.
+    pub hypothesis: usize,
+    /// p(success) at PLANNED (`None`: the planned grasp held nothing and was replanned).
+    pub p_planned: Option<f64>,
+    /// Threshold of the gate.
+    pub threshold: f64,
+    /// p(success) at EXECUTED (`None`: rejected before execution).
+    pub p_executed: Option<f64>,
+    /// Whether both guards passed.
+    pub passed: bool,
+    /// Whether the simulated task would succeed with the executed grasp (known only for
+    /// executed grasps).
+    pub would_succeed: Option<bool>,
+}
+
+impl GateStep {
+    /// A one-line description without the task name.
+    pub fn describe_plain(&self) -> String {
+        self.describe_with("the task")
+    }
+
+    /// A one-line description.
+    pub fn describe(&self, task: Task) -> String {
+        self.describe_with(task.column())
+    }
+
+    fn describe_with(&self, task: &str) -> String {
+        let i = self.hypothesis;
+        let truth = |t: Option<bool>| match t {
+            Some(true) => "would have succeeded",
+            Some(false) => "would have failed",
+            None => "?",
+        };
+        match (self.p_planned, self.p_executed) {
+            (None, _) => format!(
+                "#{i:<3} planned grasp holds nothing (fewer than two fingers in contact): replan"
+            ),
+            (Some(p), None) => format!(
+                "#{i:<3} PLANNED  p = {p:.3} < {:.2}: rejected before execution",
+                self.threshold
+            ),
+            (Some(p), Some(e)) if !self.passed => format!(
+                "#{i:<3} PLANNED  p = {p:.3} accepted; EXECUTED p = {e:.3} < {:.2}: release and replan (simulation: {})",
+                self.threshold,
+                truth(self.would_succeed)
+            ),
+            (Some(p), Some(e)) => format!(
+                "#{i:<3} PLANNED  p = {p:.3} accepted; EXECUTED p = {e:.3} accepted: lift and {} (simulation: {})",
+                task,
+                if self.would_succeed == Some(true) {
+                    "success"
+                } else {
+                    "FAILED, the gate was wrong"
+                }
+            ),
+        }
+    }
+}
+
+/// Proposes grasp hypotheses for `object_name` until one passes both guards of `gate`
+/// (PLANNED, then EXECUTED after a noisy execution in the simulator), calling `on_step` for
+/// each; returns every step, the last one the grasp that passed.
+pub fn gate_until_pass(
+    gate: &mut GateClient,
+    task: Task,
+    object_name: &str,
+    seed: u64,
+    max_hypotheses: usize,
+    first_timeout: Duration,
+    mut on_step: impl FnMut(&GateStep),
+) -> anyhow::Result<Vec<GateStep>> {
+    let object = grasp_object(object_name).with_context(|| {
         format!(
-            "unknown object '{}' (known: {})",
-            a.object,
+            "unknown object '{object_name}' (known: {})",
             GRASP_OBJECTS.join(", ")
         )
     })?;
+    let params = DatasetParams::default();
+    let hand = &params.hand;
+    let placed = TouchObject::new(object.shape().clone(), params.placement);
+    let to_object = object_to_world(&placed).inverse();
+    let manipulation = Manipulation::ALL[task_index(task)];
+    let mut timeout = first_timeout;
+    let mut steps = Vec::new();
+    for i in 0..max_hypotheses {
+        let mut rng = hypothesis_rng(seed, 0, i);
+        let h = sample(&object, &params.sampler, &mut rng);
+        let planned = plan(hand, &object, &placed, &h, &mut rng);
+        let mut step = GateStep {
+            hypothesis: i,
+            p_planned: None,
+            threshold: f64::NAN,
+            p_executed: None,
+            passed: false,
+            would_succeed: None,
+        };
+        let fingers = planned.cells.iter().fold([false; 3], |mut f, c| {
+            f[c.finger] = true;
+            f
+        });
+        if fingers.iter().filter(|&&f| f).count() < 2 {
+            on_step(&step);
+            steps.push(step);
+            continue;
+        }
+        let planned_hand = to_object * planned.hand_pose;
+        let planned_values = features(&object, &hand.model, &planned_hand, &planned).values();
+        let v = gate
+            .ask(query(task, GateStage::PLANNED, i, &planned_values), timeout)
+            .context("PLANNED query")?;
+        timeout = Duration::from_secs(2);
+        let (p_plan, ok) = verdict_p(&v)?;
+        step.p_planned = Some(p_plan);
+        step.threshold = v.threshold;
+        if ok {
+            let executed = execute(hand, &placed, &planned.hand_pose, &params.noise, &mut rng);
+            let values = features(&object, &hand.model, &planned_hand, &executed).values();
+            let v = gate
+                .ask(query(task, GateStage::EXECUTED, i, &values), timeout)
+                .context("EXECUTED query")?;
+            let (p_exec, ok) = verdict_p(&v)?;
+            let geom = geometric(
+                &object,
+                &hand.model,
+                &planned_hand,
+                planned.finger_angles,
+                &params.labels,
+            )[task_index(task)];
+            let cs = contacts(&executed, &hand.model, &to_object);
+            let stable = assess(
+                &object,
+                &cs,
+                &(to_object * executed.hand_pose),
+                manipulation,
+                &params.stability,
+            )
+            .stable();
+            step.p_executed = Some(p_exec);
+            step.passed = ok;
+            step.would_succeed = Some(geom && stable);
+        }
+        on_step(&step);
+        let passed = step.passed;
+        steps.push(step);
+        if passed {
+            return Ok(steps);
+        }
+    }
+    anyhow::bail!("no hypothesis passed both guards within {max_hypotheses} tries")
+}
+
+/// Runs the demonstration.
+pub fn run(prefix: &str, command: &GateCommand) -> anyhow::Result<()> {
+    let GateCommand::Demo(a) = command;
+    if grasp_object(&a.object).is_none() {
+        anyhow::bail!(
+            "unknown object '{}' (known: {})",
+            a.object,
+            GRASP_OBJECTS.join(", ")
+        );
+    }
     let _gated = match &a.model {
         Some(m) => {
             let exe = sibling("glance-gated")?;
@@ -106,106 +260,23 @@ pub fn run(prefix: &str, command: &GateCommand) -> anyhow::Result<()> {
     let mut gate = GateClient::open(&glance)?;
     // The first answer may wait for a freshly started gate to load its model.
     let first_timeout = Duration::from_secs(if a.model.is_some() { 20 } else { 2 });
-    let params = DatasetParams::default();
-    let hand = &params.hand;
-    let placed = TouchObject::new(object.shape().clone(), params.placement);
-    let to_object = object_to_world(&placed).inverse();
-    let manipulation = Manipulation::ALL[task_index(a.task)];
     println!(
         "task {}, object {}: proposing grasps until one passes both guards",
         a.task.column(),
         a.object
     );
-    let mut timeout = first_timeout;
-    let mut judged = 0usize;
-    for i in 0..a.max_hypotheses {
-        let mut rng = hypothesis_rng(a.seed, 0, i);
-        let h = sample(&object, &params.sampler, &mut rng);
-        let planned = plan(hand, &object, &placed, &h, &mut rng);
-        let fingers = planned.cells.iter().fold([false; 3], |mut f, c| {
-            f[c.finger] = true;
-            f
-        });
-        if fingers.iter().filter(|&&f| f).count() < 2 {
-            println!(
-                "  #{i:<3} planned grasp holds nothing (fewer than two fingers in contact): replan"
-            );
-            continue;
-        }
-        let planned_hand = to_object * planned.hand_pose;
-        let planned_values = features(&object, &hand.model, &planned_hand, &planned).values();
-        let v = gate
-            .ask(
-                query(a.task, GateStage::PLANNED, i, &planned_values),
-                timeout,
-            )
-            .context("PLANNED query")?;
-        timeout = Duration::from_secs(2);
-        let (p_plan, ok) = verdict_p(&v)?;
-        if !ok {
-            println!(
-                "  #{i:<3} PLANNED  p = {p_plan:.3} < {:.2}: rejected before execution",
-                v.threshold
-            );
-            judged += 1;
-            continue;
-        }
-        let executed = execute(hand, &placed, &planned.hand_pose, &params.noise, &mut rng);
-        let values = features(&object, &hand.model, &planned_hand, &executed).values();
-        let v = gate
-            .ask(query(a.task, GateStage::EXECUTED, i, &values), timeout)
-            .context("EXECUTED query")?;
-        let (p_exec, ok) = verdict_p(&v)?;
-        let geom = geometric(
-            &object,
-            &hand.model,
-            &planned_hand,
-            planned.finger_angles,
-            &params.labels,
-        )[task_index(a.task)];
-        let cs = contacts(&executed, &hand.model, &to_object);
-        let stable = assess(
-            &object,
-            &cs,
-            &(to_object * executed.hand_pose),
-            manipulation,
-            &params.stability,
-        )
-        .stable();
-        let truth = geom && stable;
-        judged += 1;
-        if !ok {
-            println!(
-                "  #{i:<3} PLANNED  p = {p_plan:.3} accepted; EXECUTED p = {p_exec:.3} < {:.2}: release and replan (simulation: {})",
-                v.threshold,
-                if truth {
-                    "would have succeeded"
-                } else {
-                    "would have failed"
-                }
-            );
-            continue;
-        }
-        println!(
-            "  #{i:<3} PLANNED  p = {p_plan:.3} accepted; EXECUTED p = {p_exec:.3} accepted: lift and {}",
-            a.task.column()
-        );
-        println!(
-            "  simulated {}: {}",
-            a.task.column(),
-            if truth {
-                "success"
-            } else {
-                "FAILED (the gate was wrong)"
-            }
-        );
-        println!("{} hypotheses judged until both guards passed", judged);
-        return Ok(());
-    }
-    anyhow::bail!(
-        "no hypothesis passed both guards within {} tries",
-        a.max_hypotheses
-    )
+    let steps = gate_until_pass(
+        &mut gate,
+        a.task,
+        &a.object,
+        a.seed,
+        a.max_hypotheses,
+        first_timeout,
+        |s| println!("  {}", s.describe(a.task)),
+    )?;
+    let judged = steps.iter().filter(|s| s.p_planned.is_some()).count();
+    println!("{judged} hypotheses judged until both guards passed");
+    Ok(())
 }
 
 fn task_index(t: Task) -> usize {

@@ -25,6 +25,7 @@ pub mod slip_add;
 pub mod slip_fit;
 pub mod slip_train;
 pub mod touch_explore;
+pub mod touch_session;
 pub mod vvs_track;
 
 use clap::{Parser, Subcommand};

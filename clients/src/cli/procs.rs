@@ -38,8 +38,24 @@ impl ChildGuard {
         args: &[String],
         capture_stdout: bool,
     ) -> anyhow::Result<Self> {
+        Self::spawn_logging(name, program, args, capture_stdout, "warn")
+    }
+
+    /// [`ChildGuard::spawn`] with the child's log level `log` (unless `RUST_LOG` is set).
+    pub fn spawn_logging(
+        name: &str,
+        program: &PathBuf,
+        args: &[String],
+        capture_stdout: bool,
+        log: &str,
+    ) -> anyhow::Result<Self> {
         let mut cmd = Command::new(program);
         cmd.args(args).stdin(Stdio::null()).stderr(Stdio::inherit());
+        // Children log at `log` only, unless the user asked for more: their info lines would
+        // bury the parent's progress.
+        if std::env::var_os("RUST_LOG").is_none() {
+            cmd.env("RUST_LOG", log);
+        }
         cmd.stdout(if capture_stdout {
             Stdio::piped()
         } else {

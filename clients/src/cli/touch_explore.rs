@@ -9,19 +9,15 @@ use std::time::Duration;
 
 use anyhow::{Context, bail};
 use glam::DVec3;
-use glance::node::Publication;
 use glance::touch::export::{read_ply, write_obj, write_points_csv};
 use glance::touch::metrics::{ChamferTarget, sample_surface};
 use glance::touch::planner::Strategy;
-use glance_ipc::{
-    Header, MAX_CLOUD_POINTS, ObjectCloud, ServiceNames, ServicePrefix, ShapeSummary,
-    TactileContacts, TouchAction, TouchActionStatus, qos,
-};
+use glance_ipc::{ShapeSummary, TouchAction, TouchActionStatus};
 use glance_sim::touch::objects::{PAPER_OBJECTS, TouchObjectShape, paper_object};
 use glance_sim::touch::world::{SceneLayout, TouchWorld};
-use iceoryx2::prelude::ipc;
 
 use super::procs::{ChildGuard, sibling};
+use super::touch_session::TouchSession;
 use crate::attach::Glance;
 
 /// `glance touch explore`.
@@ -81,27 +77,6 @@ fn object_shape(args: &ExploreArgs) -> anyhow::Result<TouchObjectShape> {
     }
 }
 
-fn publish_cloud(
-    out: &Publication<ipc::Service, ObjectCloud>,
-    points: &[DVec3],
-    eye: DVec3,
-    after_touch: u32,
-    seq: u64,
-) -> anyhow::Result<()> {
-    let stamp = glance::rt::monotonic_ns();
-    out.publish_in_place(|c| {
-        c.header = Header::new(seq, stamp, stamp);
-        c.after_touch = after_touch;
-        c.eye = eye.to_array();
-        let n = points.len().min(MAX_CLOUD_POINTS);
-        c.count = n as u32;
-        for (o, p) in c.points.iter_mut().zip(points) {
-            *o = p.as_vec3().to_array();
-        }
-    })?;
-    Ok(())
-}
-
 /// Runs the command.
 pub fn run(prefix: &str, args: &ExploreArgs) -> anyhow::Result<()> {
     let shape = object_shape(args)?;
@@ -135,57 +110,13 @@ pub fn run(prefix: &str, args: &ExploreArgs) -> anyhow::Result<()> {
         Some(ChildGuard::spawn("glance-touchd", &exe, &a, false)?)
     };
     let glance = Glance::attach(prefix)?;
-    let names = ServiceNames::new(ServicePrefix::new(prefix)?);
-    let clouds = Publication::<ipc::Service, ObjectCloud>::open_with(
-        glance.node(),
-        names.object_cloud(),
-        qos::Qos::IMAGE,
-    )?;
-    let contacts =
-        Publication::<ipc::Service, TactileContacts>::open(glance.node(), names.tactile())?;
-    let mut actions = glance.subscribe::<TouchAction>(names.touch_action())?;
-    let mut shapes = glance.subscribe::<ShapeSummary>(names.touch_shape())?;
     let timeout = Duration::from_secs_f64(args.timeout_s.max(0.1));
-    // Wait for the update that integrated `touches` touches.
-    let mut wait_update = |touches: u32,
-                           daemon: &mut Option<ChildGuard>|
-     -> anyhow::Result<(TouchAction, Option<ShapeSummary>)> {
-        let deadline = std::time::Instant::now() + timeout;
-        loop {
-            if daemon.as_mut().is_some_and(ChildGuard::has_exited) {
-                bail!("glance-touchd exited (see its log above)");
-            }
-            let left = deadline.saturating_duration_since(std::time::Instant::now());
-            if left.is_zero() {
-                bail!(
-                    "no model update with {touches} touches from glance-touchd within {:.0} s",
-                    timeout.as_secs_f64()
-                );
-            }
-            if let Some(a) = actions.next(left.min(Duration::from_millis(200)))?
-                && a.touches >= touches
-            {
-                return Ok((a, shapes.latest()?));
-            }
-        }
-    };
-    let eye = world.eye();
-    let first = world.view();
-    eprintln!("{truth_name}: first view, {} points", first.len());
-    // Publish until the daemon has answered: its subscriber may attach after the first try.
-    let mut seq = 0u64;
-    let (mut action, mut shape) = loop {
-        publish_cloud(&clouds, &first, eye, 0, seq)?;
-        seq += 1;
-        match wait_update(0, &mut daemon) {
-            Ok(r) => break r,
-            Err(e) if seq < 3 => tracing::debug!("retrying the first view: {e}"),
-            Err(e) => return Err(e),
-        }
-    };
+    let mut session = TouchSession::start(&glance, prefix, world, timeout, &mut daemon)?;
+    let eye = session.world.eye();
+    eprintln!("{truth_name}: first model from the first view");
     // The true surface where the object stood for the first view (the model's frame).
     let truth = {
-        let m = world.object.world_mesh();
+        let m = session.world.object.world_mesh();
         let v: Vec<DVec3> = m.positions.iter().map(|p| p.as_dvec3()).collect();
         ChamferTarget::new(sample_surface(&v, &m.triangles, 0.003))
     };
@@ -220,44 +151,28 @@ pub fn run(prefix: &str, args: &ExploreArgs) -> anyhow::Result<()> {
         )
     };
     let c0 = chamfer_now();
-    writeln!(table, "{}", row(0, &action, 0, &shape, c0))?;
+    writeln!(table, "{}", row(0, &session.action, 0, &session.shape, c0))?;
     for t in 1..=args.touches {
-        if action.status & TouchActionStatus::EXHAUSTED != 0 {
+        if session.action.status & TouchActionStatus::EXHAUSTED != 0 {
             eprintln!("every action has been tried after {} touches", t - 1);
             break;
         }
-        let executed = glance::touch::hand::TouchAction {
-            angle: action.angle,
-            height: action.height,
-        };
-        let outcome = world.touch(executed, action.axis);
-        let stamp = glance::rt::monotonic_ns();
-        let msg = outcome.contacts_message(
-            Header::new(t as u64, stamp, stamp),
-            t as u32,
-            action.action_index as i32,
-            executed,
-        );
-        measured.extend(outcome.cells.iter().map(|c| c.position.as_dvec3()));
-        contacts.publish(msg)?;
-        let view = world.view();
-        publish_cloud(&clouds, &view, eye, t as u32, seq)?;
-        seq += 1;
-        let (a, s) = wait_update(t as u32, &mut daemon)?;
+        let step = session.touch(&mut daemon)?;
+        measured.extend(&step.contacts);
         let c = chamfer_now();
+        let s = session.shape;
         eprintln!(
             "touch {t}/{}: action {} ({:.1}°, {:.3} m), {} cells; max variance {:.4}, Chamfer {c:.1} mm",
             args.touches,
-            action.action_index,
-            action.angle.to_degrees(),
-            action.height,
-            outcome.cells.len(),
+            step.action.action_index,
+            step.action.angle.to_degrees(),
+            step.action.height,
+            step.cells,
             s.map_or(f64::NAN, |s| s.max_variance),
         );
-        writeln!(table, "{}", row(t, &action, outcome.cells.len(), &s, c))?;
-        action = a;
-        shape = s.or(shape);
+        writeln!(table, "{}", row(t, &step.action, step.cells, &s, c))?;
     }
+    let shape = session.shape;
     if let Some(d) = daemon.as_mut() {
         d.stop(Duration::from_secs(5));
     }

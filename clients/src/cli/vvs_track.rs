@@ -1,6 +1,7 @@
-//! `glance vvs track`: offline virtual visual servoing of a recorded RGB-D sequence in the
-//! RGB-D folder format (`camera.toml`, `frames.csv`, colour and 16-bit depth PNGs; see
-//! `glance camera snapshot`), writing one pose per frame as CSV and JSON.
+//! `glance vvs track`: offline virtual visual servoing of a recorded RGB-D sequence — an
+//! RGB-D folder (`camera.toml`, `frames.csv`, colour and 16-bit depth PNGs; see `glance
+//! camera snapshot`) or an MCAP recording from `glance record` (its camera frames, and its
+//! joint states when it has them) — writing one pose per frame as CSV and JSON.
 
 use std::io::{BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -17,7 +18,8 @@ use super::robot_args::RobotArgs;
 /// Arguments of `glance vvs track`.
 #[derive(clap::Args, Debug)]
 pub struct TrackArgs {
-    /// RGB-D folder (camera.toml, frames.csv, PNGs).
+    /// RGB-D folder (camera.toml, frames.csv, PNGs) or MCAP recording (`.mcap`, from `glance
+    /// record`; the joint states nearest each frame are used when it has them).
     #[arg(long)]
     pub input: PathBuf,
     /// The robot and its joints.
@@ -132,9 +134,22 @@ fn read_png(path: &Path, colour: bool) -> anyhow::Result<(u32, u32, Vec<u8>)> {
     Ok((info.width, info.height, buf))
 }
 
-/// Runs `glance vvs track`.
-pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
-    let cam_path = args.input.join("camera.toml");
+/// One RGB-D frame to track.
+struct Frame {
+    frame: u64,
+    seq: u64,
+    source_stamp_ns: u64,
+    camera: PinholeCamera,
+    rgb: Vec<u8>,
+    depth: Vec<u16>,
+    depth_scale: f64,
+    /// Joint angles measured at the frame (from a recording), if any.
+    joints: Option<Vec<f64>>,
+}
+
+/// The frames of an RGB-D folder.
+fn folder_frames(input: &Path) -> anyhow::Result<Vec<Frame>> {
+    let cam_path = input.join("camera.toml");
     let text = std::fs::read_to_string(&cam_path)
         .with_context(|| format!("reading {}", cam_path.display()))?;
     let c: CameraToml = toml::from_str(&text)
@@ -150,6 +165,92 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     camera
         .validate()
         .with_context(|| format!("{}", cam_path.display()))?;
+    let index = input.join("frames.csv");
+    let mut rows =
+        csv::Reader::from_path(&index).with_context(|| format!("reading {}", index.display()))?;
+    let mut frames = Vec::new();
+    for (line, row) in rows.deserialize::<FrameRow>().enumerate() {
+        let row = row.with_context(|| format!("{}: row {}", index.display(), line + 2))?;
+        let (w, h, rgb) = read_png(&input.join(&row.color), true)?;
+        let (dw, dh, depth_be) = read_png(&input.join(&row.depth), false)?;
+        if (w, h) != (c.width, c.height) || (dw, dh) != (c.width, c.height) {
+            bail!(
+                "frame {}: images are {w}×{h} and {dw}×{dh}, camera.toml says {}×{}",
+                row.frame,
+                c.width,
+                c.height
+            );
+        }
+        frames.push(Frame {
+            frame: row.frame,
+            seq: row.seq,
+            source_stamp_ns: row.source_stamp_ns,
+            camera: camera.clone(),
+            rgb,
+            depth: depth_be
+                .chunks_exact(2)
+                .map(|b| u16::from_be_bytes([b[0], b[1]]))
+                .collect(),
+            depth_scale: c.depth_scale,
+            joints: None,
+        });
+    }
+    Ok(frames)
+}
+
+/// The camera frames of a recording, each with the recorded joint state nearest in time.
+fn recording_frames(input: &Path, dof: usize) -> anyhow::Result<Vec<Frame>> {
+    use glance::recording::{Message, RecordingReader};
+    let reader = RecordingReader::open(input)?;
+    let mut joints: Vec<(u64, Vec<f64>)> = Vec::new();
+    let mut frames = Vec::new();
+    for m in reader.messages() {
+        match m?.message {
+            Message::Joints(j) if j.n as usize == dof => {
+                joints.push((j.header.source_stamp_ns, j.position[..dof].to_vec()));
+            }
+            Message::Rgbd(f) => {
+                let k = f.intrinsics;
+                let camera = PinholeCamera::from_intrinsics(&k);
+                camera
+                    .validate()
+                    .with_context(|| format!("{}: frame {}", input.display(), f.header.seq))?;
+                let n = (k.width * k.height) as usize;
+                frames.push(Frame {
+                    frame: frames.len() as u64,
+                    seq: f.header.seq,
+                    source_stamp_ns: f.header.source_stamp_ns,
+                    camera,
+                    rgb: f.rgb[..3 * n].to_vec(),
+                    depth: f.depth[..n].to_vec(),
+                    depth_scale: f.depth_scale,
+                    joints: None,
+                });
+            }
+            _ => {}
+        }
+    }
+    if frames.is_empty() {
+        bail!(
+            "{}: no camera frames (record with the rgbd stream)",
+            input.display()
+        );
+    }
+    joints.sort_by_key(|j| j.0);
+    for f in &mut frames {
+        let i = joints.partition_point(|j| j.0 < f.source_stamp_ns);
+        let nearest = [i.checked_sub(1), Some(i)]
+            .into_iter()
+            .flatten()
+            .filter_map(|i| joints.get(i))
+            .min_by_key(|j| j.0.abs_diff(f.source_stamp_ns));
+        f.joints = nearest.map(|j| j.1.clone());
+    }
+    Ok(frames)
+}
+
+/// Runs `glance vvs track`.
+pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     let robot = args.robot.load()?;
     let q = args.robot.joints_for(&robot)?;
     let [ex, ey, ez] = args.eye[..] else {
@@ -169,33 +270,31 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         estimate_joints: args.estimate_joints,
         ..ServoParams::default()
     };
-    let mut tracker = Tracker::new(robot, scene, camera, params);
-    let index = args.input.join("frames.csv");
-    let mut rows =
-        csv::Reader::from_path(&index).with_context(|| format!("reading {}", index.display()))?;
+    let is_recording = args.input.extension().is_some_and(|e| e == "mcap");
+    let frames = if is_recording {
+        recording_frames(&args.input, robot.dof())?
+    } else {
+        folder_frames(&args.input)?
+    };
+    let mut tracker: Option<Tracker> = None;
     let mut out = Vec::new();
-    for (line, row) in rows.deserialize::<FrameRow>().enumerate() {
-        let row = row.with_context(|| format!("{}: row {}", index.display(), line + 2))?;
-        let (w, h, rgb) = read_png(&args.input.join(&row.color), true)?;
-        let (dw, dh, depth_be) = read_png(&args.input.join(&row.depth), false)?;
-        if (w, h) != (c.width, c.height) || (dw, dh) != (c.width, c.height) {
-            bail!(
-                "frame {}: images are {w}×{h} and {dw}×{dh}, camera.toml says {}×{}",
-                row.frame,
-                c.width,
-                c.height
-            );
-        }
-        let depth: Vec<u16> = depth_be
-            .chunks_exact(2)
-            .map(|b| u16::from_be_bytes([b[0], b[1]]))
-            .collect();
-        tracker.set_image(TrackerInput {
-            rgb: &rgb,
-            depth: &depth,
-            depth_scale: c.depth_scale as f32,
+    for f in frames {
+        let t = match &mut tracker {
+            Some(t) if *t.camera() == f.camera => t,
+            _ => tracker.insert(Tracker::new(
+                robot.clone(),
+                scene.clone(),
+                f.camera.clone(),
+                params,
+            )),
+        };
+        t.set_image(TrackerInput {
+            rgb: &f.rgb,
+            depth: &f.depth,
+            depth_scale: f.depth_scale as f32,
         })?;
-        let est = tracker.estimate(pose, &q)?;
+        let joints = f.joints.as_deref().unwrap_or(&q[..]);
+        let est = t.estimate(pose, joints)?;
         // Each frame starts from the last estimate, unless it was lost.
         if est.converged {
             pose = est.camera_from_base;
@@ -206,16 +305,16 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
             .to_scale_rotation_translation();
         let r: DQuat = r;
         tracing::info!(
-            frame = row.frame,
+            frame = f.frame,
             converged = est.converged,
             iterations = est.iterations,
             residual_px = est.residual_px,
             "tracked"
         );
         out.push(PoseRow {
-            frame: row.frame,
-            seq: row.seq,
-            source_stamp_ns: row.source_stamp_ns,
+            frame: f.frame,
+            seq: f.seq,
+            source_stamp_ns: f.source_stamp_ns,
             x: p.x,
             y: p.y,
             z: p.z,

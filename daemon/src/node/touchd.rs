@@ -79,6 +79,7 @@ pub fn run_touchd(
     config: TouchdConfig,
     stop: Arc<AtomicBool>,
 ) -> Result<TouchdSummary, TouchdError> {
+    super::daemon::quiet_iceoryx2_log();
     let names = ServiceNames::new(config.prefix());
     let references = match &config.touch.references {
         Some(p) => Some(ReferenceLibrary::load(p)?),

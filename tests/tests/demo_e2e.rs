@@ -38,7 +38,10 @@ fn demo_runs_and_leaves_nothing_behind() {
     // may miss a few states, never more than 1 %.
     let states = summary["states"].as_u64().unwrap();
     assert!(states > 3000, "{summary}");
-    assert!(summary["sequence_gaps"].as_u64().unwrap() * 100 <= states, "{summary}");
+    assert!(
+        summary["sequence_gaps"].as_u64().unwrap() * 100 <= states,
+        "{summary}"
+    );
     // The boundary is crossed before the simulated object actually slips.
     let lead = summary["warning_lead_ms"]
         .as_f64()
@@ -83,7 +86,7 @@ fn demo_runs_and_leaves_nothing_behind() {
     }
     assert!(counts["slip"] > 3000, "{counts:?}");
     assert!(counts["gate-verdict"] >= 2, "{counts:?}");
-    assert!(counts["tactile"] as u64 == touches, "{counts:?}");
+    assert_eq!(counts["tactile"], touches, "{counts:?}");
     assert!(counts["pose"] > 10, "{counts:?}");
     assert!(
         !counts.contains_key("rgbd"),

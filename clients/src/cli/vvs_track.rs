@@ -185,7 +185,7 @@ fn folder_frames(input: &Path) -> anyhow::Result<Vec<Frame>> {
             frame: row.frame,
             seq: row.seq,
             source_stamp_ns: row.source_stamp_ns,
-            camera: camera.clone(),
+            camera,
             rgb,
             depth: depth_be
                 .chunks_exact(2)
@@ -281,12 +281,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     for f in frames {
         let t = match &mut tracker {
             Some(t) if *t.camera() == f.camera => t,
-            _ => tracker.insert(Tracker::new(
-                robot.clone(),
-                scene.clone(),
-                f.camera.clone(),
-                params,
-            )),
+            _ => tracker.insert(Tracker::new(robot.clone(), scene.clone(), f.camera, params)),
         };
         t.set_image(TrackerInput {
             rgb: &f.rgb,

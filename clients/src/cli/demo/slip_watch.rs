@@ -104,7 +104,7 @@ pub fn watch(
         if s.status.is_fresh() {
             summary.fresh_states += 1;
             summary.min_margin = summary.min_margin.min(s.margin);
-            if summary.fresh_states % 10 == 0 {
+            if summary.fresh_states.is_multiple_of(10) {
                 summary
                     .trace
                     .push((rel(s.header.source_stamp_ns), s.margin));

@@ -42,6 +42,11 @@ pub struct RecordArgs {
     /// No progress line.
     #[arg(long)]
     pub quiet: bool,
+    /// SCHED_FIFO priority of the receiving thread (0: the default scheduler). Far below
+    /// glanced's loop (80), so the recorder never delays it, but above ordinary processes, so
+    /// that a busy machine does not keep it from emptying the 650 Hz streams' buffers.
+    #[arg(long, default_value_t = 10)]
+    pub priority: i32,
 }
 
 /// What one stream delivered.
@@ -333,6 +338,16 @@ pub fn record(
         queued,
         encoded_bytes: Arc::clone(&encoded_bytes),
     };
+    // Only this (receiving) thread: the writing thread was started before and keeps the
+    // default scheduler, so compression competes with ordinary work only.
+    if args.priority > 0 {
+        let rt = glance::rt::apply_rt(&glance::rt::RtRequest {
+            priority: Some(args.priority),
+            cpu: None,
+            lock_memory: false,
+        });
+        tracing::info!("recorder receiving thread: {}", rt.summary());
+    }
     let mut stats: Vec<StreamSummary> = vec![StreamSummary::default(); taps.len()];
     let started = Instant::now();
     let mut last_line = Instant::now();

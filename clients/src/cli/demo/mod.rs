@@ -340,6 +340,7 @@ pub fn run(_prefix: &str, args: &DemoArgs) -> anyhow::Result<()> {
             duration: None,
             summary: None,
             quiet: true,
+            priority: 10,
         };
         let (prefix, stop) = (prefix.clone(), Arc::clone(&stop_recording));
         std::thread::spawn(move || record(&prefix, &rec_args, || stop.load(Ordering::Relaxed)))

@@ -111,7 +111,12 @@ fn main() {
             let child = Command::new(&glance)
                 .args(["--prefix", &prefix, "record"])
                 .arg(&file)
-                .args(["--quiet", "--duration", &(seconds - 1).to_string(), "--summary"])
+                .args([
+                    "--quiet",
+                    "--duration",
+                    &(seconds - 1).to_string(),
+                    "--summary",
+                ])
                 .arg(&summary)
                 .stderr(Stdio::null())
                 .spawn()
@@ -122,7 +127,10 @@ fn main() {
         let out = daemon.wait_with_output().unwrap();
         assert!(out.status.success(), "glanced failed");
         if let Some(r) = recorder {
-            assert!(r.wait_with_output().unwrap().status.success(), "glance record failed");
+            assert!(
+                r.wait_with_output().unwrap().status.success(),
+                "glance record failed"
+            );
         }
         let s: LoopSummary =
             serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
@@ -173,7 +181,11 @@ fn main() {
     for r in &rows {
         md += &format!(
             "| {} | {} | {:.0} | {:.0} | {:.0} | {} |\n",
-            if r.recorder { "with recorder" } else { "without" },
+            if r.recorder {
+                "with recorder"
+            } else {
+                "without"
+            },
             r.ticks,
             r.median_us,
             r.p99_us,

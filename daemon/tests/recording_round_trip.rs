@@ -53,7 +53,7 @@ fn tactile(seq: u64) -> Box<TactileContacts> {
     t.touch = 3;
     t.count = 7;
     t.action_index = -1;
-    t.angle = 0.3927;
+    t.angle = 0.4;
     t.height = 0.02;
     for (i, c) in t.cells[..7].iter_mut().enumerate() {
         c.position = [0.1 * i as f32, 0.2, 0.3];

@@ -37,7 +37,7 @@ pub enum Message {
     /// A next-touch action.
     TouchAction(TouchAction),
     /// A shape summary.
-    TouchShape(ShapeSummary),
+    TouchShape(Box<ShapeSummary>),
     /// A gate verdict.
     GateVerdict(GraspVerdict),
 }
@@ -152,7 +152,7 @@ impl Decoder {
             (Stream::Joints, _) => Message::Joints(read(&v)?),
             (Stream::Pose, 0) => Message::Pose(read(&v)?),
             (Stream::TouchAction, _) => Message::TouchAction(read(&v)?),
-            (Stream::TouchShape, _) => Message::TouchShape(read(&v)?),
+            (Stream::TouchShape, _) => Message::TouchShape(Box::new(read(&v)?)),
             (Stream::GateVerdict, _) => Message::GateVerdict(read(&v)?),
             (Stream::Rgbd, 0 | 1) => return self.image(&v, channel == 0),
             (Stream::CameraTruth, _) => {

@@ -98,6 +98,42 @@ impl CameraSim {
     /// Any robot (e.g. a URDF's) on the same table with the same object, seen by a Kinect at
     /// `camera_from_world` (the robot base is the world frame).
     pub fn with_robot(robot: RobotModel, camera_from_world: DAffine3, seed: u64) -> Self {
+        Self::with_camera(
+            robot,
+            PinholeCamera::kinect_640x480(),
+            camera_from_world,
+            seed,
+        )
+    }
+
+    /// The simulator's own robot seen by a camera with intrinsics `camera` (at most 640×480,
+    /// the size of an [`RgbdFrame`]) from `eye` looking at `target` (robot base frame, m);
+    /// `None` if the two points coincide.
+    pub fn with_mount(camera: PinholeCamera, eye: DVec3, target: DVec3, seed: u64) -> Option<Self> {
+        let camera_from_world = look_at(eye, target)?;
+        Some(Self::with_camera(
+            embedded_robot_fine(),
+            camera,
+            camera_from_world,
+            seed,
+        ))
+    }
+
+    /// Any robot on the same table with the same object, seen by a camera with intrinsics
+    /// `camera` (at most 640×480) at `camera_from_world`. The depth noise stays the Kinect's.
+    pub fn with_camera(
+        robot: RobotModel,
+        camera: PinholeCamera,
+        camera_from_world: DAffine3,
+        seed: u64,
+    ) -> Self {
+        assert!(
+            camera.width as usize <= glance_ipc::MAX_IMAGE_WIDTH
+                && camera.height as usize <= glance_ipc::MAX_IMAGE_HEIGHT,
+            "a {}×{} camera does not fit an RgbdFrame",
+            camera.width,
+            camera.height
+        );
         let mut scene = RenderScene::from_robot(&robot);
         let n = robot.links.len();
         // Table (its top at the robot base, z = 0) and a box-shaped object on it.
@@ -113,7 +149,6 @@ impl CameraSim {
             origin: glam::Affine3A::IDENTITY,
             mesh: object,
         });
-        let camera = PinholeCamera::kinect_640x480();
         let mut poses = vec![DAffine3::IDENTITY; n + 2];
         poses[n] = DAffine3::from_translation(DVec3::new(0.3, 0.0, -0.025));
         poses[n + 1] = DAffine3::from_rotation_translation(

@@ -6,8 +6,10 @@ use std::io::Write;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use glam::DVec3;
 use glance::model::embedded_robot;
 use glance::node::{Publication, signals};
+use glance::render::PinholeCamera;
 use glance_ipc::qos::Qos;
 use glance_ipc::{CameraPoseTruth, JointState, RgbdFrame};
 
@@ -46,6 +48,10 @@ pub struct SimOptions {
     pub nan_every: u64,
     /// Stream RGB-D frames at 30 Hz from a second thread (one more core busy).
     pub camera: bool,
+    /// The camera's intrinsics (at most 640×480).
+    pub camera_model: PinholeCamera,
+    /// Where the camera is and the point it looks at, robot base frame, m (distinct).
+    pub camera_mount: ([f64; 3], [f64; 3]),
     /// Encoder noise σ of the published joint states, rad.
     pub encoder_noise: f64,
     /// Encoder bias added to every published joint position, rad.
@@ -93,8 +99,12 @@ fn camera_loop(
     prefix: ServicePrefix,
     t0: u64,
     seed: u64,
+    camera: (PinholeCamera, [f64; 3], [f64; 3]),
     done: Arc<AtomicBool>,
 ) -> Result<u64, SimError> {
+    let (model, eye, target) = camera;
+    let mut cam = CameraSim::with_mount(model, DVec3::from(eye), DVec3::from(target), seed)
+        .ok_or_else(|| ipc_err("camera mount")("eye and target coincide".into()))?;
     let node = NodeBuilder::new()
         .name(
             &NodeName::new("glance-sim-camera")
@@ -108,7 +118,6 @@ fn camera_loop(
         .map_err(|e| ipc_err("camera service")(e.to_string()))?;
     let truth = Publication::<ipc::Service, CameraPoseTruth>::open(&node, names.camera_truth())
         .map_err(|e| ipc_err("camera truth service")(e.to_string()))?;
-    let mut cam = CameraSim::new(seed);
     let trajectory = ArmTrajectory::for_robot(cam.robot());
     let mut q = vec![0.0; cam.robot().dof()];
     let mut timer = FixedRate::new((1e9 / CAMERA_RATE_HZ) as u64);
@@ -172,7 +181,12 @@ pub fn run(options: &SimOptions, stop: impl Fn() -> bool) -> Result<SimSummary, 
     let done = Arc::new(AtomicBool::new(false));
     let camera_thread = options.camera.then(|| {
         let (prefix, done, seed) = (options.prefix.clone(), done.clone(), options.seed);
-        std::thread::spawn(move || camera_loop(prefix, t0, seed, done))
+        let camera = (
+            options.camera_model,
+            options.camera_mount.0,
+            options.camera_mount.1,
+        );
+        std::thread::spawn(move || camera_loop(prefix, t0, seed, camera, done))
     });
     let mut summary = SimSummary::default();
     let mut joints = JointState {

@@ -5,8 +5,8 @@ use std::process::ExitCode;
 use std::sync::atomic::Ordering;
 
 use clap::Parser;
-use glance::node::GatedConfig;
 use glance::node::gated::run_gated;
+use glance::node::{GlanceConfig, Process};
 
 /// The glance task gate: loads trained Bayesian networks (one per task) and answers grasp
 /// hypotheses over iceoryx2 request–response with p(task succeeds) and accept / reject —
@@ -15,7 +15,8 @@ use glance::node::gated::run_gated;
 #[derive(Parser, Debug)]
 #[command(version)]
 struct Args {
-    /// Configuration file (TOML, `[ipc]` and `[gate]`); `--print-config` shows the defaults.
+    /// Configuration file (TOML), shared by every glance process; glance-gated uses `[ipc]` and `[gate]`.
+    /// `--print-config` shows every key with its default.
     #[arg(long, short)]
     config: Option<PathBuf>,
     /// Trained gate model (JSON from `glance experiment gate`), overriding `gate.model`.
@@ -30,7 +31,8 @@ struct Args {
     /// Stop after this many seconds.
     #[arg(long)]
     duration: Option<f64>,
-    /// Print the default configuration and exit.
+    /// Print the whole configuration file (every process's sections) with its defaults and
+    /// exit.
     #[arg(long)]
     print_config: bool,
 }
@@ -42,12 +44,12 @@ fn main() -> ExitCode {
 fn real_main() -> anyhow::Result<()> {
     let args = Args::parse();
     if args.print_config {
-        print!("{}", GatedConfig::default_toml());
+        print!("{}", GlanceConfig::default_toml());
         return Ok(());
     }
     let mut config = match &args.config {
-        Some(p) => GatedConfig::load(p)?,
-        None => GatedConfig::default(),
+        Some(p) => GlanceConfig::load_for(p, Process::Gated)?,
+        None => GlanceConfig::default(),
     };
     if let Some(p) = args.prefix {
         config.ipc.prefix = p;
@@ -58,7 +60,8 @@ fn real_main() -> anyhow::Result<()> {
     if let Some(t) = args.threshold {
         config.gate.threshold = Some(t);
     }
-    config.validate(
+    config.validate_for(
+        Process::Gated,
         args.config
             .as_deref()
             .unwrap_or(std::path::Path::new("command line")),

@@ -5,8 +5,8 @@ use std::process::ExitCode;
 use std::sync::atomic::Ordering;
 
 use clap::Parser;
-use glance::node::TouchdConfig;
 use glance::node::touchd::run_touchd;
+use glance::node::{GlanceConfig, Process};
 use glance::touch::planner::Strategy;
 
 /// The glance touch planner: builds a GP implicit surface of the object from its point
@@ -15,7 +15,8 @@ use glance::touch::planner::Strategy;
 #[derive(Parser, Debug)]
 #[command(version)]
 struct Args {
-    /// Configuration file (TOML, `[ipc]` and `[touch]`); `--print-config` shows the defaults.
+    /// Configuration file (TOML), shared by every glance process; glance-touchd uses `[ipc]` and `[touch]`.
+    /// `--print-config` shows every key with its default.
     #[arg(long, short)]
     config: Option<PathBuf>,
     /// Service prefix, overriding `ipc.prefix`.
@@ -37,7 +38,8 @@ struct Args {
     /// Stop after this many seconds.
     #[arg(long)]
     duration: Option<f64>,
-    /// Print the default configuration and exit.
+    /// Print the whole configuration file (every process's sections) with its defaults and
+    /// exit.
     #[arg(long)]
     print_config: bool,
 }
@@ -49,12 +51,12 @@ fn main() -> ExitCode {
 fn real_main() -> anyhow::Result<()> {
     let args = Args::parse();
     if args.print_config {
-        print!("{}", TouchdConfig::default_toml());
+        print!("{}", GlanceConfig::default_toml());
         return Ok(());
     }
     let mut config = match &args.config {
-        Some(p) => TouchdConfig::load(p)?,
-        None => TouchdConfig::default(),
+        Some(p) => GlanceConfig::load_for(p, Process::Touchd)?,
+        None => GlanceConfig::default(),
     };
     if let Some(p) = args.prefix {
         config.ipc.prefix = p;
@@ -71,7 +73,8 @@ fn real_main() -> anyhow::Result<()> {
     if let Some(r) = args.references {
         config.touch.references = Some(r);
     }
-    config.validate(
+    config.validate_for(
+        Process::Touchd,
         args.config
             .as_deref()
             .unwrap_or(std::path::Path::new("command line")),

@@ -5,8 +5,8 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Parser;
-use glance::node::GlancedConfig;
 use glance::node::daemon::{RunOptions, run};
+use glance::node::{GlanceConfig, Process};
 use glance::rt::LoopSummary;
 
 /// The glance perception daemon: computes the slip boundary of the held object and the margin
@@ -14,7 +14,9 @@ use glance::rt::LoopSummary;
 #[derive(Parser, Debug)]
 #[command(version)]
 struct Args {
-    /// Configuration file (TOML); every key is optional. `--print-config` shows the defaults.
+    /// Configuration file (TOML), shared by every glance process; glanced uses `[ipc]`,
+    /// `[slip]`, `[rt]`, `[pose]` and `[camera]`. Every key is optional; `--print-config`
+    /// shows them all with their defaults.
     #[arg(long, short)]
     config: Option<PathBuf>,
     /// Service prefix, overriding `ipc.prefix`.
@@ -44,7 +46,8 @@ struct Args {
     /// Run the robot pose tracker on the camera stream (`pose.enabled`).
     #[arg(long)]
     pose: bool,
-    /// Print the default configuration and exit.
+    /// Print the whole configuration file (every process's sections) with its defaults and
+    /// exit.
     #[arg(long)]
     print_config: bool,
     /// Run the slip estimator over this recording (from `glance record`) as fast as possible,
@@ -63,12 +66,12 @@ fn main() -> ExitCode {
 fn real_main() -> anyhow::Result<()> {
     let args = Args::parse();
     if args.print_config {
-        print!("{}", GlancedConfig::default_toml());
+        print!("{}", GlanceConfig::default_toml());
         return Ok(());
     }
     let mut config = match &args.config {
-        Some(p) => GlancedConfig::load(p)?,
-        None => GlancedConfig::default(),
+        Some(p) => GlanceConfig::load_for(p, Process::Glanced)?,
+        None => GlanceConfig::default(),
     };
     if let Some(p) = args.prefix {
         config.ipc.prefix = p;
@@ -86,7 +89,8 @@ fn real_main() -> anyhow::Result<()> {
         config.rt.priority = Some(p);
     }
     config
-        .validate(
+        .validate_for(
+            Process::Glanced,
             args.config
                 .as_deref()
                 .unwrap_or(std::path::Path::new("<command line>")),

@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use glance_ipc::{LoopStatistics, ServiceNames};
 use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
 
+use super::config::IntrinsicsSource;
 use super::pose_loop::run_pose_loop;
 use super::{GlancedConfig, SlipLoop, SlipLoopError, SlipLoopSettings, signals};
 use crate::rt::{FixedRate, LoopRecorder, LoopSummary, RtRequest, apply_rt, monotonic_ns};
@@ -67,7 +68,7 @@ pub fn run(config: &GlancedConfig, options: &RunOptions) -> Result<LoopStatistic
             lock_memory: false,
         })
     } else {
-        apply_rt(&config.rt)
+        apply_rt(&config.rt_request())
     };
     tracing::info!(prefix = %config.prefix(), rate_hz = config.slip.rate_hz, "real-time set-up: {}", rt.summary());
     let recorder = LoopRecorder::new(period_ns, rt.grant, rt.cpu);
@@ -81,10 +82,12 @@ pub fn run(config: &GlancedConfig, options: &RunOptions) -> Result<LoopStatistic
             config.pose.clone(),
             pose_stop.clone(),
         );
+        let intrinsics = (config.pose.intrinsics == IntrinsicsSource::Camera)
+            .then(|| config.camera.intrinsics());
         Some(
             std::thread::Builder::new()
                 .name("glanced-pose".into())
-                .spawn(move || run_pose_loop(names, cfg, stop))
+                .spawn(move || run_pose_loop(names, cfg, intrinsics, stop))
                 .map_err(|e| DaemonError::Node(format!("pose thread: {e}")))?,
         )
     } else {

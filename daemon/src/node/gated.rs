@@ -12,8 +12,8 @@ use std::time::Duration;
 use glance_ipc::{GateVerdict, GraspQuery, GraspVerdict, Header, qos};
 use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
 
+use super::GlanceConfig;
 use super::Publication;
-use super::gate_config::GatedConfig;
 use crate::rt::monotonic_ns;
 use crate::task::features::Task;
 use crate::task::gate::{GateEngine, GateError, GateModel};
@@ -106,7 +106,7 @@ pub fn decide(engine: &mut GateEngine, q: &GraspQuery, summary: &mut GatedSummar
 }
 
 /// Runs the gate daemon until `stop` is set.
-pub fn run_gated(config: GatedConfig, stop: Arc<AtomicBool>) -> Result<GatedSummary, GatedError> {
+pub fn run_gated(config: GlanceConfig, stop: Arc<AtomicBool>) -> Result<GatedSummary, GatedError> {
     let names = glance_ipc::ServiceNames::new(config.prefix());
     let path = config.gate.model.as_ref().ok_or(GatedError::NoModel)?;
     let mut model = GateModel::load(path)?;

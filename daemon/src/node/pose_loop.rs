@@ -9,8 +9,8 @@ use std::time::Duration;
 
 use glam::{DAffine3, DVec3};
 use glance_ipc::{
-    Header, JointState, MAX_IMAGE_HEIGHT, MAX_IMAGE_WIDTH, MAX_JOINTS, Pose, PoseEstimate,
-    PoseStatus, RgbdFrame, SCHEMA_VERSION, ServiceNames, qos,
+    CameraIntrinsics, Header, JointState, MAX_IMAGE_HEIGHT, MAX_IMAGE_WIDTH, MAX_JOINTS, Pose,
+    PoseEstimate, PoseStatus, RgbdFrame, SCHEMA_VERSION, ServiceNames, qos,
 };
 use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
 
@@ -71,10 +71,12 @@ fn to_pose(camera_from_base: &DAffine3) -> Pose {
     }
 }
 
-/// Runs the pose loop until `stop` is set.
+/// Runs the pose loop until `stop` is set. With `intrinsics` the tracker uses those (from
+/// `[camera]`) instead of each frame's, and rejects frames of another size.
 pub fn run_pose_loop(
     names: ServiceNames,
     config: PoseSection,
+    intrinsics: Option<CameraIntrinsics>,
     stop: Arc<AtomicBool>,
 ) -> Result<PoseLoopSummary, PoseLoopError> {
     let robot: RobotModel = match &config.urdf {
@@ -123,6 +125,7 @@ pub fn run_pose_loop(
     let mut misses = 0u32;
     let mut summary = PoseLoopSummary::default();
     let mut seq = 0u64;
+    let mut size_warned = false;
     tracing::info!(robot = %robot.name, dof, "pose loop running");
     while !stop.load(Ordering::Relaxed) {
         // Joint states: keep the recent ones, stamped.
@@ -166,12 +169,21 @@ pub fn run_pose_loop(
         let f: &RgbdFrame = &frame;
         let k = f.intrinsics;
         let mut status = 0u32;
+        let size_matches = intrinsics.is_none_or(|c| (c.width, c.height) == (k.width, k.height));
+        if !size_matches && !size_warned {
+            size_warned = true;
+            tracing::warn!(
+                frame = ?(k.width, k.height),
+                "frames are not the size of [camera]: rejected (pose.intrinsics = \"camera\")"
+            );
+        }
         let usable = f.header.schema_version == SCHEMA_VERSION
             && (1..=MAX_IMAGE_WIDTH as u32).contains(&k.width)
             && (1..=MAX_IMAGE_HEIGHT as u32).contains(&k.height)
+            && size_matches
             && f.depth_scale.is_finite()
             && f.depth_scale > 0.0;
-        let camera = PinholeCamera::from_intrinsics(&k);
+        let camera = PinholeCamera::from_intrinsics(intrinsics.as_ref().unwrap_or(&k));
         let mut estimate = None;
         if usable && camera.validate().is_ok() {
             let t = match &mut tracker {

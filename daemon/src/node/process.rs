@@ -3,6 +3,13 @@
 
 use std::process::ExitCode;
 
+/// An error meaning "the command has already reported its outcome; exit with this code",
+/// for commands whose result is an exit status (`glance config check` exits 1 when the file
+/// has errors, after listing them).
+#[derive(Debug, thiserror::Error)]
+#[error("exit status {0}")]
+pub struct ExitWith(pub u8);
+
 /// Runs `body` as the whole program `name`: sets up logging, maps an error to exit code 2
 /// with `name: error: …` on stderr.
 pub fn run_main(
@@ -19,10 +26,13 @@ pub fn run_main(
         .init();
     match body() {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("{name}: error: {e:#}");
-            ExitCode::from(2)
-        }
+        Err(e) => match e.downcast_ref::<ExitWith>() {
+            Some(ExitWith(code)) => ExitCode::from(*code),
+            None => {
+                eprintln!("{name}: error: {e:#}");
+                ExitCode::from(2)
+            }
+        },
     }
 }
 

@@ -21,8 +21,8 @@ use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
 use rand::SeedableRng;
 use rand::rngs::SmallRng;
 
+use super::GlanceConfig;
 use super::Publication;
-use super::touch_config::TouchdConfig;
 use crate::rt::monotonic_ns;
 use crate::touch::exploration::Exploration;
 use crate::touch::hand::HandModel;
@@ -76,7 +76,7 @@ fn cloud_points(c: &ObjectCloud) -> Vec<DVec3> {
 
 /// Runs the touch daemon until `stop` is set.
 pub fn run_touchd(
-    config: TouchdConfig,
+    config: GlanceConfig,
     stop: Arc<AtomicBool>,
 ) -> Result<TouchdSummary, TouchdError> {
     let names = ServiceNames::new(config.prefix());

@@ -2,7 +2,7 @@ use glance_ipc::RtGrant;
 
 /// Real-time set-up a loop asks for; each part is tried and may be refused.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct RtRequest {
     /// `SCHED_FIFO` priority (1–99), or none for the default scheduler.
     pub priority: Option<i32>,

@@ -65,7 +65,7 @@ impl Default for SurfaceParams {
 }
 
 impl SurfaceParams {
-    fn check(&self) -> Result<(), TouchError> {
+    pub(crate) fn check(&self) -> Result<(), TouchError> {
         let positive = |name, value: f64| {
             if value.is_finite() && value > 0.0 {
                 Ok(())

@@ -1,13 +1,34 @@
-//! `glanced` configuration: a TOML file parsed in two stages — raw, validated values with
-//! their defaults, then the settings the loops are built from.
+//! The glance configuration: one TOML file for every glance process.
+//!
+//! Each process (`glanced`, `glance-sim`, `glance-touchd`, `glance-gated`) reads the same file
+//! with `--config FILE` and uses its own sections ([`Process::sections`]); the others'
+//! sections are checked for structure (an unknown section or key, or a value of the wrong type,
+//! is an error in every process) but not for their values, so a wrong `[gate]` threshold does
+//! not stop `glanced`. `glance config check FILE` checks everything.
+//!
+//! Parsing is in two stages, as everywhere in glance: [`check`] turns the text into typed,
+//! defaulted sections and collects every problem with its line and column ([`Diagnostic`]);
+//! the processes then build their running objects from the validated values. Every key is
+//! optional; [`defaults_toml`] writes the whole file with every default and one comment per
+//! key (committed as `docs/glance.toml`).
+
+mod check;
+mod docs;
+mod validate;
 
 use std::path::{Path, PathBuf};
 
-use glance_ipc::{ServicePrefix, WrenchLimits};
+use glance_ipc::{CameraIntrinsics, ServicePrefix, WrenchLimits};
 use serde::{Deserialize, Serialize};
 
 use crate::rt::RtRequest;
 use crate::slip::SensorMount;
+use crate::touch::exploration::ExplorationParams;
+use crate::touch::planner::Strategy;
+
+pub use check::{Checked, Diagnostic, check};
+pub use docs::defaults_toml;
+pub use validate::Issue;
 
 /// Errors reading a configuration file.
 #[derive(Debug, thiserror::Error)]
@@ -21,37 +42,131 @@ pub enum ConfigError {
         /// The I/O error.
         source: std::io::Error,
     },
-    /// Not valid TOML, an unknown key or a value of the wrong type; the message names the line.
-    #[error("{path}: {message}")]
-    Parse {
-        /// The file.
-        path: PathBuf,
-        /// What and where.
-        message: String,
-    },
-    /// A value outside its allowed range.
-    #[error("{path}: `{field}`: {message}")]
+    /// The file has errors: TOML syntax, unknown sections or keys, wrong types, values out of
+    /// range. Each names its line, column and key.
+    #[error("{}", invalid_message(path, diagnostics))]
     Invalid {
         /// The file.
         path: PathBuf,
-        /// Dotted key.
-        field: String,
-        /// What is wrong.
-        message: String,
+        /// Every error found, in file order.
+        diagnostics: Vec<Diagnostic>,
+    },
+    /// Values out of range after command-line overrides (no line to point at).
+    #[error("{}", values_message(origin, issues))]
+    Values {
+        /// Where the values came from: the file, or `command line`.
+        origin: String,
+        /// Every value out of range.
+        issues: Vec<Issue>,
     },
 }
 
-/// Reads the TOML file `path` into `T`: an unreadable file, bad TOML, an unknown key or a
-/// wrong type is an error naming the file (and, from the TOML parser, the line).
-pub(crate) fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-        path: path.into(),
-        source,
-    })?;
-    toml::from_str(&text).map_err(|e| ConfigError::Parse {
-        path: path.into(),
-        message: e.to_string().trim_end().replace('\n', "\n  "),
-    })
+fn invalid_message(path: &Path, diagnostics: &[Diagnostic]) -> String {
+    let first = diagnostics.first().map_or(1, |d| d.line);
+    let mut s = format!(
+        "{}: {} error{} in the configuration (first on line {first}):",
+        path.display(),
+        diagnostics.len(),
+        if diagnostics.len() == 1 { "" } else { "s" }
+    );
+    for d in diagnostics {
+        s.push_str(&format!("\n  {}", d.display(path)));
+    }
+    s
+}
+
+fn values_message(origin: &str, issues: &[Issue]) -> String {
+    let parts: Vec<String> = issues
+        .iter()
+        .map(|i| format!("`{}`: {}", i.key, i.message))
+        .collect();
+    format!("{origin}: {}", parts.join("; "))
+}
+
+/// A section of the file: its top-level table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Section {
+    /// `[ipc]`: the service prefix (every process).
+    Ipc,
+    /// `[slip]` and `[slip.sensor]`: the slip loop (glanced).
+    Slip,
+    /// `[rt]`: real-time set-up of glanced's slip loop.
+    Rt,
+    /// `[pose]`: the robot pose tracker (glanced).
+    Pose,
+    /// `[camera]`: the RGB-D camera (glance-sim renders with it; glanced's tracker may use its
+    /// intrinsics).
+    Camera,
+    /// `[sim]` and `[sim.hold]`: the simulator (glance-sim).
+    Sim,
+    /// `[touch]` and `[touch.exploration.*]`: touch planning (glance-touchd).
+    Touch,
+    /// `[gate]`: task gating (glance-gated).
+    Gate,
+}
+
+impl Section {
+    /// Every section, in file order.
+    pub const ALL: [Section; 8] = [
+        Section::Ipc,
+        Section::Slip,
+        Section::Rt,
+        Section::Pose,
+        Section::Camera,
+        Section::Sim,
+        Section::Touch,
+        Section::Gate,
+    ];
+
+    /// The table name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Section::Ipc => "ipc",
+            Section::Slip => "slip",
+            Section::Rt => "rt",
+            Section::Pose => "pose",
+            Section::Camera => "camera",
+            Section::Sim => "sim",
+            Section::Touch => "touch",
+            Section::Gate => "gate",
+        }
+    }
+
+    /// The section called `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| s.name() == name)
+    }
+}
+
+/// Who reads the file; decides which sections' values are validated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Process {
+    /// `glanced`: `[ipc]`, `[slip]`, `[rt]`, `[pose]`, `[camera]`.
+    Glanced,
+    /// `glance-sim`: `[ipc]`, `[sim]`, `[camera]`.
+    Sim,
+    /// `glance-touchd`: `[ipc]`, `[touch]`.
+    Touchd,
+    /// `glance-gated`: `[ipc]`, `[gate]`.
+    Gated,
+    /// `glance config check`: every section.
+    All,
+}
+
+impl Process {
+    /// The sections this process uses (and validates).
+    pub fn sections(self) -> &'static [Section] {
+        use Section::*;
+        match self {
+            Process::Glanced => &[Ipc, Slip, Rt, Pose, Camera],
+            Process::Sim => &[Ipc, Sim, Camera],
+            Process::Touchd => &[Ipc, Touch],
+            Process::Gated => &[Ipc, Gate],
+            Process::All => &Section::ALL,
+        }
+    }
 }
 
 /// `[ipc]`.
@@ -128,6 +243,18 @@ impl Default for SlipSection {
     }
 }
 
+/// Where the pose tracker takes the camera intrinsics from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum IntrinsicsSource {
+    /// The intrinsics each RGB-D frame carries (what the camera driver reports).
+    #[default]
+    Frame,
+    /// `[camera]`'s `fx`, `fy`, `cx`, `cy` (e.g. from your own calibration); frames of another
+    /// size are rejected.
+    Camera,
+}
+
 /// `[pose]`: the robot pose tracker (virtual visual servoing on the camera stream).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -136,7 +263,7 @@ pub struct PoseSection {
     pub enabled: bool,
     /// Robot description (default: the embedded robot); relative to the config file.
     pub urdf: Option<PathBuf>,
-    /// Folders holding ROS packages, for `package://` mesh paths.
+    /// Folders holding ROS packages, for `package://` mesh paths; relative to the config file.
     pub package_path: Vec<PathBuf>,
     /// Track with a mesh simplified to within this many millimetres (0: the full mesh).
     pub simplify_mm: f64,
@@ -153,6 +280,8 @@ pub struct PoseSection {
     pub estimate_joints: bool,
     /// Frames in a row without convergence before the estimate is reset to the guess.
     pub reinit_after: u32,
+    /// Camera intrinsics of the tracker: from each frame, or from `[camera]`.
+    pub intrinsics: IntrinsicsSource,
 }
 
 impl Default for PoseSection {
@@ -168,153 +297,285 @@ impl Default for PoseSection {
             use_depth: true,
             estimate_joints: false,
             reinit_after: 5,
+            intrinsics: IntrinsicsSource::Frame,
         }
     }
 }
 
-/// The whole `glanced` configuration, with documented defaults for every key.
+/// `[camera]`: the RGB-D camera. glance-sim renders with these intrinsics from this mount (and
+/// publishes the intrinsics in every frame); glanced's tracker uses the intrinsics when
+/// `pose.intrinsics = "camera"`, but never the mount (its guess is `pose.camera_eye`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraSection {
+    /// Focal length in x, px.
+    pub fx: f64,
+    /// Focal length in y, px.
+    pub fy: f64,
+    /// Principal point x, px.
+    pub cx: f64,
+    /// Principal point y, px.
+    pub cy: f64,
+    /// Image width, px (at most 640).
+    pub width: u32,
+    /// Image height, px (at most 480).
+    pub height: u32,
+    /// Where the simulated camera is, robot base frame, m.
+    pub eye: [f64; 3],
+    /// The point the simulated camera looks at, robot base frame, m.
+    pub target: [f64; 3],
+}
+
+impl Default for CameraSection {
+    /// A Kinect v1 at 640×480, 1.5 m from the robot, looking at its workspace.
+    fn default() -> Self {
+        Self {
+            fx: 525.0,
+            fy: 525.0,
+            cx: 319.5,
+            cy: 239.5,
+            width: 640,
+            height: 480,
+            eye: [1.5, 0.9, 1.1],
+            target: [0.1, 0.0, 0.55],
+        }
+    }
+}
+
+impl CameraSection {
+    /// The intrinsics as glance frames carry them.
+    pub fn intrinsics(&self) -> CameraIntrinsics {
+        CameraIntrinsics {
+            fx: self.fx,
+            fy: self.fy,
+            cx: self.cx,
+            cy: self.cy,
+            width: self.width,
+            height: self.height,
+        }
+    }
+}
+
+/// The simulator's scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum SimScenario {
+    /// Grasp, lift, transport, pour until the box rotates in the hand, release (6.2 s, repeats).
+    #[default]
+    Manipulate,
+    /// Hold a constant wrench (`[sim.hold]`) at a fixed grasp.
+    Hold,
+}
+
+/// `[sim.hold]`: the hold scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HoldSection {
+    /// Hand-frame wrench fx, fy, fz, tx, ty, tz in N and N·m.
+    pub wrench: [f64; 6],
+    /// Grasp position along the box, m.
+    pub grasp_x: f64,
+    /// Grip force, N.
+    pub grip_force: f64,
+}
+
+impl Default for HoldSection {
+    fn default() -> Self {
+        Self {
+            wrench: [0.0; 6],
+            grasp_x: 0.12,
+            grip_force: 12.0,
+        }
+    }
+}
+
+/// `[sim]`: the simulated hand, wrist sensor, arm and camera (glance-sim).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimSection {
+    /// Scenario to play.
+    pub scenario: SimScenario,
+    /// Sensor noise, bias, drift and quantisation (false: an ideal sensor).
+    pub noise: bool,
+    /// Seed of the sensor and camera noise.
+    pub seed: u64,
+    /// Wrench (and joint state) rate, Hz.
+    pub wrench_rate_hz: f64,
+    /// Grasp-state rate, Hz (grasp states also go out on every change).
+    pub grasp_rate_hz: f64,
+    /// Fault injection: make every n-th wrench sample NaN (0: never).
+    pub nan_every: u64,
+    /// Also stream RGB-D frames (30 Hz) and the true camera pose.
+    pub camera: bool,
+    /// Encoder noise σ of the published joint states, rad.
+    pub encoder_noise: f64,
+    /// Encoder bias of the published joint states, rad.
+    pub encoder_bias: f64,
+    /// The hold scenario.
+    pub hold: HoldSection,
+}
+
+impl Default for SimSection {
+    fn default() -> Self {
+        Self {
+            scenario: SimScenario::Manipulate,
+            noise: true,
+            seed: 1,
+            wrench_rate_hz: 650.0,
+            grasp_rate_hz: 50.0,
+            nan_every: 0,
+            camera: false,
+            encoder_noise: 0.0005,
+            encoder_bias: 0.0,
+            hold: HoldSection::default(),
+        }
+    }
+}
+
+/// `[touch]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TouchSection {
+    /// How the next touch is chosen: `ordered` (maximum variance), `random`, `exhaustive`.
+    pub strategy: Strategy,
+    /// Seed of the random strategy.
+    pub seed: u64,
+    /// Register each view after a touch to the first one (ICP) and move the touch into the
+    /// first view's frame; off, contacts are integrated as they come.
+    pub register: bool,
+    /// Reference library for category scores (`glance experiment touch` writes one).
+    pub references: Option<PathBuf>,
+    /// If set, after every update write `model.ply` (mesh with the variance per vertex),
+    /// `visual.csv` and `tactile.csv` (the model's points, first view's frame) here.
+    pub snapshot_dir: Option<PathBuf>,
+    /// `[touch.exploration]`: surface, planner, descriptor and ICP parameters.
+    pub exploration: ExplorationParams,
+}
+
+impl Default for TouchSection {
+    fn default() -> Self {
+        Self {
+            strategy: Strategy::Ordered,
+            seed: 1,
+            register: true,
+            references: None,
+            snapshot_dir: None,
+            exploration: ExplorationParams::default(),
+        }
+    }
+}
+
+/// `[gate]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GateSection {
+    /// The trained gate model (`glance experiment gate` writes `gate-model.json`). Required by
+    /// glance-gated, here or with `--model`.
+    pub model: Option<PathBuf>,
+    /// Acceptance threshold on p(task succeeds), overriding each task's trained threshold.
+    pub threshold: Option<f64>,
+    /// How long the server sleeps when no query is waiting (µs): the worst-case added
+    /// latency of a query.
+    pub idle_poll_us: u64,
+}
+
+impl Default for GateSection {
+    fn default() -> Self {
+        Self {
+            model: None,
+            threshold: None,
+            idle_poll_us: 200,
+        }
+    }
+}
+
+/// The whole configuration file, with documented defaults for every key.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct GlancedConfig {
+pub struct GlanceConfig {
     /// `[ipc]`.
     pub ipc: IpcSection,
     /// `[slip]`.
     pub slip: SlipSection,
-    /// `[rt]`: real-time set-up of the slip loop.
+    /// `[rt]`: real-time set-up of glanced's slip loop.
     pub rt: RtRequest,
     /// `[pose]`.
     pub pose: PoseSection,
+    /// `[camera]`.
+    pub camera: CameraSection,
+    /// `[sim]`.
+    pub sim: SimSection,
+    /// `[touch]`.
+    pub touch: TouchSection,
+    /// `[gate]`.
+    pub gate: GateSection,
 }
 
-impl GlancedConfig {
-    /// Reads and validates a config file.
+/// `glanced`'s configuration: the whole file (the name predates the shared file).
+pub type GlancedConfig = GlanceConfig;
+
+impl GlanceConfig {
+    /// Reads `path` and validates every section (what `glance config check` accepts).
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        Self::load_for(path, Process::All)
+    }
+
+    /// Reads `path` for `process`: the whole file must be well-formed (no unknown sections or
+    /// keys, no wrong types); the values of `process`'s own sections must be valid. Relative
+    /// paths in the file are made relative to the file's folder.
+    pub fn load_for(path: &Path, process: Process) -> Result<Self, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
             path: path.into(),
             source,
         })?;
-        let mut cfg = Self::parse(&text, path)?;
-        if let Some(m) = &cfg.slip.model
-            && m.is_relative()
-        {
-            let base = path.parent().unwrap_or(Path::new("."));
-            cfg.slip.model = Some(base.join(m));
-        }
-        if let Some(u) = &cfg.pose.urdf
-            && u.is_relative()
-        {
-            let base = path.parent().unwrap_or(Path::new("."));
-            cfg.pose.urdf = Some(base.join(u));
-        }
-        Ok(cfg)
-    }
-
-    /// Parses and validates config text; `path` is used in messages only.
-    pub fn parse(text: &str, path: &Path) -> Result<Self, ConfigError> {
-        let cfg: Self = toml::from_str(text).map_err(|e| ConfigError::Parse {
-            path: path.into(),
-            message: e.to_string().trim_end().replace('\n', "\n  "),
-        })?;
-        cfg.validate(path)?;
-        Ok(cfg)
-    }
-
-    /// Checks every value; the error names the key.
-    pub fn validate(&self, path: &Path) -> Result<(), ConfigError> {
-        let bad = |field: &str, message: String| {
+        let checked = check(&text, path.parent().unwrap_or(Path::new(".")), process);
+        if checked.diagnostics.is_empty() {
+            Ok(checked.config)
+        } else {
             Err(ConfigError::Invalid {
                 path: path.into(),
-                field: field.into(),
-                message,
+                diagnostics: checked.diagnostics,
             })
-        };
-        if let Err(e) = ServicePrefix::new(&self.ipc.prefix) {
-            return bad("ipc.prefix", e.to_string());
         }
-        let s = &self.slip;
-        if !(s.rate_hz.is_finite() && (1.0..=10_000.0).contains(&s.rate_hz)) {
-            return bad(
-                "slip.rate_hz",
-                format!("must be in 1..=10000 Hz, found {}", s.rate_hz),
-            );
-        }
-        if !(s.stale_periods.is_finite() && s.stale_periods >= 1.0) {
-            return bad(
-                "slip.stale_periods",
-                format!("must be ≥ 1, found {}", s.stale_periods),
-            );
-        }
-        if !(s.grasp_timeout_ms.is_finite() && s.grasp_timeout_ms > 0.0) {
-            return bad(
-                "slip.grasp_timeout_ms",
-                format!("must be > 0, found {}", s.grasp_timeout_ms),
-            );
-        }
-        for (name, v) in [
-            ("slip.sensor.force_limit", s.sensor.force_limit),
-            ("slip.sensor.torque_limit", s.sensor.torque_limit),
-        ] {
-            if v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
-                return bad(name, format!("every limit must be positive, found {v:?}"));
-            }
-        }
-        let r = s.sensor.hand_from_sensor;
-        for i in 0..3 {
-            for j in 0..3 {
-                let dot: f64 = (0..3).map(|k| r[i][k] * r[j][k]).sum();
-                let want = if i == j { 1.0 } else { 0.0 };
-                if !dot.is_finite() || (dot - want).abs() > 1e-6 {
-                    return bad(
-                        "slip.sensor.hand_from_sensor",
-                        "must be a rotation matrix (orthonormal rows)".into(),
-                    );
-                }
-            }
-        }
-        if s.sensor.sensor_in_hand.iter().any(|v| !v.is_finite()) {
-            return bad("slip.sensor.sensor_in_hand", "must be finite".into());
-        }
-        let p = &self.pose;
-        if p.camera_eye
-            .iter()
-            .chain(&p.camera_target)
-            .any(|v| !v.is_finite())
-            || p.camera_eye == p.camera_target
-        {
-            return bad(
-                "pose.camera_eye",
-                "camera_eye and camera_target must be finite and distinct".into(),
-            );
-        }
-        if !(p.simplify_mm.is_finite() && p.simplify_mm >= 0.0) {
-            return bad(
-                "pose.simplify_mm",
-                format!("must be ≥ 0, found {}", p.simplify_mm),
-            );
-        }
-        if !(1..=500).contains(&p.max_iterations) {
-            return bad(
-                "pose.max_iterations",
-                format!("must be 1..=500, found {}", p.max_iterations),
-            );
-        }
-        if p.reinit_after == 0 {
-            return bad("pose.reinit_after", "must be ≥ 1".into());
-        }
-        if let Some(p) = self.rt.priority
-            && !(1..=99).contains(&p)
-        {
-            return bad(
-                "rt.priority",
-                format!("SCHED_FIFO priority must be 1..=99, found {p}"),
-            );
-        }
-        Ok(())
     }
 
-    /// The validated service prefix.
+    /// Parses config text and validates every section; `path` names the file in messages and
+    /// its folder is the base of relative paths.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, ConfigError> {
+        let checked = check(text, path.parent().unwrap_or(Path::new(".")), Process::All);
+        if checked.diagnostics.is_empty() {
+            Ok(checked.config)
+        } else {
+            Err(ConfigError::Invalid {
+                path: path.into(),
+                diagnostics: checked.diagnostics,
+            })
+        }
+    }
+
+    /// Checks the values of `process`'s sections again, after command-line overrides;
+    /// `origin` names where they came from in the message.
+    pub fn validate_for(&self, process: Process, origin: &Path) -> Result<(), ConfigError> {
+        let issues = self.issues(process.sections());
+        if issues.is_empty() {
+            Ok(())
+        } else {
+            Err(ConfigError::Values {
+                origin: origin.display().to_string(),
+                issues,
+            })
+        }
+    }
+
+    /// Checks every value (of every section).
+    pub fn validate(&self, origin: &Path) -> Result<(), ConfigError> {
+        self.validate_for(Process::All, origin)
+    }
+
+    /// The validated service prefix (the default prefix if `ipc.prefix` is invalid, which
+    /// validation reports).
     pub fn prefix(&self) -> ServicePrefix {
-        ServicePrefix::new(&self.ipc.prefix).expect("validated")
+        ServicePrefix::new(&self.ipc.prefix).unwrap_or_default()
     }
 
     /// The sensor's accepted range.
@@ -333,63 +594,34 @@ impl GlancedConfig {
         }
     }
 
-    /// The default configuration as commented TOML, for `glanced --print-config`.
+    /// The slip loop's real-time request: `rt.priority = 0` asks for no `SCHED_FIFO`.
+    pub fn rt_request(&self) -> RtRequest {
+        RtRequest {
+            priority: self.rt.priority.filter(|p| *p != 0),
+            ..self.rt.clone()
+        }
+    }
+
+    /// The documented defaults as TOML (`--print-config`, `glance config defaults`).
     pub fn default_toml() -> String {
-        let body = toml::to_string(&Self::default()).expect("config serialises");
-        format!(
-            "# glanced configuration; every key is optional and shown with its default.\n{body}"
-        )
+        defaults_toml()
+    }
+
+    /// Makes the relative paths of the file relative to `base` (the file's folder).
+    fn resolve_paths(&mut self, base: &Path) {
+        let fix = |p: &mut PathBuf| {
+            if p.is_relative() {
+                *p = base.join(&*p);
+            }
+        };
+        self.slip.model.iter_mut().for_each(fix);
+        self.pose.urdf.iter_mut().for_each(fix);
+        self.pose.package_path.iter_mut().for_each(fix);
+        self.touch.references.iter_mut().for_each(fix);
+        self.touch.snapshot_dir.iter_mut().for_each(fix);
+        self.gate.model.iter_mut().for_each(fix);
     }
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn defaults_round_trip() {
-        let text = GlancedConfig::default_toml();
-        let cfg = GlancedConfig::parse(&text, Path::new("d.toml")).unwrap();
-        assert_eq!(cfg, GlancedConfig::default());
-        assert_eq!(cfg.slip.rate_hz, 650.0);
-    }
-
-    #[test]
-    fn errors_name_the_file_and_the_line_or_key() {
-        let p = Path::new("glance.toml");
-        let e = GlancedConfig::parse("[slip]\nrate_hz = \"fast\"\n", p)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("glance.toml") && e.contains("line 2"), "{e}");
-        let e = GlancedConfig::parse("[slip]\nrat_hz = 650.0\n", p)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("rat_hz") && e.contains("line 2"), "{e}");
-        let e = GlancedConfig::parse("[slip]\nrate_hz = 0.0\n", p)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("`slip.rate_hz`"), "{e}");
-        let e = GlancedConfig::parse("[ipc]\nprefix = \"a b\"\n", p)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("`ipc.prefix`"), "{e}");
-        let e = GlancedConfig::parse("[rt]\npriority = 120\nlock_memory = true\n", p)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("`rt.priority`"), "{e}");
-        let e = GlancedConfig::parse(
-            "[slip.sensor]\nhand_from_sensor = [[2.0,0,0],[0,1,0],[0,0,1]]\n",
-            p,
-        )
-        .unwrap_err()
-        .to_string();
-        assert!(e.contains("hand_from_sensor"), "{e}");
-        let e = GlancedConfig::parse(
-            "[pose]\ncamera_eye = [0, 0, 0]\ncamera_target = [0, 0, 0]\n",
-            p,
-        )
-        .unwrap_err()
-        .to_string();
-        assert!(e.contains("`pose.camera_eye`"), "{e}");
-    }
-}
+mod tests;

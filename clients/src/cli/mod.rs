@@ -4,6 +4,7 @@
 pub mod bench_render;
 pub mod bn;
 pub mod camera;
+pub mod config_check;
 pub mod demo;
 pub mod experiment_gate;
 pub mod experiment_gate_maps;
@@ -54,6 +55,12 @@ pub enum Command {
     /// Publish the sensor streams of a recording again, paced as recorded or as fast as
     /// possible.
     Replay(replay::ReplayArgs),
+    /// The configuration file shared by every glance process: check one, print the defaults.
+    Config {
+        /// What to do.
+        #[command(subcommand)]
+        command: config_check::ConfigCommand,
+    },
     /// Camera tools: write RGB-D frames to the RGB-D folder format.
     Camera {
         /// What to do.
@@ -175,6 +182,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Record(a) => record::run(&cli.prefix, &a),
         Command::Replay(a) => replay::run(&cli.prefix, &a),
         Command::Bn { command } => bn::run(&command),
+        Command::Config { command } => config_check::run(&command),
         Command::Gate { command } => gate::run(&cli.prefix, &command),
         Command::Render(a) => render::run(&a),
         Command::Vvs {

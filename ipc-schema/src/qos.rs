@@ -5,9 +5,14 @@ use core::fmt::Debug;
 
 use iceoryx2::prelude::{Node, ServiceName, ZeroCopySend};
 use iceoryx2::service::Service;
-use iceoryx2::service::builder::event::EventOpenOrCreateError;
-use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
-use iceoryx2::service::builder::request_response::RequestResponseOpenOrCreateError;
+use iceoryx2::service::builder;
+use iceoryx2::service::builder::event::{EventOpenError, EventOpenOrCreateError};
+use iceoryx2::service::builder::publish_subscribe::{
+    PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
+};
+use iceoryx2::service::builder::request_response::{
+    RequestResponseOpenError, RequestResponseOpenOrCreateError,
+};
 use iceoryx2::service::port_factory::{event, publish_subscribe, request_response};
 
 /// Samples a subscriber buffers before the oldest is overwritten. A slow client loses old
@@ -63,12 +68,13 @@ pub fn open_data<S: Service, T: Debug + ZeroCopySend + 'static>(
     open_data_with(node, name, Qos::STREAM)
 }
 
-/// Opens (or creates) the publish–subscribe service `name` carrying `T` with `qos`.
-pub fn open_data_with<S: Service, T: Debug + ZeroCopySend + 'static>(
+/// The builder of every glance publish–subscribe service, so that creating and opening use
+/// the same settings.
+fn data_builder<S: Service, T: Debug + ZeroCopySend + 'static>(
     node: &Node<S>,
     name: &ServiceName,
     qos: Qos,
-) -> Result<publish_subscribe::PortFactory<S, T, ()>, PublishSubscribeOpenOrCreateError> {
+) -> builder::publish_subscribe::Builder<T, (), S> {
     node.service_builder(name)
         .publish_subscribe::<T>()
         .enable_safe_overflow(true)
@@ -77,7 +83,33 @@ pub fn open_data_with<S: Service, T: Debug + ZeroCopySend + 'static>(
         .max_subscribers(qos.subscribers)
         .max_publishers(qos.publishers)
         .max_nodes(MAX_NODES)
-        .open_or_create()
+}
+
+/// Opens (or creates) the publish–subscribe service `name` carrying `T` with `qos`.
+pub fn open_data_with<S: Service, T: Debug + ZeroCopySend + 'static>(
+    node: &Node<S>,
+    name: &ServiceName,
+    qos: Qos,
+) -> Result<publish_subscribe::PortFactory<S, T, ()>, PublishSubscribeOpenOrCreateError> {
+    data_builder::<S, T>(node, name, qos).open_or_create()
+}
+
+/// Opens the publish–subscribe service `name` carrying `T` with `qos` if it exists, without
+/// creating it (for observers such as `glance top`).
+pub fn open_existing_data_with<S: Service, T: Debug + ZeroCopySend + 'static>(
+    node: &Node<S>,
+    name: &ServiceName,
+    qos: Qos,
+) -> Result<publish_subscribe::PortFactory<S, T, ()>, PublishSubscribeOpenError> {
+    data_builder::<S, T>(node, name, qos).open()
+}
+
+fn event_builder<S: Service>(node: &Node<S>, name: &ServiceName) -> builder::event::Builder<S> {
+    node.service_builder(name)
+        .event()
+        .max_notifiers(MAX_PUBLISHERS * 2)
+        .max_listeners(MAX_SUBSCRIBERS)
+        .max_nodes(MAX_NODES)
 }
 
 /// Opens (or creates) the event service paired with the data service `name`; publishers
@@ -86,12 +118,16 @@ pub fn open_event<S: Service>(
     node: &Node<S>,
     name: &ServiceName,
 ) -> Result<event::PortFactory<S>, EventOpenOrCreateError> {
-    node.service_builder(name)
-        .event()
-        .max_notifiers(MAX_PUBLISHERS * 2)
-        .max_listeners(MAX_SUBSCRIBERS)
-        .max_nodes(MAX_NODES)
-        .open_or_create()
+    event_builder(node, name).open_or_create()
+}
+
+/// Opens the event service paired with the data service `name` if it exists, without
+/// creating it.
+pub fn open_existing_event<S: Service>(
+    node: &Node<S>,
+    name: &ServiceName,
+) -> Result<event::PortFactory<S>, EventOpenError> {
+    event_builder(node, name).open()
 }
 
 /// Gate queries a client may have in flight at once.
@@ -112,6 +148,29 @@ pub fn open_request_response<
     node: &Node<S>,
     name: &ServiceName,
 ) -> Result<request_response::PortFactory<S, Req, (), Resp, ()>, RequestResponseOpenOrCreateError> {
+    request_response_builder::<S, Req, Resp>(node, name).open_or_create()
+}
+
+/// Opens the request–response service `name` if it exists, without creating it.
+pub fn open_existing_request_response<
+    S: Service,
+    Req: Debug + ZeroCopySend + 'static,
+    Resp: Debug + ZeroCopySend + 'static,
+>(
+    node: &Node<S>,
+    name: &ServiceName,
+) -> Result<request_response::PortFactory<S, Req, (), Resp, ()>, RequestResponseOpenError> {
+    request_response_builder::<S, Req, Resp>(node, name).open()
+}
+
+fn request_response_builder<
+    S: Service,
+    Req: Debug + ZeroCopySend + 'static,
+    Resp: Debug + ZeroCopySend + 'static,
+>(
+    node: &Node<S>,
+    name: &ServiceName,
+) -> builder::request_response::Builder<Req, (), Resp, (), S> {
     node.service_builder(name)
         .request_response::<Req, Resp>()
         .max_active_requests_per_client(MAX_ACTIVE_REQUESTS)
@@ -119,5 +178,4 @@ pub fn open_request_response<
         .max_clients(MAX_CLIENTS)
         .max_servers(MAX_SERVERS)
         .max_nodes(MAX_NODES)
-        .open_or_create()
 }

@@ -25,6 +25,7 @@ pub mod robot_args;
 pub mod slip_add;
 pub mod slip_fit;
 pub mod slip_train;
+pub mod top;
 pub mod touch_explore;
 pub mod vvs_track;
 
@@ -67,6 +68,9 @@ pub enum Command {
         #[command(subcommand)]
         command: camera::CameraCommand,
     },
+    /// Live rates, latencies, gaps and attached ports of every service of the prefix, and the
+    /// slip loop's timing (like `top`; `--once` for one table, `--json` for scripts).
+    Top(top::TopArgs),
     /// Print live states of a service.
     Monitor {
         /// Which service.
@@ -183,6 +187,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Replay(a) => replay::run(&cli.prefix, &a),
         Command::Bn { command } => bn::run(&command),
         Command::Config { command } => config_check::run(&command),
+        Command::Top(a) => top::run(&cli.prefix, &a),
         Command::Gate { command } => gate::run(&cli.prefix, &command),
         Command::Render(a) => render::run(&a),
         Command::Vvs {

@@ -4,6 +4,7 @@
 pub mod bench_render;
 pub mod bn;
 pub mod camera;
+pub mod config_check;
 pub mod demo;
 pub mod experiment_gate;
 pub mod experiment_gate_maps;
@@ -24,6 +25,7 @@ pub mod robot_args;
 pub mod slip_add;
 pub mod slip_fit;
 pub mod slip_train;
+pub mod top;
 pub mod touch_explore;
 pub mod touch_session;
 pub mod vvs_track;
@@ -55,12 +57,21 @@ pub enum Command {
     /// Publish the sensor streams of a recording again, paced as recorded or as fast as
     /// possible.
     Replay(replay::ReplayArgs),
+    /// The configuration file shared by every glance process: check one, print the defaults.
+    Config {
+        /// What to do.
+        #[command(subcommand)]
+        command: config_check::ConfigCommand,
+    },
     /// Camera tools: write RGB-D frames to the RGB-D folder format.
     Camera {
         /// What to do.
         #[command(subcommand)]
         command: camera::CameraCommand,
     },
+    /// Live rates, latencies, gaps and attached ports of every service of the prefix, and the
+    /// slip loop's timing (like `top`; `--once` for one table, `--json` for scripts).
+    Top(top::TopArgs),
     /// Print live states of a service.
     Monitor {
         /// Which service.
@@ -176,6 +187,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Record(a) => record::run(&cli.prefix, &a),
         Command::Replay(a) => replay::run(&cli.prefix, &a),
         Command::Bn { command } => bn::run(&command),
+        Command::Config { command } => config_check::run(&command),
+        Command::Top(a) => top::run(&cli.prefix, &a),
         Command::Gate { command } => gate::run(&cli.prefix, &command),
         Command::Render(a) => render::run(&a),
         Command::Vvs {

@@ -38,35 +38,8 @@ fn the_documented_defaults_check_clean() {
 }
 
 /// One error of each kind, each on its own line.
-const MANY_ERRORS: &str = r#"[ipc]
-prefix = "my lab"
-
-[slip]
-rate_hz = 0.0
-stale_periods = "two"
-modle = "m.toml"
-
-[slip.sensor]
-force_limit = [1.0, -2.0, 3.0]
-
-[rt]
-priority = 120
-
-[pose]
-camera_eye = [0.0, 0.0, 1.0]
-camera_target = [0.0, 0.0, 1.0]
-urdf = "missing.urdf"
-
-[camera]
-width = 1280
-
-[gate]
-threshold = 1.5
-idle_poll_us = = 3
-
-[gatee]
-x = 1
-"#;
+// The same file as the library test of the checker (daemon/src/node/config/tests.rs).
+const MANY_ERRORS: &str = include_str!("../../daemon/tests/fixtures/many-errors.toml");
 
 #[test]
 fn check_lists_every_error_with_its_line_column_and_key() {

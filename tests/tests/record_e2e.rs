@@ -72,6 +72,18 @@ fn record_live(dir: &Path, model: &Path) -> (PathBuf, Value) {
     (file, json_file(&summary))
 }
 
+/// The slip states of a recording.
+fn slip_states(path: &Path) -> Vec<glance_ipc::SlipState> {
+    RecordingReader::open(path)
+        .unwrap()
+        .messages()
+        .filter_map(|m| match m.unwrap().message {
+            Message::Slip(s) => Some(s),
+            _ => None,
+        })
+        .collect()
+}
+
 fn python_with_mcap() -> Option<String> {
     let python = std::env::var("GLANCE_PYTHON").ok();
     let required = python.is_some();
@@ -195,14 +207,7 @@ fn record_read_independently_offline_twice_and_replay() {
     }
     assert!(outputs[0] == outputs[1], "offline runs differ");
     let offline = dir.path().join("offline-0.mcap");
-    let states: Vec<_> = RecordingReader::open(&offline)
-        .unwrap()
-        .messages()
-        .filter_map(|m| match m.unwrap().message {
-            Message::Slip(s) => Some(s),
-            _ => None,
-        })
-        .collect();
+    let states = slip_states(&offline);
     let seconds: f64 = RECORD_S.parse().unwrap();
     assert!(
         (states.len() as f64 - 650.0 * seconds).abs() < 0.1 * 650.0 * seconds,
@@ -263,14 +268,7 @@ fn record_read_independently_offline_twice_and_replay() {
         rep["timing_error_median_us"].as_f64().unwrap() < 2000.0,
         "{rep}"
     );
-    let replayed: Vec<_> = RecordingReader::open(&rerecorded)
-        .unwrap()
-        .messages()
-        .filter_map(|m| match m.unwrap().message {
-            Message::Slip(s) => Some(s),
-            _ => None,
-        })
-        .collect();
+    let replayed = slip_states(&rerecorded);
     let fresh = replayed
         .iter()
         .filter(|s| !s.status.has(SlipStatus::STALE_WRENCH))

@@ -82,6 +82,8 @@ fn configure(args: &Args) -> anyhow::Result<GlanceConfig> {
     };
     let sim = &mut config.sim;
     if let Some(p) = &args.prefix {
+        // Named as the user wrote it, not as the configuration key it overrides.
+        glance_ipc::ServicePrefix::new(p).with_context(|| format!("--prefix {p:?}"))?;
         config.ipc.prefix = p.clone();
     }
     if let Some(s) = args.scenario {

@@ -66,35 +66,8 @@ fn errors_name_the_file_and_the_line_and_the_key() {
 }
 
 /// The file of `glance config check`'s documentation: one error of each kind.
-const MANY_ERRORS: &str = r#"[ipc]
-prefix = "my lab"
-
-[slip]
-rate_hz = 0.0
-stale_periods = "two"
-modle = "m.toml"
-
-[slip.sensor]
-force_limit = [1.0, -2.0, 3.0]
-
-[rt]
-priority = 120
-
-[pose]
-camera_eye = [0.0, 0.0, 1.0]
-camera_target = [0.0, 0.0, 1.0]
-urdf = "missing.urdf"
-
-[camera]
-width = 1280
-
-[gate]
-threshold = 1.5
-idle_poll_us = = 3
-
-[gatee]
-x = 1
-"#;
+// Shared with the CLI test of `glance config check` (clients/tests/config_cli.rs).
+const MANY_ERRORS: &str = include_str!("../../../tests/fixtures/many-errors.toml");
 
 #[test]
 fn every_error_of_a_file_is_reported_with_its_line() {

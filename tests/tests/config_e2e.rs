@@ -11,49 +11,21 @@ use std::time::Duration;
 
 use common::{Proc, bin, unique_prefix, write_model};
 use glance::task::features::{FeatureGroup, Task};
-use glance::task::gate::GateModel;
-use glance::task::representation::Representation;
-use glance::task::selection::{SelectionParams, select_task};
 use glance_client::{GateClient, Glance};
 use glance_ipc::qos::{self, Qos};
 use glance_ipc::{GateVerdict, GraspQuery, RgbdFrame, ShapeSummary, TactileContacts};
 use iceoryx2::prelude::{PortFactory, ipc};
-use rand::rngs::SmallRng;
-use rand::{Rng, SeedableRng};
 
-/// A small gate model for the pouring task, selected from synthetic grasps (success needs a
-/// side grasp and a firm contact), written to `dir/gate-model.json`; returns one grasp's
-/// features.
+/// The gate model `glance experiment gate` trained (the one `glance demo` carries), copied to
+/// `dir/gate-model.json`; returns a grasp's features for a query (any finite values within
+/// range are a valid query).
 fn write_gate_model(dir: &Path) -> Vec<f64> {
-    let mut rng = SmallRng::seed_from_u64(9);
-    let (mut rows, mut labels) = (Vec::new(), Vec::new());
-    for _ in 0..400 {
-        let mut r: Vec<f64> = (0..glance_ipc::GRASP_FEATURES)
-            .map(|_| rng.random_range(-1.0..1.0))
-            .collect();
-        r[FeatureGroup::Obcl.range().start] = f64::from(u8::from(rng.random_bool(0.5)));
-        let z: f64 = rng.random_range(-1.0..1.0);
-        let phi: f64 = rng.random_range(0.0..std::f64::consts::TAU);
-        let s = (1.0 - z * z).sqrt();
-        let npos = FeatureGroup::Npos.range().start;
-        r[npos..npos + 3].copy_from_slice(&[s * phi.cos(), s * phi.sin(), z]);
-        let anv = FeatureGroup::ANV.range().start;
-        labels.push(z < 0.3 && r[anv] > 0.0);
-        rows.push(r);
-    }
-    let params = SelectionParams {
-        kpca_fit: 150,
-        gmm_starts: 1,
-        wrapper_rows: 200,
-        state_grid: vec![2, 5],
-        ..SelectionParams::default()
-    };
-    let rep = Representation::fit(&rows, params.kpca_fit, 1).unwrap();
-    let (model, _) = select_task(Task::Pouring, &rep, &labels, &params).unwrap();
-    GateModel::new(vec![model])
-        .save(&dir.join("gate-model.json"))
-        .unwrap();
-    rows.swap_remove(0)
+    let trained = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/gate/gate-model.json");
+    std::fs::copy(&trained, dir.join("gate-model.json"))
+        .unwrap_or_else(|e| panic!("copying {}: {e}", trained.display()));
+    let mut grasp = vec![0.1; glance_ipc::GRASP_FEATURES];
+    grasp[FeatureGroup::Obcl.range().start] = 0.0;
+    grasp
 }
 
 /// Waits until `count()` is at least 1.

@@ -108,8 +108,8 @@ enum Item {
     Frame(u64, Box<RgbdFrame>),
 }
 
-/// Camera frames that may wait for the writer (a frame is 1.5 MB).
-const FRAME_POOL: usize = 16;
+/// Camera frames that may wait for the writer (a frame is 1.5 MB): a second of bursts.
+const FRAME_POOL: usize = 32;
 
 /// Bytes of encoded messages that may wait for the writer (about 50 camera frames).
 const QUEUE_BYTES: usize = 256 << 20;

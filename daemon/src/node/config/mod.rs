@@ -329,13 +329,14 @@ pub struct CameraSection {
 impl Default for CameraSection {
     /// A Kinect v1 at 640×480, 1.5 m from the robot, looking at its workspace.
     fn default() -> Self {
+        let k = crate::render::PinholeCamera::kinect_640x480();
         Self {
-            fx: 525.0,
-            fy: 525.0,
-            cx: 319.5,
-            cy: 239.5,
-            width: 640,
-            height: 480,
+            fx: f64::from(k.fx),
+            fy: f64::from(k.fy),
+            cx: f64::from(k.cx),
+            cy: f64::from(k.cy),
+            width: k.width,
+            height: k.height,
             eye: [1.5, 0.9, 1.1],
             target: [0.1, 0.0, 0.55],
         }

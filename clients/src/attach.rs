@@ -1,7 +1,12 @@
 use core::fmt::Debug;
-use std::time::Duration;
+use std::cell::Cell;
+use std::time::{Duration, Instant};
 
-use glance_ipc::{LoopStatistics, ServiceNames, ServicePrefix, ServicePrefixError, SlipState, qos};
+use glance_ipc::health::HEALTH_STALE_NS;
+use glance_ipc::{
+    LoopStatistics, PoseEstimate, ProcessHealth, ProcessKind, ServiceNames, ServicePrefix,
+    ServicePrefixError, ShapeSummary, SlipState, TouchAction, Validate, qos,
+};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::{Node, NodeBuilder, ServiceName, SignalHandlingMode, ZeroCopySend, ipc};
@@ -43,11 +48,18 @@ pub struct Glance {
 /// A typed subscription. Its wake-up listener is attached on the first blocking
 /// [`Subscription::next`]: a client that only polls with [`Subscription::latest`] costs the
 /// publisher no notification syscall.
-pub struct Subscription<T: Debug + ZeroCopySend + 'static> {
+///
+/// Every received sample is checked ([`Validate`]) before the caller sees it: a sample that
+/// fails is counted ([`Subscription::rejected`]) and skipped. [`Subscription::is_stale`] tells
+/// when the stream stopped (its publisher died or hangs); the subscription needs no re-attach
+/// when the publisher comes back.
+pub struct Subscription<T: Debug + ZeroCopySend + Validate + 'static> {
     service: ServiceName,
     subscriber: Subscriber<ipc::Service, T, ()>,
     event: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
     listener: Option<Listener<ipc::Service>>,
+    rejected: Cell<u64>,
+    last_valid: Cell<Option<Instant>>,
 }
 
 impl Glance {
@@ -77,7 +89,7 @@ impl Glance {
     }
 
     /// Subscribes to `service` carrying `T`, with the stream QoS.
-    pub fn subscribe<T: Debug + ZeroCopySend + 'static>(
+    pub fn subscribe<T: Debug + ZeroCopySend + Validate + 'static>(
         &self,
         service: ServiceName,
     ) -> Result<Subscription<T>, AttachError> {
@@ -86,7 +98,7 @@ impl Glance {
 
     /// Subscribes to `service` carrying `T` with `qos`, which must match the publisher's
     /// (glance publishes camera frames with [`qos::Qos::IMAGE`]).
-    pub fn subscribe_with<T: Debug + ZeroCopySend + 'static>(
+    pub fn subscribe_with<T: Debug + ZeroCopySend + Validate + 'static>(
         &self,
         service: ServiceName,
         qos: qos::Qos,
@@ -106,6 +118,8 @@ impl Glance {
             subscriber,
             event,
             listener: None,
+            rejected: Cell::new(0),
+            last_valid: Cell::new(None),
         })
     }
 
@@ -118,24 +132,105 @@ impl Glance {
     pub fn slip_stats(&self) -> Result<Subscription<LoopStatistics>, AttachError> {
         self.subscribe(self.names.slip_stats())
     }
+
+    /// Camera-to-robot pose estimates, one per processed camera frame (30 Hz).
+    pub fn pose(&self) -> Result<Subscription<PoseEstimate>, AttachError> {
+        self.subscribe(self.names.pose())
+    }
+
+    /// The next touch of touch planning, after each model update.
+    pub fn touch_action(&self) -> Result<Subscription<TouchAction>, AttachError> {
+        self.subscribe(self.names.touch_action())
+    }
+
+    /// The touch model's shape summary, after each model update.
+    pub fn touch_shape(&self) -> Result<Subscription<ShapeSummary>, AttachError> {
+        self.subscribe(self.names.touch_shape())
+    }
+
+    /// Health reports of one glance process, every 50 ms: its liveness and per-input counts.
+    pub fn health(&self, process: ProcessKind) -> Result<ProcessWatch, AttachError> {
+        Ok(ProcessWatch {
+            process,
+            reports: self.subscribe(self.names.health(process))?,
+            last: None,
+        })
+    }
 }
 
-impl<T: Debug + ZeroCopySend + 'static> Subscription<T> {
+/// Whether a glance process is alive, from its health reports: alive while a report arrived
+/// within [`HEALTH_STALE_NS`] (two report periods). Touch planning and task gating publish
+/// only on demand, so this is how a client tells a quiet process from a dead one.
+pub struct ProcessWatch {
+    process: ProcessKind,
+    reports: Subscription<ProcessHealth>,
+    last: Option<ProcessHealth>,
+}
+
+impl ProcessWatch {
+    /// Takes new reports and says whether the process is alive. Never blocks or allocates.
+    pub fn alive(&mut self) -> Result<bool, AttachError> {
+        if let Some(h) = self.reports.latest()? {
+            self.last = Some(h);
+        }
+        Ok(!self.reports.is_stale(Duration::from_nanos(HEALTH_STALE_NS)))
+    }
+
+    /// The newest report (possibly of a process that has since died).
+    pub fn last_report(&self) -> Option<&ProcessHealth> {
+        self.last.as_ref()
+    }
+
+    /// The process watched.
+    pub fn process(&self) -> ProcessKind {
+        self.process
+    }
+}
+
+impl<T: Debug + ZeroCopySend + Validate + 'static> Subscription<T> {
     /// Applies `f` to the next queued sample where it lies in shared memory; `None` when
     /// nothing is queued. Never blocks.
     pub fn poll_with<R>(&self, mut f: impl FnMut(&T) -> R) -> Result<Option<R>, AttachError> {
         self.receive_map(&mut f)
     }
 
-    /// Applies `f` to the next queued sample in shared memory, without copying it.
+    /// Applies `f` to the next queued valid sample in shared memory, without copying it;
+    /// invalid ones are counted and dropped.
     fn receive_map<R>(&self, f: &mut impl FnMut(&T) -> R) -> Result<Option<R>, AttachError> {
-        self.subscriber
-            .receive()
-            .map(|s| s.map(|s| f(&s)))
-            .map_err(|e| AttachError::Receive {
-                service: self.service.to_string(),
-                message: format!("{e:?}"),
-            })
+        loop {
+            let sample = self
+                .subscriber
+                .receive()
+                .map_err(|e| AttachError::Receive {
+                    service: self.service.to_string(),
+                    message: format!("{e:?}"),
+                })?;
+            let Some(sample) = sample else {
+                return Ok(None);
+            };
+            if sample.check().is_ok() {
+                self.last_valid.set(Some(Instant::now()));
+                return Ok(Some(f(&sample)));
+            }
+            self.rejected.set(self.rejected.get() + 1);
+        }
+    }
+
+    /// Samples rejected by validation so far (never passed to the caller).
+    pub fn rejected(&self) -> u64 {
+        self.rejected.get()
+    }
+
+    /// Time since the newest valid sample was taken from the queue; `None` before the first.
+    /// Only samples taken count: call [`Subscription::latest`] or `poll_with` first.
+    pub fn age(&self) -> Option<Duration> {
+        self.last_valid.get().map(|t| t.elapsed())
+    }
+
+    /// True when no valid sample was taken within `max_age` (or ever): the stream's data is
+    /// STALE. For the slip state use two slip periods, for pose estimates 100 ms.
+    pub fn is_stale(&self, max_age: Duration) -> bool {
+        self.age().is_none_or(|a| a > max_age)
     }
 
     /// Waits up to `timeout` for the next sample and applies `f` to it where it lies in shared
@@ -189,7 +284,7 @@ impl<T: Debug + ZeroCopySend + 'static> Subscription<T> {
     }
 }
 
-impl<T: Debug + ZeroCopySend + Copy + 'static> Subscription<T> {
+impl<T: Debug + ZeroCopySend + Validate + Copy + 'static> Subscription<T> {
     /// The newest sample, discarding older queued ones; `None` if nothing new arrived.
     /// Never blocks and never allocates: safe to call every cycle of a control loop.
     pub fn latest(&mut self) -> Result<Option<T>, AttachError> {

@@ -10,8 +10,10 @@
 #![warn(missing_docs)]
 
 mod camera;
+mod checks;
 mod gate;
 mod header;
+pub mod health;
 mod pose;
 pub mod qos;
 mod service;
@@ -29,8 +31,9 @@ pub use gate::{
     GraspVerdict, PLANNED_FEATURES, PLANNED_GROUPS,
 };
 pub use header::{Header, SCHEMA_VERSION};
+pub use health::{InputHealth, ProcessHealth, ProcessKind};
 pub use pose::{PoseEstimate, PoseStatus};
-pub use service::{DEFAULT_PREFIX, ServiceNames, ServicePrefix, ServicePrefixError};
+pub use service::{DEFAULT_PREFIX, ServiceNames, ServicePrefix, ServicePrefixError, leaf};
 pub use slip::{
     GraspState, MAX_GRASP_FEATURES, Pose, SlipMode, SlipState, SlipStatus, WrenchSample,
 };
@@ -39,4 +42,4 @@ pub use touch::{
     MAX_CATEGORIES, MAX_CLOUD_POINTS, MAX_TACTILE_CELLS, ObjectCloud, ShapeStatus, ShapeSummary,
     TactileCell, TactileContacts, TouchAction, TouchActionStatus, TouchStrategy, ZERNIKE_NORMS,
 };
-pub use validate::{InvalidSample, WrenchLimits};
+pub use validate::{InvalidSample, Validate, WrenchLimits};

@@ -19,6 +19,8 @@ impl PoseStatus {
     pub const NO_JOINTS: u32 = 8;
     /// The frame was unusable (wrong size or schema).
     pub const BAD_FRAME: u32 = 16;
+    /// Every defined flag.
+    pub const ALL: u32 = 31;
 }
 
 /// One camera frame's pose estimate.

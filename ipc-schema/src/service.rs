@@ -1,5 +1,7 @@
 use iceoryx2::prelude::ServiceName;
 
+use crate::ProcessKind;
+
 /// Prefix used when none is configured.
 pub const DEFAULT_PREFIX: &str = "glance";
 
@@ -71,6 +73,38 @@ impl std::fmt::Display for ServicePrefix {
     }
 }
 
+/// The leaf of each service's name: the part after the prefix.
+pub mod leaf {
+    /// `ft/wrench`.
+    pub const WRENCH: &str = "ft/wrench";
+    /// `grasp/state`.
+    pub const GRASP: &str = "grasp/state";
+    /// `slip/state`.
+    pub const SLIP: &str = "slip/state";
+    /// `slip/stats`.
+    pub const SLIP_STATS: &str = "slip/stats";
+    /// `joints/state`.
+    pub const JOINTS: &str = "joints/state";
+    /// `camera/rgbd`.
+    pub const RGBD: &str = "camera/rgbd";
+    /// `sim/camera_truth`.
+    pub const CAMERA_TRUTH: &str = "sim/camera_truth";
+    /// `pose/estimate`.
+    pub const POSE: &str = "pose/estimate";
+    /// `touch/cloud`.
+    pub const OBJECT_CLOUD: &str = "touch/cloud";
+    /// `tactile/contacts`.
+    pub const TACTILE: &str = "tactile/contacts";
+    /// `touch/action`.
+    pub const TOUCH_ACTION: &str = "touch/action";
+    /// `touch/shape`.
+    pub const TOUCH_SHAPE: &str = "touch/shape";
+    /// `gate/grasp`.
+    pub const GATE: &str = "gate/grasp";
+    /// `gate/verdicts`.
+    pub const GATE_VERDICTS: &str = "gate/verdicts";
+}
+
 /// The names of all glance services under one prefix.
 ///
 /// Each data service (publish–subscribe) has an event service of the same name, on which the
@@ -100,73 +134,79 @@ impl ServiceNames {
 
     /// Wrist force/torque samples, [`crate::WrenchSample`], 650 Hz.
     pub fn wrench(&self) -> ServiceName {
-        self.name("ft/wrench")
+        self.name(leaf::WRENCH)
     }
 
     /// Grasp state, [`crate::GraspState`], on change and at a low rate.
     pub fn grasp(&self) -> ServiceName {
-        self.name("grasp/state")
+        self.name(leaf::GRASP)
     }
 
     /// Slip state, [`crate::SlipState`], one per slip-loop tick.
     pub fn slip(&self) -> ServiceName {
-        self.name("slip/state")
+        self.name(leaf::SLIP)
     }
 
     /// Statistics of the slip loop, [`crate::LoopStatistics`], 1 Hz.
     pub fn slip_stats(&self) -> ServiceName {
-        self.name("slip/stats")
+        self.name(leaf::SLIP_STATS)
     }
 
     /// Joint states of the arm and hand, [`crate::JointState`], 650 Hz.
     pub fn joints(&self) -> ServiceName {
-        self.name("joints/state")
+        self.name(leaf::JOINTS)
     }
 
     /// RGB-D frames, [`crate::RgbdFrame`], 30 Hz.
     pub fn rgbd(&self) -> ServiceName {
-        self.name("camera/rgbd")
+        self.name(leaf::RGBD)
     }
 
     /// The simulator's true camera pose, [`crate::CameraPoseTruth`], for evaluation only.
     pub fn camera_truth(&self) -> ServiceName {
-        self.name("sim/camera_truth")
+        self.name(leaf::CAMERA_TRUTH)
     }
 
     /// Camera-to-robot pose estimates, [`crate::PoseEstimate`], one per processed frame.
     pub fn pose(&self) -> ServiceName {
-        self.name("pose/estimate")
+        self.name(leaf::POSE)
     }
 
     /// Segmented object point clouds, [`crate::ObjectCloud`], one per view.
     pub fn object_cloud(&self) -> ServiceName {
-        self.name("touch/cloud")
+        self.name(leaf::OBJECT_CLOUD)
     }
 
     /// Tactile contacts of each touch, [`crate::TactileContacts`].
     pub fn tactile(&self) -> ServiceName {
-        self.name("tactile/contacts")
+        self.name(leaf::TACTILE)
     }
 
     /// The next touch, [`crate::TouchAction`], after each model update.
     pub fn touch_action(&self) -> ServiceName {
-        self.name("touch/action")
+        self.name(leaf::TOUCH_ACTION)
     }
 
     /// The object model's summary, [`crate::ShapeSummary`], after each model update.
     pub fn touch_shape(&self) -> ServiceName {
-        self.name("touch/shape")
+        self.name(leaf::TOUCH_SHAPE)
     }
 
     /// Task gating, request–response: [`crate::GraspQuery`] → [`crate::GraspVerdict`].
     pub fn gate(&self) -> ServiceName {
-        self.name("gate/grasp")
+        self.name(leaf::GATE)
     }
 
     /// Every verdict of task gating, [`crate::GraspVerdict`], published beside the
     /// request–response service so that recorders and monitors see them.
     pub fn gate_verdicts(&self) -> ServiceName {
-        self.name("gate/verdicts")
+        self.name(leaf::GATE_VERDICTS)
+    }
+
+    /// Health reports of one process, [`crate::ProcessHealth`], every
+    /// [`crate::health::HEALTH_PERIOD_NS`].
+    pub fn health(&self, process: crate::ProcessKind) -> ServiceName {
+        self.name(&format!("health/{}", process.name()))
     }
 
     /// Every service name with the message type it carries, for tools that list services.
@@ -186,6 +226,9 @@ impl ServiceNames {
             (self.touch_shape(), "glance::ShapeSummary"),
             (self.gate(), "glance::GraspQuery -> glance::GraspVerdict"),
             (self.gate_verdicts(), "glance::GraspVerdict"),
+            (self.health(ProcessKind::Glanced), "glance::ProcessHealth"),
+            (self.health(ProcessKind::Touchd), "glance::ProcessHealth"),
+            (self.health(ProcessKind::Gated), "glance::ProcessHealth"),
         ]
     }
 }

@@ -116,6 +116,8 @@ impl SlipStatus {
     pub const UNCERTAIN_MODEL: u32 = 1 << 5;
     /// The grasp state is older than the configured limit.
     pub const STALE_GRASP: u32 = 1 << 6;
+    /// Every defined flag.
+    pub const ALL: u32 = (1 << 7) - 1;
 
     /// Every flag with its name, for printing.
     pub const NAMES: [(u32, &'static str); 7] = [

@@ -191,6 +191,8 @@ impl TouchActionStatus {
     pub const EXHAUSTED: u32 = 1;
     /// No model yet (no object cloud received).
     pub const NO_MODEL: u32 = 2;
+    /// Every defined flag.
+    pub const ALL: u32 = 3;
 }
 
 /// The next touch to execute.
@@ -233,6 +235,8 @@ impl ShapeStatus {
     pub const NO_REFERENCES: u32 = 2;
     /// The thin-plate covariance was indefinite and the LBLᵀ fallback is in use.
     pub const INDEFINITE: u32 = 4;
+    /// Every defined flag.
+    pub const ALL: u32 = 7;
 }
 
 /// The current object model, summarised.

@@ -1,4 +1,14 @@
-use crate::{GraspState, Header, SCHEMA_VERSION, WrenchSample};
+use crate::{GraspState, Header, Pose, SCHEMA_VERSION, WrenchSample};
+
+/// A message that can check itself on receipt. Every glance consumer calls this on every
+/// sample before using it: a sample that fails is counted and dropped, never passed on.
+pub trait Validate {
+    /// The message's header.
+    fn header(&self) -> &Header;
+
+    /// Checks schema version, finiteness, ranges, counts and flags.
+    fn check(&self) -> Result<(), InvalidSample>;
+}
 
 /// Why a received message was rejected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -29,6 +39,24 @@ pub enum InvalidSample {
         value: f64,
         /// The absolute limit.
         limit: f64,
+    },
+    /// A flags field has bits no glance version defines.
+    #[error("field {field} = {value:#x} has unknown bits (known: {known:#x})")]
+    UnknownFlags {
+        /// Field name.
+        field: &'static str,
+        /// The value.
+        value: u32,
+        /// The defined bits.
+        known: u32,
+    },
+    /// A field that must be positive is not (or is not finite).
+    #[error("field {field} = {value} must be positive and finite")]
+    NotPositive {
+        /// Field name.
+        field: &'static str,
+        /// The value.
+        value: f64,
     },
     /// A count field is larger than its array.
     #[error("field {field} = {value} exceeds {limit}")]
@@ -93,6 +121,83 @@ pub(crate) fn check_value(
     Ok(())
 }
 
+/// A float that may be NaN (meaning "no value", e.g. a stale margin) but never infinite nor
+/// beyond `limit`.
+pub(crate) fn check_optional(
+    field: &'static str,
+    value: f64,
+    limit: f64,
+) -> Result<(), InvalidSample> {
+    if value.is_nan() {
+        Ok(())
+    } else {
+        check_value(field, value, limit)
+    }
+}
+
+pub(crate) fn check_positive(field: &'static str, value: f64) -> Result<(), InvalidSample> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(InvalidSample::NotPositive { field, value })
+    }
+}
+
+pub(crate) fn check_count(
+    field: &'static str,
+    value: u32,
+    limit: usize,
+) -> Result<(), InvalidSample> {
+    if value as usize > limit {
+        return Err(InvalidSample::BadCount {
+            field,
+            value,
+            limit: limit as u32,
+        });
+    }
+    Ok(())
+}
+
+pub(crate) fn check_flags(
+    field: &'static str,
+    value: u32,
+    known: u32,
+) -> Result<(), InvalidSample> {
+    if value & !known != 0 {
+        return Err(InvalidSample::UnknownFlags {
+            field,
+            value,
+            known,
+        });
+    }
+    Ok(())
+}
+
+/// A pose: position within `reach` m, a unit quaternion.
+pub(crate) fn check_pose(
+    position: &'static [&'static str; 3],
+    orientation: &'static str,
+    pose: &Pose,
+    reach: f64,
+) -> Result<(), InvalidSample> {
+    for (name, v) in position.iter().zip(pose.position) {
+        check_value(name, v, reach)?;
+    }
+    let q = pose.orientation;
+    for v in q {
+        check_value(orientation, v, 1.0 + 1e-6)?;
+    }
+    let norm = (q.iter().map(|v| v * v).sum::<f64>()).sqrt();
+    if (norm - 1.0).abs() > 1e-3 {
+        return Err(InvalidSample::OutOfRange {
+            field: orientation,
+            value: norm,
+            limit: 1.0,
+        });
+    }
+    Ok(())
+}
+
 impl WrenchSample {
     /// Checks schema version, finiteness and sensor range.
     pub fn validate(&self, limits: &WrenchLimits) -> Result<(), InvalidSample> {
@@ -112,38 +217,44 @@ impl GraspState {
     /// (positions within 10 m, grip force within 10 kN).
     pub fn validate(&self) -> Result<(), InvalidSample> {
         check_header(&self.header)?;
-        const P: [&str; 3] = [
-            "hand_in_object.position.x",
-            "hand_in_object.position.y",
-            "hand_in_object.position.z",
-        ];
-        for (i, name) in P.iter().enumerate() {
-            check_value(name, self.hand_in_object.position[i], 10.0)?;
-        }
-        let q = self.hand_in_object.orientation;
-        for v in q {
-            check_value("hand_in_object.orientation", v, 1.0 + 1e-6)?;
-        }
-        let norm = (q.iter().map(|v| v * v).sum::<f64>()).sqrt();
-        if (norm - 1.0).abs() > 1e-3 {
-            return Err(InvalidSample::OutOfRange {
-                field: "hand_in_object.orientation (norm − 1)",
-                value: norm - 1.0,
-                limit: 1e-3,
-            });
-        }
+        check_pose(
+            &[
+                "hand_in_object.position.x",
+                "hand_in_object.position.y",
+                "hand_in_object.position.z",
+            ],
+            "hand_in_object.orientation",
+            &self.hand_in_object,
+            10.0,
+        )?;
         check_value("grip_force", self.grip_force, 10_000.0)?;
-        if self.n_extra as usize > self.extra.len() {
-            return Err(InvalidSample::BadCount {
-                field: "n_extra",
-                value: self.n_extra,
-                limit: self.extra.len() as u32,
-            });
-        }
+        check_count("n_extra", self.n_extra, self.extra.len())?;
         for v in &self.extra[..self.n_extra as usize] {
             check_value("extra", *v, 1e6)?;
         }
         Ok(())
+    }
+}
+
+impl Validate for WrenchSample {
+    fn header(&self) -> &Header {
+        &self.header
+    }
+
+    /// With the default sensor range ([`WrenchLimits::ATI_MINI45`]); the slip loop uses the
+    /// configured one.
+    fn check(&self) -> Result<(), InvalidSample> {
+        self.validate(&WrenchLimits::default())
+    }
+}
+
+impl Validate for GraspState {
+    fn header(&self) -> &Header {
+        &self.header
+    }
+
+    fn check(&self) -> Result<(), InvalidSample> {
+        self.validate()
     }
 }
 

@@ -62,6 +62,8 @@ pub struct StreamSummary {
     pub restarts: u64,
     /// Samples dropped because the write queue was full.
     pub queue_drops: u64,
+    /// Samples that failed validation: not recorded.
+    pub rejected: u64,
 }
 
 /// What a recording run did.
@@ -198,6 +200,7 @@ impl<T: Recorded> Tap for Typed<T> {
                 };
                 (seq, kept)
             })?;
+            stats.rejected = self.sub.rejected();
             let Some((seq, kept)) = got else {
                 return Ok(n);
             };
@@ -426,13 +429,13 @@ pub fn run(prefix: &str, args: &RecordArgs) -> anyhow::Result<()> {
         summary.encoded_bytes as f64 / 1e6
     );
     eprintln!(
-        "{:<14} {:>9} {:>9} {:>6} {:>8} {:>11}",
-        "stream", "received", "written", "gaps", "restarts", "queue drops"
+        "{:<14} {:>9} {:>9} {:>6} {:>8} {:>11} {:>8}",
+        "stream", "received", "written", "gaps", "restarts", "queue drops", "rejected"
     );
     for (name, s) in &summary.streams {
         eprintln!(
-            "{name:<14} {:>9} {:>9} {:>6} {:>8} {:>11}",
-            s.received, s.written, s.sequence_gaps, s.restarts, s.queue_drops
+            "{name:<14} {:>9} {:>9} {:>6} {:>8} {:>11} {:>8}",
+            s.received, s.written, s.sequence_gaps, s.restarts, s.queue_drops, s.rejected
         );
     }
     if let Some(p) = &args.summary {

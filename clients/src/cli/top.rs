@@ -17,13 +17,12 @@ use std::io::{IsTerminal, Write};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use glance::recording::Recorded;
 use glance::rt::monotonic_ns;
 use glance_ipc::qos::{self, Qos};
 use glance_ipc::{
     CameraPoseTruth, GraspQuery, GraspState, GraspVerdict, JointState, LatenessHistogram,
-    LoopStatistics, ObjectCloud, PoseEstimate, RgbdFrame, RtGrant, ShapeSummary, SlipState,
-    TactileContacts, TouchAction, WrenchSample,
+    LoopStatistics, ObjectCloud, PoseEstimate, ProcessHealth, RgbdFrame, RtGrant, ShapeSummary,
+    SlipState, TactileContacts, TouchAction, Validate, WrenchSample,
 };
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::subscriber::Subscriber;
@@ -78,6 +77,63 @@ pub struct ServiceRow {
     pub gaps: u64,
     /// Times the sequence number went back (a restarted publisher).
     pub restarts: u64,
+    /// Samples that failed validation in `glance top` itself.
+    pub rejected: u64,
+}
+
+/// One glance process, from its health reports.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ProcessRow {
+    /// Executable name.
+    pub process: &'static str,
+    /// A report arrived within two report periods.
+    pub alive: bool,
+    /// Age of the newest report, ms (`None`: none seen since `glance top` started).
+    pub age_ms: Option<f64>,
+    /// Process id of the newest report.
+    pub pid: Option<u32>,
+    /// Per input: service leaf, received, rejected, gaps, restarts (since the process started).
+    pub inputs: Vec<InputRow>,
+}
+
+/// One input of a process.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct InputRow {
+    /// Service leaf.
+    pub service: String,
+    /// Samples received.
+    pub received: u64,
+    /// Samples rejected by validation.
+    pub rejected: u64,
+    /// Sequence numbers missing between accepted samples (queue overwrites, rejected ones).
+    pub gaps: u64,
+    /// Times the input's publisher restarted.
+    pub restarts: u64,
+}
+
+impl ProcessRow {
+    fn of(kind: glance_ipc::ProcessKind, newest: Option<&ProcessHealth>) -> Self {
+        let now = monotonic_ns();
+        let age = newest.map(|h| now.saturating_sub(h.header.stamp_ns));
+        Self {
+            process: kind.name(),
+            alive: age.is_some_and(|a| a <= glance_ipc::health::HEALTH_STALE_NS),
+            age_ms: age.map(|a| a as f64 / 1e6),
+            pid: newest.map(|h| h.pid),
+            inputs: newest.map_or_else(Vec::new, |h| {
+                h.inputs()
+                    .iter()
+                    .map(|i| InputRow {
+                        service: i.name().to_string(),
+                        received: i.received,
+                        rejected: i.rejected,
+                        gaps: i.gaps,
+                        restarts: i.restarts,
+                    })
+                    .collect()
+            }),
+        }
+    }
 }
 
 /// The slip loop's statistics: the last statistics interval, or since the loop started when
@@ -126,6 +182,8 @@ pub struct Snapshot {
     pub services: Vec<ServiceRow>,
     /// The slip loop's statistics, once one has arrived.
     pub slip_loop: Option<SlipLoopRow>,
+    /// Every glance process, from its health reports.
+    pub processes: Vec<ProcessRow>,
 }
 
 /// Samples of one window.
@@ -136,6 +194,7 @@ struct Window {
     source_latency_ns: Vec<i64>,
     gaps: u64,
     restarts: u64,
+    rejected: u64,
 }
 
 fn median_us(v: &mut [i64]) -> Option<f64> {
@@ -183,11 +242,16 @@ trait Probe {
     fn publishers(&self) -> usize;
 }
 
+/// A glance message `glance top` can subscribe to.
+trait Message: core::fmt::Debug + iceoryx2::prelude::ZeroCopySend + Validate + 'static {}
+
+impl<T: core::fmt::Debug + iceoryx2::prelude::ZeroCopySend + Validate + 'static> Message for T {}
+
 /// What a [`Tap`] calls with each sample.
 type OnSample<T> = Box<dyn FnMut(&T)>;
 
 /// A publish–subscribe service carrying `T`.
-struct Tap<T: Recorded> {
+struct Tap<T: Message> {
     name: ServiceName,
     leaf: String,
     type_name: &'static str,
@@ -199,7 +263,7 @@ struct Tap<T: Recorded> {
     on_sample: Option<OnSample<T>>,
 }
 
-struct TapPorts<T: Recorded> {
+struct TapPorts<T: Message> {
     factory: publish_subscribe::PortFactory<ipc::Service, T, ()>,
     subscriber: Subscriber<ipc::Service, T, ()>,
     listener: Option<Listener<ipc::Service>>,
@@ -208,7 +272,7 @@ struct TapPorts<T: Recorded> {
     opened_ns: u64,
 }
 
-impl<T: Recorded> Tap<T> {
+impl<T: Message> Tap<T> {
     fn new(name: ServiceName, prefix: &str, type_name: &'static str, qos: Qos) -> Self {
         let leaf = name
             .as_str()
@@ -254,7 +318,7 @@ impl<T: Recorded> Tap<T> {
     }
 }
 
-impl<T: Recorded> Probe for Tap<T> {
+impl<T: Message> Probe for Tap<T> {
     fn try_open(&mut self, node: &Node<ipc::Service>) {
         if !matches!(self.port, Opened::Live(_)) {
             self.port = self.open(node);
@@ -282,6 +346,11 @@ impl<T: Recorded> Probe for Tap<T> {
         while let Ok(Some(sample)) = p.subscriber.receive() {
             let now = monotonic_ns();
             let msg: &T = &sample;
+            if msg.check().is_err() {
+                // Counted and shown, never used (its stamps and counts mean nothing).
+                self.window.rejected += 1;
+                continue;
+            }
             let h = *msg.header();
             if let Some(f) = &mut self.on_sample {
                 f(msg);
@@ -341,6 +410,7 @@ impl<T: Recorded> Probe for Tap<T> {
             source_latency_us: median_us(&mut w.source_latency_ns),
             gaps: w.gaps,
             restarts: w.restarts,
+            rejected: w.rejected,
         }
     }
 }
@@ -401,6 +471,7 @@ impl Probe for RequestResponse {
             source_latency_us: None,
             gaps: 0,
             restarts: 0,
+            rejected: 0,
         }
     }
 }
@@ -501,6 +572,9 @@ impl LoopStatsHistory {
 
 type Shared<T> = std::rc::Rc<std::cell::RefCell<T>>;
 
+/// The newest health report of each process, by health service name.
+type HealthReports = std::collections::HashMap<String, ProcessHealth>;
+
 /// A probe for every service of `names` ([`glance_ipc::ServiceNames::all`]), with the QoS its publishers
 /// use; `None` for a type `glance top` does not know.
 fn probe_for(
@@ -508,13 +582,9 @@ fn probe_for(
     type_name: &'static str,
     prefix: &str,
     stats: &Shared<LoopStatsHistory>,
+    health: &Shared<HealthReports>,
 ) -> Option<Box<dyn Probe>> {
-    fn tap<T: Recorded>(
-        n: ServiceName,
-        p: &str,
-        t: &'static str,
-        q: Qos,
-    ) -> Option<Box<dyn Probe>> {
+    fn tap<T: Message>(n: ServiceName, p: &str, t: &'static str, q: Qos) -> Option<Box<dyn Probe>> {
         Some(Box::new(Tap::<T>::new(n, p, t, q)))
     }
     let (n, p, t) = (name, prefix, type_name);
@@ -537,6 +607,15 @@ fn probe_for(
         "glance::TouchAction" => tap::<TouchAction>(n, p, t, Qos::STREAM),
         "glance::ShapeSummary" => tap::<ShapeSummary>(n, p, t, Qos::STREAM),
         "glance::GraspVerdict" => tap::<GraspVerdict>(n, p, t, Qos::STREAM),
+        "glance::ProcessHealth" => {
+            let key = n.to_string();
+            let mut tap = Tap::<ProcessHealth>::new(n, p, t, Qos::STREAM);
+            let health = health.clone();
+            tap.on_sample = Some(Box::new(move |h| {
+                health.borrow_mut().insert(key.clone(), *h);
+            }));
+            Some(Box::new(tap))
+        }
         "glance::GraspQuery -> glance::GraspVerdict" => {
             let leaf = n
                 .as_str()
@@ -579,6 +658,7 @@ pub struct Top {
     /// Which probe reads the slip-loop statistics.
     stats_probe: Option<usize>,
     stats: Shared<LoopStatsHistory>,
+    health: Shared<HealthReports>,
     window_start: Instant,
 }
 
@@ -587,6 +667,7 @@ impl Top {
     pub fn attach(prefix: &str) -> anyhow::Result<Self> {
         let glance = Glance::attach(prefix).context("attaching to glance")?;
         let stats = Shared::default();
+        let health = Shared::default();
         let mut probes = Vec::new();
         let stats_name = glance.names().slip_stats();
         let mut stats_probe = None;
@@ -595,7 +676,7 @@ impl Top {
                 stats_probe = Some(probes.len());
             }
             let leaf = name.to_string();
-            let probe = probe_for(name, type_name, prefix, &stats)
+            let probe = probe_for(name, type_name, prefix, &stats, &health)
                 .with_context(|| format!("{leaf}: glance top does not know type {type_name}"))?;
             probes.push(probe);
         }
@@ -605,6 +686,7 @@ impl Top {
             probes,
             stats_probe,
             stats,
+            health,
             window_start: Instant::now(),
         };
         top.open_missing();
@@ -657,6 +739,13 @@ impl Top {
         self.window_start = now;
         let services = self.probes.iter_mut().map(|p| p.row(window_s)).collect();
         let slip_loop = self.stats.borrow().row();
+        let processes = glance_ipc::ProcessKind::ALL
+            .iter()
+            .map(|&k| {
+                let key = self.glance.names().health(k).to_string();
+                ProcessRow::of(k, self.health.borrow().get(&key))
+            })
+            .collect();
         // Services that appeared during the window are subscribed for the next one.
         self.open_missing();
         Snapshot {
@@ -664,6 +753,7 @@ impl Top {
             window_s,
             services,
             slip_loop,
+            processes,
         }
     }
 }
@@ -679,7 +769,7 @@ fn count(v: Option<usize>) -> String {
 /// The snapshot as a table.
 pub fn table(s: &Snapshot) -> String {
     let mut out = format!(
-        "glance top   prefix {}   window {:.2} s\n\n{:<20} {:>4} {:>4} {:>9} {:>11} {:>11} {:>6}  {}\n",
+        "glance top   prefix {}   window {:.2} s\n\n{:<22} {:>4} {:>4} {:>9} {:>11} {:>11} {:>6} {:>5}  {}\n",
         s.prefix,
         s.window_s,
         "SERVICE",
@@ -689,6 +779,7 @@ pub fn table(s: &Snapshot) -> String {
         "LATENCY µs",
         "SOURCE µs",
         "GAPS",
+        "REJ",
         "STATE"
     );
     for r in &s.services {
@@ -702,7 +793,7 @@ pub fn table(s: &Snapshot) -> String {
             r.gaps.to_string()
         };
         out.push_str(&format!(
-            "{:<20} {:>4} {:>4} {:>9} {:>11} {:>11} {:>6}  {}\n",
+            "{:<22} {:>4} {:>4} {:>9} {:>11} {:>11} {:>6} {:>5}  {}\n",
             r.service,
             pubs,
             subs,
@@ -710,6 +801,7 @@ pub fn table(s: &Snapshot) -> String {
             cell(r.latency_us, 1),
             cell(r.source_latency_us, 1),
             gaps,
+            r.rejected,
             r.state
         ));
     }
@@ -747,6 +839,21 @@ pub fn table(s: &Snapshot) -> String {
                 l.rt.join(", ")
             }
         )),
+    }
+    out.push_str("\nprocesses (inputs: received / rejected / gaps / restarts since start):\n");
+    for p in &s.processes {
+        let state = match (p.alive, p.age_ms) {
+            (true, _) => format!("alive (pid {})", p.pid.unwrap_or(0)),
+            (false, Some(age)) => format!("STALE: no health report for {age:.0} ms"),
+            (false, None) => "absent".into(),
+        };
+        out.push_str(&format!("{:<14} {state}\n", p.process));
+        for i in &p.inputs {
+            out.push_str(&format!(
+                "  {:<20} {:>9} {:>6} {:>6} {:>4}\n",
+                i.service, i.received, i.rejected, i.gaps, i.restarts
+            ));
+        }
     }
     out
 }
@@ -792,10 +899,11 @@ mod tests {
     fn every_service_has_a_probe() {
         let names = ServiceNames::new(glance_ipc::ServicePrefix::new("t").unwrap());
         let stats = Shared::default();
+        let health = Shared::default();
         for (name, type_name) in names.all() {
             let leaf = name.to_string();
             assert!(
-                probe_for(name, type_name, "t", &stats).is_some(),
+                probe_for(name, type_name, "t", &stats, &health).is_some(),
                 "{leaf} ({type_name}) has no probe"
             );
         }

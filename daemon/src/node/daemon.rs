@@ -5,11 +5,12 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use glance_ipc::{LoopStatistics, ServiceNames};
+use glance_ipc::{LoopStatistics, ProcessKind, ServiceNames, leaf};
 use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
 
 use super::config::IntrinsicsSource;
-use super::pose_loop::run_pose_loop;
+use super::health::{HealthBoard, HealthThread};
+use super::pose_loop::{PoseInputs, run_pose_loop};
 use super::{GlancedConfig, SlipLoop, SlipLoopError, SlipLoopSettings, signals};
 use crate::rt::{FixedRate, LoopRecorder, LoopSummary, RtRequest, apply_rt, monotonic_ns};
 use crate::slip::{ModelError, SlipModel, SlipMonitor};
@@ -72,22 +73,30 @@ pub fn run(config: &GlancedConfig, options: &RunOptions) -> Result<LoopStatistic
     };
     tracing::info!(prefix = %config.prefix(), rate_hz = config.slip.rate_hz, "real-time set-up: {}", rt.summary());
     let recorder = LoopRecorder::new(period_ns, rt.grant, rt.cpu);
-    let mut slip_loop = SlipLoop::new(&node, settings, monitor, recorder)?;
+    let names = ServiceNames::new(config.prefix());
+    let board = Arc::new(HealthBoard::new(
+        ProcessKind::Glanced,
+        &[leaf::WRENCH, leaf::GRASP, leaf::JOINTS, leaf::RGBD],
+    ));
+    let mut slip_loop = SlipLoop::new(&node, settings, monitor, recorder)?
+        .with_health(board.input(leaf::WRENCH), board.input(leaf::GRASP));
+    let _health = HealthThread::start(&names, board.clone())
+        .map_err(|e| DaemonError::Node(format!("health thread: {e}")))?;
     // The pose tracker runs beside the slip loop in its own thread (and iceoryx2 node), so a
     // slow frame never delays a slip tick.
     let pose_stop = Arc::new(AtomicBool::new(false));
     let pose_thread = if config.pose.enabled {
-        let (names, cfg, stop) = (
-            ServiceNames::new(config.prefix()),
-            config.pose.clone(),
-            pose_stop.clone(),
-        );
+        let (names, cfg, stop) = (names.clone(), config.pose.clone(), pose_stop.clone());
+        let inputs = PoseInputs {
+            joints: board.input(leaf::JOINTS),
+            frames: board.input(leaf::RGBD),
+        };
         let intrinsics = (config.pose.intrinsics == IntrinsicsSource::Camera)
             .then(|| config.camera.intrinsics());
         Some(
             std::thread::Builder::new()
                 .name("glanced-pose".into())
-                .spawn(move || run_pose_loop(names, cfg, intrinsics, stop))
+                .spawn(move || run_pose_loop(names, cfg, intrinsics, inputs, stop))
                 .map_err(|e| DaemonError::Node(format!("pose thread: {e}")))?,
         )
     } else {
@@ -108,6 +117,7 @@ pub fn run(config: &GlancedConfig, options: &RunOptions) -> Result<LoopStatistic
     let stats = slip_loop.statistics();
     tracing::info!("slip loop stopped: {}", LoopSummary::of(&stats));
     pose_stop.store(true, Ordering::Relaxed);
+
     if let Some(t) = pose_thread {
         match t.join() {
             Ok(r) => {

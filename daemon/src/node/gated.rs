@@ -9,11 +9,12 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use glance_ipc::{GateVerdict, GraspQuery, GraspVerdict, Header, qos};
+use glance_ipc::{GateVerdict, GraspQuery, GraspVerdict, Header, ProcessKind, leaf, qos};
 use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
 
 use super::GlanceConfig;
 use super::Publication;
+use super::health::{HealthBoard, HealthThread};
 use crate::rt::monotonic_ns;
 use crate::task::features::Task;
 use crate::task::gate::{GateEngine, GateError, GateModel};
@@ -132,6 +133,11 @@ pub fn run_gated(config: GlanceConfig, stop: Arc<AtomicBool>) -> Result<GatedSum
     let verdicts = Publication::<ipc::Service, GraspVerdict>::open(&node, names.gate_verdicts())
         .map_err(|e| ipc_err("gate verdict service")(e.to_string()))?;
 
+    let board = Arc::new(HealthBoard::new(ProcessKind::Gated, &[leaf::GATE]));
+    let queries = board.input(leaf::GATE);
+    let _health =
+        HealthThread::start(&names, board).map_err(|e| ipc_err("health thread")(e.to_string()))?;
+
     let idle = Duration::from_micros(config.gate.idle_poll_us);
     let mut summary = GatedSummary::default();
     let mut seq = 0u64;
@@ -149,6 +155,8 @@ pub fn run_gated(config: GlanceConfig, stop: Arc<AtomicBool>) -> Result<GatedSum
             };
             served = true;
             let q: &GraspQuery = request.payload();
+            // `decide` answers an invalid query INVALID; the count is for health.
+            queries.admit(q);
             let mut verdict = decide(&mut engine, q, &mut summary);
             let now = monotonic_ns();
             verdict.header = Header::new(seq, now, q.header.stamp_ns);
@@ -157,7 +165,7 @@ pub fn run_gated(config: GlanceConfig, stop: Arc<AtomicBool>) -> Result<GatedSum
                 summary.send_failures += 1;
                 tracing::warn!("cannot answer hypothesis {}: {e:?}", q.hypothesis);
             }
-            if let Err(e) = verdicts.publish(verdict) {
+            if let Err(e) = verdicts.publish_valid(verdict) {
                 tracing::warn!("cannot publish verdict of hypothesis {}: {e}", q.hypothesis);
             }
         }

@@ -4,6 +4,7 @@
 pub mod config;
 pub mod daemon;
 pub mod gated;
+pub mod health;
 pub mod offline;
 pub mod pose_loop;
 pub mod process;

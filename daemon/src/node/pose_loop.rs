@@ -9,13 +9,14 @@ use std::time::Duration;
 
 use glam::{DAffine3, DVec3};
 use glance_ipc::{
-    CameraIntrinsics, Header, JointState, MAX_IMAGE_HEIGHT, MAX_IMAGE_WIDTH, MAX_JOINTS, Pose,
-    PoseEstimate, PoseStatus, RgbdFrame, SCHEMA_VERSION, ServiceNames, qos,
+    CameraIntrinsics, Header, JointState, MAX_JOINTS, Pose, PoseEstimate, PoseStatus, RgbdFrame,
+    ServiceNames, qos,
 };
 use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
 
 use super::Publication;
 use super::config::PoseSection;
+use super::health::InputCounter;
 use crate::model::{ModelError, RobotModel, embedded_robot, load_urdf};
 use crate::render::{PinholeCamera, RenderScene, look_at};
 use crate::rt::monotonic_ns;
@@ -71,12 +72,23 @@ fn to_pose(camera_from_base: &DAffine3) -> Pose {
     }
 }
 
+/// Counters of the pose loop's inputs (of the process's health board).
+#[derive(Debug, Clone, Default)]
+pub struct PoseInputs {
+    /// Joint states.
+    pub joints: Arc<InputCounter>,
+    /// Camera frames.
+    pub frames: Arc<InputCounter>,
+}
+
 /// Runs the pose loop until `stop` is set. With `intrinsics` the tracker uses those (from
-/// `[camera]`) instead of each frame's, and rejects frames of another size.
+/// `[camera]`) instead of each frame's, and rejects frames of another size. Every input is
+/// validated and counted on `inputs`.
 pub fn run_pose_loop(
     names: ServiceNames,
     config: PoseSection,
     intrinsics: Option<CameraIntrinsics>,
+    inputs: PoseInputs,
     stop: Arc<AtomicBool>,
 ) -> Result<PoseLoopSummary, PoseLoopError> {
     let robot: RobotModel = match &config.urdf {
@@ -132,10 +144,12 @@ pub fn run_pose_loop(
         while let Ok(Some(s)) = joints.receive() {
             let j = *s;
             let n = j.n as usize;
-            if j.header.schema_version != SCHEMA_VERSION
-                || n != dof
-                || j.position[..n].iter().any(|v| !v.is_finite())
-            {
+            if !inputs.joints.admit(&j) {
+                continue;
+            }
+            if n != dof {
+                // Another robot's joint states: valid, but not for this model.
+                inputs.joints.reject_admitted();
                 continue;
             }
             if history.len() == JOINT_HISTORY {
@@ -177,12 +191,11 @@ pub fn run_pose_loop(
                 "frames are not the size of [camera]: rejected (pose.intrinsics = \"camera\")"
             );
         }
-        let usable = f.header.schema_version == SCHEMA_VERSION
-            && (1..=MAX_IMAGE_WIDTH as u32).contains(&k.width)
-            && (1..=MAX_IMAGE_HEIGHT as u32).contains(&k.height)
-            && size_matches
-            && f.depth_scale.is_finite()
-            && f.depth_scale > 0.0;
+        let valid = inputs.frames.admit(f);
+        if valid && !size_matches {
+            inputs.frames.reject_admitted();
+        }
+        let usable = valid && size_matches;
         let camera = PinholeCamera::from_intrinsics(intrinsics.as_ref().unwrap_or(&k));
         let mut estimate = None;
         if usable && camera.validate().is_ok() {
@@ -266,9 +279,13 @@ pub fn run_pose_loop(
         let now = monotonic_ns();
         msg.compute_ns = now - t0;
         msg.header = Header::new(seq, now, source);
-        seq += 1;
-        out.publish(msg)
-            .map_err(|e| ipc_err("publishing a pose")(e.to_string()))?;
+        // Never publish what a consumer would have to reject.
+        if out
+            .publish_valid(msg)
+            .map_err(|e| ipc_err("publishing a pose")(e.to_string()))?
+        {
+            seq += 1;
+        }
     }
     tracing::info!(
         frames = summary.frames,

@@ -3,6 +3,7 @@
 
 use core::fmt::Debug;
 
+use glance_ipc::Validate;
 use glance_ipc::qos::{self, Qos};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -86,6 +87,20 @@ impl<S: Service, T: Debug + ZeroCopySend + 'static> Publication<S, T> {
             .map_err(|e| send_err(format!("{e:?}")))?;
         let _ = self.notifier.notify();
         Ok(())
+    }
+
+    /// Publishes `value` if it passes the check every consumer applies; otherwise logs why
+    /// and publishes nothing (returns false), so glance never sends what a receiver would
+    /// have to reject.
+    pub fn publish_valid(&self, value: T) -> Result<bool, PublicationError>
+    where
+        T: Validate,
+    {
+        if let Err(e) = value.check() {
+            tracing::error!(service = %self.service, "output failed its own check, not published: {e}");
+            return Ok(false);
+        }
+        self.publish(value).map(|()| true)
     }
 
     /// Publishes a large message built in place in shared memory: the payload is

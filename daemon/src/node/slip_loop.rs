@@ -9,6 +9,9 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::Node;
 use iceoryx2::service::Service;
 
+use std::sync::Arc;
+
+use super::health::InputCounter;
 use super::{Publication, PublicationError};
 use crate::rt::{LoopRecorder, Tick, monotonic_ns};
 use crate::slip::SlipMonitor;
@@ -78,6 +81,8 @@ pub struct SlipLoop<S: Service> {
     was_stale: bool,
     receive_errors: u64,
     loans: u64,
+    /// Wrench and grasp input counts.
+    health: (Arc<InputCounter>, Arc<InputCounter>),
 }
 
 fn service_err(service: &impl core::fmt::Display, e: impl core::fmt::Debug) -> SlipLoopError {
@@ -281,7 +286,15 @@ impl<S: Service> SlipLoop<S> {
             was_stale: false,
             receive_errors: 0,
             loans: 0,
+            health: Default::default(),
         })
+    }
+
+    /// Counts wrench and grasp samples on these health counters (of the process's
+    /// [`super::health::HealthBoard`]) instead of private ones.
+    pub fn with_health(mut self, wrench: Arc<InputCounter>, grasp: Arc<InputCounter>) -> Self {
+        self.health = (wrench, grasp);
+        self
     }
 
     /// Statistics so far.
@@ -310,7 +323,9 @@ impl<S: Service> SlipLoop<S> {
         loop {
             match self.wrench_sub.receive() {
                 Ok(Some(sample)) => {
-                    if self.core.offer_wrench(&sample, now) {
+                    let ok = self.core.offer_wrench(&sample, now);
+                    self.health.0.record(sample.header.seq, ok);
+                    if ok {
                         fresh += 1;
                     } else {
                         rejected = true;
@@ -328,7 +343,9 @@ impl<S: Service> SlipLoop<S> {
         loop {
             match self.grasp_sub.receive() {
                 Ok(Some(sample)) => {
-                    if !self.core.offer_grasp(&sample, now) {
+                    let ok = self.core.offer_grasp(&sample, now);
+                    self.health.1.record(sample.header.seq, ok);
+                    if !ok {
                         rejected = true;
                         self.recorder.rejected(1);
                     }
@@ -368,7 +385,7 @@ impl<S: Service> SlipLoop<S> {
             self.was_stale = stale;
         }
         self.loans += 1;
-        self.slip_pub.publish(state)?;
+        self.slip_pub.publish_valid(state)?;
         let end = monotonic_ns();
         self.recorder.compute(end - start);
         if end.saturating_sub(self.last_stats_ns) >= self.core.settings.stats_interval_ns {
@@ -383,7 +400,7 @@ impl<S: Service> SlipLoop<S> {
         self.recorder.write_into(&mut stats);
         stats.header = Header::new(self.stats_seq, now, now);
         self.loans += 1;
-        self.stats_pub.publish(stats)?;
+        self.stats_pub.publish_valid(stats)?;
         self.stats_seq += 1;
         Ok(())
     }

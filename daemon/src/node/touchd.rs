@@ -14,8 +14,8 @@ use std::time::Duration;
 
 use glam::DVec3;
 use glance_ipc::{
-    Header, MAX_CATEGORIES, ObjectCloud, ServiceNames, ShapeStatus, ShapeSummary, TactileContacts,
-    TouchAction, TouchActionStatus, TouchStrategy, ZERNIKE_NORMS, qos,
+    Header, MAX_CATEGORIES, ObjectCloud, ProcessKind, ServiceNames, ShapeStatus, ShapeSummary,
+    TactileContacts, TouchAction, TouchActionStatus, TouchStrategy, ZERNIKE_NORMS, leaf, qos,
 };
 use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
 use rand::SeedableRng;
@@ -23,6 +23,7 @@ use rand::rngs::SmallRng;
 
 use super::GlanceConfig;
 use super::Publication;
+use super::health::{HealthBoard, HealthThread, warn_rejected};
 use crate::rt::monotonic_ns;
 use crate::touch::exploration::Exploration;
 use crate::touch::hand::HandModel;
@@ -109,6 +110,15 @@ pub fn run_touchd(
     let shapes = Publication::<ipc::Service, ShapeSummary>::open(&node, names.touch_shape())
         .map_err(|e| ipc_err("shape service")(e.to_string()))?;
 
+    let board = Arc::new(HealthBoard::new(
+        ProcessKind::Touchd,
+        &[leaf::OBJECT_CLOUD, leaf::TACTILE],
+    ));
+    let (cloud_input, tactile_input) =
+        (board.input(leaf::OBJECT_CLOUD), board.input(leaf::TACTILE));
+    let _health =
+        HealthThread::start(&names, board).map_err(|e| ipc_err("health thread")(e.to_string()))?;
+
     let strategy = config.touch.strategy;
     let mut rng = SmallRng::seed_from_u64(config.touch.seed);
     let mut exploration: Option<Exploration> = None;
@@ -123,9 +133,9 @@ pub fn run_touchd(
         let mut changed = false;
         while let Ok(Some(sample)) = clouds.receive() {
             let c: &ObjectCloud = &sample;
-            if let Err(e) = c.validate() {
+            if !cloud_input.admit(c) {
                 summary.rejected += 1;
-                tracing::warn!("rejected an object cloud: {e}");
+                warn_rejected(summary.rejected, "an object cloud", c);
                 continue;
             }
             let points = cloud_points(c);
@@ -169,9 +179,9 @@ pub fn run_touchd(
         }
         while let Ok(Some(sample)) = contacts.receive() {
             let t: &TactileContacts = &sample;
-            if let Err(e) = t.validate() {
+            if !tactile_input.admit(t) {
                 summary.rejected += 1;
-                tracing::warn!("rejected tactile contacts: {e}");
+                warn_rejected(summary.rejected, "tactile contacts", t);
                 continue;
             }
             let points: Vec<DVec3> = t
@@ -235,7 +245,7 @@ pub fn run_touchd(
                     ..ShapeSummary::default()
                 };
                 shapes
-                    .publish(shape)
+                    .publish_valid(shape)
                     .map_err(|e| ipc_err("publishing a shape")(e.to_string()))?;
                 seq += 1;
                 continue;
@@ -314,10 +324,10 @@ pub fn run_touchd(
             tracing::warn!("snapshot in {}: {e}", dir.display());
         }
         shapes
-            .publish(shape)
+            .publish_valid(shape)
             .map_err(|e| ipc_err("publishing a shape")(e.to_string()))?;
         actions
-            .publish(action)
+            .publish_valid(action)
             .map_err(|e| ipc_err("publishing an action")(e.to_string()))?;
         summary.updates += 1;
         seq += 1;

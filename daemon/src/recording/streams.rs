@@ -7,7 +7,7 @@ use glance_ipc::{
     CameraIntrinsics, CameraPoseTruth, GraspState, GraspVerdict, Header, JointState,
     LoopStatistics, MAX_IMAGE_HEIGHT, MAX_IMAGE_WIDTH, MAX_TACTILE_CELLS, ObjectCloud, Pose,
     PoseEstimate, RgbdFrame, ServiceNames, ShapeSummary, SlipState, TactileCell, TactileContacts,
-    TouchAction, WrenchSample,
+    TouchAction, Validate, WrenchSample, leaf,
 };
 use iceoryx2::prelude::{ServiceName, ZeroCopySend};
 use serde_json::{Value, json};
@@ -117,19 +117,19 @@ impl Stream {
     /// The service name after the prefix (the MCAP topic is `/<prefix>/<leaf>`).
     pub fn service_leaf(self) -> &'static str {
         match self {
-            Stream::Wrench => "ft/wrench",
-            Stream::Grasp => "grasp/state",
-            Stream::Slip => "slip/state",
-            Stream::SlipStats => "slip/stats",
-            Stream::Joints => "joints/state",
-            Stream::Rgbd => "camera/rgbd",
-            Stream::CameraTruth => "sim/camera_truth",
-            Stream::Pose => "pose/estimate",
-            Stream::ObjectCloud => "touch/cloud",
-            Stream::Tactile => "tactile/contacts",
-            Stream::TouchAction => "touch/action",
-            Stream::TouchShape => "touch/shape",
-            Stream::GateVerdict => "gate/verdicts",
+            Stream::Wrench => leaf::WRENCH,
+            Stream::Grasp => leaf::GRASP,
+            Stream::Slip => leaf::SLIP,
+            Stream::SlipStats => leaf::SLIP_STATS,
+            Stream::Joints => leaf::JOINTS,
+            Stream::Rgbd => leaf::RGBD,
+            Stream::CameraTruth => leaf::CAMERA_TRUTH,
+            Stream::Pose => leaf::POSE,
+            Stream::ObjectCloud => leaf::OBJECT_CLOUD,
+            Stream::Tactile => leaf::TACTILE,
+            Stream::TouchAction => leaf::TOUCH_ACTION,
+            Stream::TouchShape => leaf::TOUCH_SHAPE,
+            Stream::GateVerdict => leaf::GATE_VERDICTS,
         }
     }
 
@@ -246,11 +246,10 @@ impl Stream {
 }
 
 /// A message type that glance records.
-pub trait Recorded: core::fmt::Debug + ZeroCopySend + 'static {
+/// Its header comes from [`Validate`], which a recorder also uses to drop invalid samples.
+pub trait Recorded: core::fmt::Debug + ZeroCopySend + Validate + 'static {
     /// Its stream.
     const STREAM: Stream;
-    /// Its header.
-    fn header(&self) -> &Header;
     /// Appends the JSON of channel `channel` of [`Stream::channels`] to `out`.
     fn encode(&self, channel: usize, out: &mut String);
 }
@@ -259,9 +258,6 @@ macro_rules! own_schema {
     ($($t:ty => $s:ident),* $(,)?) => {$(
         impl Recorded for $t {
             const STREAM: Stream = Stream::$s;
-            fn header(&self) -> &Header {
-                &self.header
-            }
             fn encode(&self, _channel: usize, out: &mut String) {
                 self.write_json(out);
             }
@@ -282,9 +278,6 @@ own_schema!(
 
 impl Recorded for RgbdFrame {
     const STREAM: Stream = Stream::Rgbd;
-    fn header(&self) -> &Header {
-        &self.header
-    }
     fn encode(&self, channel: usize, out: &mut String) {
         let k = self.intrinsics;
         let (w, h) = (
@@ -393,9 +386,6 @@ fn write_xyz(out: &mut String, v: &[f64], names: &[&str]) {
 
 impl Recorded for CameraPoseTruth {
     const STREAM: Stream = Stream::CameraTruth;
-    fn header(&self) -> &Header {
-        &self.header
-    }
     fn encode(&self, _channel: usize, out: &mut String) {
         write_transform(out, &self.header, "camera_truth", &self.camera_in_base);
     }
@@ -413,9 +403,6 @@ fn encode_pose(p: &PoseEstimate, channel: usize, out: &mut String) {
 
 impl Recorded for ObjectCloud {
     const STREAM: Stream = Stream::ObjectCloud;
-    fn header(&self) -> &Header {
-        &self.header
-    }
     fn encode(&self, _channel: usize, out: &mut String) {
         let points = self.points();
         out.push('{');
@@ -481,9 +468,6 @@ fn tactile_schema() -> Value {
 
 impl Recorded for TactileContacts {
     const STREAM: Stream = Stream::Tactile;
-    fn header(&self) -> &Header {
-        &self.header
-    }
     fn encode(&self, _channel: usize, out: &mut String) {
         let n = (self.count as usize).min(MAX_TACTILE_CELLS);
         out.push('{');
@@ -509,9 +493,6 @@ impl Recorded for TactileContacts {
 
 impl Recorded for PoseEstimate {
     const STREAM: Stream = Stream::Pose;
-    fn header(&self) -> &Header {
-        &self.header
-    }
     fn encode(&self, channel: usize, out: &mut String) {
         encode_pose(self, channel, out);
     }

@@ -107,8 +107,13 @@ mod tests {
                 break t;
             }
         };
-        assert_eq!(t.deadline_ns, first.deadline_ns + 2_000_000);
-        assert!(t.missed >= 2, "missed {}", t.missed);
+        // The deadline after the first tick's wake-up (the first tick may itself have been
+        // late on a loaded machine, skipping deadlines of its own).
+        let expected = first.deadline_ns + (first.missed + 1) * 2_000_000;
+        assert_eq!(t.deadline_ns, expected);
+        let overrun = (first.deadline_ns + 7_000_000).saturating_sub(expected);
+        assert!(t.missed >= overrun / 2_000_000, "missed {}", t.missed);
+        assert_eq!(t.missed, (t.woke_ns - t.deadline_ns) / 2_000_000);
         let next = loop {
             if let Some(t) = r.wait() {
                 break t;

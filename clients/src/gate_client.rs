@@ -2,11 +2,17 @@
 
 use std::time::{Duration, Instant};
 
-use glance_ipc::{GraspQuery, GraspVerdict, Header, qos};
+use glance_ipc::{GraspQuery, GraspVerdict, Header, Validate, qos};
+use iceoryx2::pending_response::PendingResponse;
 use iceoryx2::port::client::Client;
 use iceoryx2::prelude::ipc;
 
 use crate::{AttachError, Glance};
+
+/// Silence after which an unanswered query is sent again.
+const RESEND: Duration = Duration::from_millis(250);
+
+type PendingVerdict = PendingResponse<ipc::Service, GraspQuery, (), GraspVerdict, ()>;
 
 /// A request–response client of the task gate (`<prefix>/gate/grasp`).
 pub struct GateClient {
@@ -34,6 +40,14 @@ pub enum GateQueryError {
         service: String,
         /// The timeout.
         timeout: Duration,
+    },
+    /// The answer failed validation (a buggy or hostile server): never passed on.
+    #[error("invalid verdict from {service}: {error}")]
+    Invalid {
+        /// The service.
+        service: String,
+        /// What was wrong.
+        error: glance_ipc::InvalidSample,
     },
     /// Receiving failed.
     #[error("receiving from {service}: {message}")]
@@ -80,9 +94,55 @@ impl GateClient {
         query.header = Header::new(self.seq, now, now);
         self.seq += 1;
         let deadline = Instant::now() + timeout;
-        // A request sent while no server is connected reaches nobody: resend until one is
-        // (a gate that is starting up) or the timeout passes.
-        let pending = loop {
+        loop {
+            let pending = self.send_connected(query, deadline, timeout)?;
+            // A request can reach a server that was killed and whose connection iceoryx2 has
+            // not cleaned up yet: without an answer within RESEND, send it again (to the
+            // restarted server). A gate answers in tens of microseconds.
+            let resend_at = Instant::now() + RESEND;
+            loop {
+                match pending.receive() {
+                    Ok(Some(r)) => {
+                        let v = *r.payload();
+                        return match v.check() {
+                            Ok(()) => Ok(v),
+                            Err(error) => Err(GateQueryError::Invalid {
+                                service: self.service.clone(),
+                                error,
+                            }),
+                        };
+                    }
+                    Ok(None) => {}
+                    Err(e) => {
+                        return Err(GateQueryError::Receive {
+                            service: self.service.clone(),
+                            message: format!("{e:?}"),
+                        });
+                    }
+                }
+                let now = Instant::now();
+                if now >= deadline {
+                    return Err(GateQueryError::Timeout {
+                        service: self.service.clone(),
+                        timeout,
+                    });
+                }
+                if now >= resend_at {
+                    break;
+                }
+                std::thread::sleep(Duration::from_micros(50));
+            }
+        }
+    }
+
+    /// Sends `query` until a server is connected (a gate that is starting up) or `deadline`.
+    fn send_connected(
+        &mut self,
+        query: GraspQuery,
+        deadline: Instant,
+        timeout: Duration,
+    ) -> Result<PendingVerdict, GateQueryError> {
+        loop {
             let pending = self
                 .client
                 .send_copy(query)
@@ -91,7 +151,7 @@ impl GateClient {
                     message: format!("{e:?}"),
                 })?;
             if pending.number_of_server_connections() > 0 {
-                break pending;
+                return Ok(pending);
             }
             drop(pending);
             if Instant::now() >= deadline {
@@ -101,25 +161,6 @@ impl GateClient {
                 });
             }
             std::thread::sleep(Duration::from_millis(20));
-        };
-        loop {
-            match pending.receive() {
-                Ok(Some(r)) => return Ok(*r.payload()),
-                Ok(None) => {}
-                Err(e) => {
-                    return Err(GateQueryError::Receive {
-                        service: self.service.clone(),
-                        message: format!("{e:?}"),
-                    });
-                }
-            }
-            if Instant::now() >= deadline {
-                return Err(GateQueryError::Timeout {
-                    service: self.service.clone(),
-                    timeout,
-                });
-            }
-            std::thread::sleep(Duration::from_micros(50));
         }
     }
 }

@@ -25,5 +25,5 @@ mod attach;
 pub mod cli;
 mod gate_client;
 
-pub use attach::{AttachError, Glance, Subscription};
+pub use attach::{AttachError, Glance, ProcessWatch, Subscription};
 pub use gate_client::{GateClient, GateQueryError};

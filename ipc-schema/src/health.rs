@@ -53,8 +53,8 @@ pub struct InputHealth {
     pub received: u64,
     /// Samples rejected by validation (a subset of `received`).
     pub rejected: u64,
-    /// Sequence numbers missing between accepted samples: samples a full queue overwrote
-    /// before they were read, and the rejected ones.
+    /// Sequence numbers that never arrived: samples a full queue overwrote before they were
+    /// read (lost), not counting a publisher's restart.
     pub gaps: u64,
     /// Times the stream's sequence restarted (a publisher came back).
     pub restarts: u64,

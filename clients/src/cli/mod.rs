@@ -25,6 +25,7 @@ pub mod robot_args;
 pub mod slip_add;
 pub mod slip_fit;
 pub mod slip_train;
+pub mod soak;
 pub mod top;
 pub mod touch_explore;
 pub mod touch_session;
@@ -72,6 +73,9 @@ pub enum Command {
     /// Live rates, latencies, gaps and attached ports of every service of the prefix, and the
     /// slip loop's timing (like `top`; `--once` for one table, `--json` for scripts).
     Top(top::TopArgs),
+    /// Run the whole system for a long time under client churn and SIGKILL restarts; report
+    /// memory, slip-loop lateness, rejected and lost samples (soak.json, soak.md, soak.png).
+    Soak(soak::SoakArgs),
     /// Print live states of a service.
     Monitor {
         /// Which service.
@@ -189,6 +193,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bn { command } => bn::run(&command),
         Command::Config { command } => config_check::run(&command),
         Command::Top(a) => top::run(&cli.prefix, &a),
+        Command::Soak(a) => soak::run(&a),
         Command::Gate { command } => gate::run(&cli.prefix, &command),
         Command::Render(a) => render::run(&a),
         Command::Vvs {

@@ -82,6 +82,19 @@ impl ChildGuard {
             .is_none_or(|c| c.try_wait().ok().flatten().is_some())
     }
 
+    /// The child's process id (`None` once stopped).
+    pub fn pid(&self) -> Option<u32> {
+        self.child.as_ref().map(Child::id)
+    }
+
+    /// SIGKILL, as a crash would, and reap it.
+    pub fn kill9(&mut self) {
+        if let Some(mut c) = self.child.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+
     /// SIGTERM, then wait up to `grace`, then SIGKILL. Returns the exit status code if any.
     pub fn stop(&mut self, grace: Duration) -> Option<i32> {
         let mut child = self.child.take()?;

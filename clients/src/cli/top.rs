@@ -105,7 +105,7 @@ pub struct InputRow {
     pub received: u64,
     /// Samples rejected by validation.
     pub rejected: u64,
-    /// Sequence numbers missing between accepted samples (queue overwrites, rejected ones).
+    /// Sequence numbers that never arrived (samples lost to a full queue).
     pub gaps: u64,
     /// Times the input's publisher restarted.
     pub restarts: u64,
@@ -478,19 +478,19 @@ impl Probe for RequestResponse {
 
 /// The two newest slip-loop statistics.
 #[derive(Default)]
-struct LoopStatsHistory {
+pub(crate) struct LoopStatsHistory {
     previous: Option<Box<LoopStatistics>>,
     newest: Option<Box<LoopStatistics>>,
 }
 
 impl LoopStatsHistory {
-    fn push(&mut self, s: &LoopStatistics) {
+    pub(crate) fn push(&mut self, s: &LoopStatistics) {
         let old = self.newest.replace(Box::new(*s));
         // A statistics message with fewer ticks is a restarted loop: its numbers start over.
         self.previous = old.filter(|o| o.ticks <= s.ticks && o.header.stamp_ns < s.header.stamp_ns);
     }
 
-    fn row(&self) -> Option<SlipLoopRow> {
+    pub(crate) fn row(&self) -> Option<SlipLoopRow> {
         let new = self.newest.as_deref()?;
         let mut max_lower_bound = false;
         let (hist, window_s, since_start, delta) = match self.previous.as_deref() {

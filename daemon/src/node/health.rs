@@ -11,7 +11,9 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 use glance_ipc::health::{HEALTH_PERIOD_NS, MAX_HEALTH_INPUTS};
-use glance_ipc::{Header, InputHealth, ProcessHealth, ProcessKind, ServiceNames, Validate};
+use glance_ipc::{
+    Header, InputHealth, ProcessHealth, ProcessKind, SCHEMA_VERSION, ServiceNames, Validate,
+};
 use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
 
 use super::Publication;
@@ -46,19 +48,21 @@ impl InputCounter {
     /// returns whether it may be used.
     pub fn admit<T: Validate>(&self, message: &T) -> bool {
         let ok = message.check().is_ok();
-        self.record(message.header().seq, ok);
+        self.record(message.header(), ok);
         ok
     }
 
-    /// Counts a sample with sequence number `seq` that the consumer's own validation
-    /// `accepted` or not (the slip loop checks wrenches against the configured sensor range).
-    pub fn record(&self, seq: u64, accepted: bool) {
+    /// Counts a sample with `header` that the consumer's own validation `accepted` or not
+    /// (the slip loop checks wrenches against the configured sensor range).
+    pub fn record(&self, header: &Header, accepted: bool) {
         self.received.fetch_add(1, Ordering::Relaxed);
-        if accepted {
-            // Only a valid header's sequence number says anything about the stream.
-            self.follow(seq);
-        } else {
+        if !accepted {
             self.rejected.fetch_add(1, Ordering::Relaxed);
+        }
+        // A rejected sample of this schema version still arrived (a NaN reading); only
+        // another version's header is meaningless.
+        if accepted || header.schema_version == SCHEMA_VERSION {
+            self.follow(header.seq);
         }
     }
 
@@ -248,12 +252,17 @@ mod tests {
         let mut bad = wrench(2);
         bad.force[0] = f64::NAN;
         assert!(!c.admit(&bad));
-        // 2 was rejected, 3 and 4 never arrived.
+        // 2 arrived and was rejected, 3 and 4 never arrived.
         assert!(c.admit(&wrench(5)));
+        // Another version's header says nothing about the sequence.
+        let mut alien = wrench(40);
+        alien.header.schema_version = 9;
+        assert!(!c.admit(&alien));
+        assert!(c.admit(&wrench(6)));
         // The publisher restarted.
         assert!(c.admit(&wrench(0)));
         let h = c.snapshot("ft/wrench");
-        assert_eq!((h.received, h.rejected, h.gaps, h.restarts), (5, 1, 3, 1));
+        assert_eq!((h.received, h.rejected, h.gaps, h.restarts), (7, 2, 2, 1));
         assert_eq!(h.name(), "ft/wrench");
     }
 

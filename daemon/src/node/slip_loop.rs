@@ -324,7 +324,7 @@ impl<S: Service> SlipLoop<S> {
             match self.wrench_sub.receive() {
                 Ok(Some(sample)) => {
                     let ok = self.core.offer_wrench(&sample, now);
-                    self.health.0.record(sample.header.seq, ok);
+                    self.health.0.record(&sample.header, ok);
                     if ok {
                         fresh += 1;
                     } else {
@@ -344,7 +344,7 @@ impl<S: Service> SlipLoop<S> {
             match self.grasp_sub.receive() {
                 Ok(Some(sample)) => {
                     let ok = self.core.offer_grasp(&sample, now);
-                    self.health.1.record(sample.header.seq, ok);
+                    self.health.1.record(&sample.header, ok);
                     if !ok {
                         rejected = true;
                         self.recorder.rejected(1);

@@ -14,11 +14,11 @@
 
 mod pose_watch;
 mod references;
-mod report;
+pub(crate) mod report;
 mod slip_watch;
 
 use std::io::{BufRead, BufReader};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
@@ -45,7 +45,7 @@ pub use slip_watch::SlipSummary;
 
 /// The task-gating model `glance experiment gate` trained (docs/gate), carried in the binary
 /// so that the demo needs no files.
-const GATE_MODEL: &str = include_str!("../../../../docs/gate/gate-model.json");
+pub(crate) const GATE_MODEL: &str = include_str!("../../../../docs/gate/gate-model.json");
 
 /// Arguments of `glance demo`.
 #[derive(clap::Args, Debug)]
@@ -252,6 +252,23 @@ fn touch_phase(
     Ok(summary)
 }
 
+/// `given`, or a slip model trained from the simulator's slides and pushes, saved in `out`.
+pub fn slip_model(out: &Path, given: Option<&Path>) -> anyhow::Result<PathBuf> {
+    if let Some(m) = given {
+        return Ok(m.to_path_buf());
+    }
+    eprintln!("  training a slip model from simulated slides and pushes …");
+    let runs = Campaign {
+        tests: 0,
+        ..Campaign::default()
+    }
+    .run();
+    let model = train(&runs, TauAction::Push, &FitOptions::default())?;
+    let path = out.join("slip-model.toml");
+    model.save(&path)?;
+    Ok(path)
+}
+
 /// Runs `glance demo`.
 pub fn run(_prefix: &str, args: &DemoArgs) -> anyhow::Result<()> {
     anyhow::ensure!(args.duration > 0.5, "--duration must be more than 0.5 s");
@@ -261,21 +278,7 @@ pub fn run(_prefix: &str, args: &DemoArgs) -> anyhow::Result<()> {
     // A private prefix, so the demo never meets another glance instance on this machine.
     let prefix = format!("glance-demo-{}", std::process::id());
     eprintln!("[1/6] models");
-    let slip_model = match &args.model {
-        Some(m) => m.clone(),
-        None => {
-            eprintln!("  training a slip model from simulated slides and pushes …");
-            let runs = Campaign {
-                tests: 0,
-                ..Campaign::default()
-            }
-            .run();
-            let model = train(&runs, TauAction::Push, &FitOptions::default())?;
-            let path = args.out.join("slip-model.toml");
-            model.save(&path)?;
-            path
-        }
-    };
+    let slip_model = slip_model(&args.out, args.model.as_deref())?;
     let gate_model = args.out.join("gate-model.json");
     std::fs::write(&gate_model, GATE_MODEL)
         .with_context(|| format!("writing {}", gate_model.display()))?;

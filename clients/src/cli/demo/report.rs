@@ -8,9 +8,9 @@ use plotters::prelude::*;
 use super::DemoSummary;
 use crate::cli::plot::register_font;
 
-type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+pub(crate) type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 
-fn range(v: impl Iterator<Item = f64>, floor: f64) -> (f64, f64) {
+pub(crate) fn range(v: impl Iterator<Item = f64>, floor: f64) -> (f64, f64) {
     let (lo, hi) = v
         .filter(|x| x.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {

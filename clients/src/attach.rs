@@ -60,6 +60,8 @@ pub struct Subscription<T: Debug + ZeroCopySend + Validate + 'static> {
     listener: Option<Listener<ipc::Service>>,
     rejected: Cell<u64>,
     last_valid: Cell<Option<Instant>>,
+    last_seq: Cell<Option<u64>>,
+    missed: Cell<u64>,
 }
 
 impl Glance {
@@ -120,6 +122,8 @@ impl Glance {
             listener: None,
             rejected: Cell::new(0),
             last_valid: Cell::new(None),
+            last_seq: Cell::new(None),
+            missed: Cell::new(0),
         })
     }
 
@@ -210,10 +214,27 @@ impl<T: Debug + ZeroCopySend + Validate + 'static> Subscription<T> {
             };
             if sample.check().is_ok() {
                 self.last_valid.set(Some(Instant::now()));
+                let seq = Validate::header(&*sample).seq;
+                // A jump forward: samples the queue overwrote before this client read them
+                // (a slow reader never blocks a publisher; it loses the oldest instead).
+                if let Some(last) = self.last_seq.get()
+                    && seq > last + 1
+                {
+                    self.missed.set(self.missed.get() + (seq - last - 1));
+                }
+                self.last_seq.set(Some(seq));
                 return Ok(Some(f(&sample)));
             }
             self.rejected.set(self.rejected.get() + 1);
         }
+    }
+
+    /// Samples this client missed so far: sequence numbers skipped between the samples it
+    /// took, because its queue overflowed while it read too slowly (the publisher overwrote
+    /// the oldest instead of waiting). [`Subscription::latest`] takes every queued sample,
+    /// so discarding older ones is not a miss, nor is a publisher's restart.
+    pub fn missed(&self) -> u64 {
+        self.missed.get()
     }
 
     /// Samples rejected by validation so far (never passed to the caller).

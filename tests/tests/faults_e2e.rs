@@ -184,3 +184,67 @@ fn kill_9_of_touchd_and_gated_is_seen_within_100_ms_and_restarts_are_picked_up()
     assert_eq!(dead_nodes("glance-gated"), 0);
     assert_eq!(dead_nodes("glance-touchd"), 0);
 }
+
+#[test]
+fn a_client_that_never_reads_slows_nothing_and_its_overflow_is_counted() {
+    let _serial = common::serial();
+    let dir = tempfile::tempdir().unwrap();
+    let prefix = unique_prefix("fault-slow");
+    let (model, _) = write_model(dir.path());
+    let _daemon = start_glanced(&prefix, &model);
+    let _sim = Proc::spawn(
+        "glance-sim",
+        &["--prefix", &prefix, "--scenario", "hold", "--no-noise"],
+    );
+    let glance = Glance::attach(&prefix).unwrap();
+    let mut slip = glance.slip().unwrap();
+    fresh_slip(&mut slip).expect("fresh slip states");
+    // A client that subscribes to the slip state and the wrench stream and never reads.
+    let lazy = Glance::attach(&prefix).unwrap();
+    let lazy_slip = lazy.slip().unwrap();
+    let lazy_wrench = lazy
+        .subscribe::<glance_ipc::WrenchSample>(lazy.names().wrench())
+        .unwrap();
+    // Meanwhile the slip states keep coming at the loop's rate to a reader that keeps up.
+    while slip.latest().unwrap().is_some() {}
+    let start = Instant::now();
+    let mut first = None;
+    let mut last = None;
+    while start.elapsed() < Duration::from_secs(2) {
+        if let Some(s) = slip.next(Duration::from_millis(20)).unwrap() {
+            first.get_or_insert(s.header.seq);
+            last = Some(s.header.seq);
+        }
+    }
+    let published = last.unwrap() - first.unwrap();
+    let rate = published as f64 / start.elapsed().as_secs_f64();
+    assert!(
+        rate > 600.0,
+        "slip states at {rate:.0} Hz with a lazy client attached"
+    );
+    // The lazy client's queue overflowed: the publisher overwrote the oldest samples (it
+    // never waited), and the client's first reads count what it lost.
+    let queued = take(&lazy_slip);
+    assert!(
+        queued > 0 && queued < published,
+        "{queued} of {published} were queued"
+    );
+    std::thread::sleep(Duration::from_millis(50));
+    take(&lazy_slip);
+    assert!(lazy_slip.missed() > 0, "the overflow is counted");
+    take(&lazy_wrench);
+    std::thread::sleep(Duration::from_millis(50));
+    take(&lazy_wrench);
+    assert!(lazy_wrench.missed() > 0);
+}
+
+/// Takes every queued sample of `s`; how many.
+fn take<T: core::fmt::Debug + iceoryx2::prelude::ZeroCopySend + glance_ipc::Validate>(
+    s: &glance_client::Subscription<T>,
+) -> u64 {
+    let mut n = 0;
+    while s.poll_with(|_| ()).unwrap().is_some() {
+        n += 1;
+    }
+    n
+}

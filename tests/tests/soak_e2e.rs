@@ -39,7 +39,10 @@ fn a_short_soak_with_restarts_and_churn_passes_and_leaves_nothing_behind() {
         serde_json::from_str(&std::fs::read_to_string(out.join("soak.json")).unwrap()).unwrap();
     let restarts = s["restarts"].as_array().unwrap();
     assert!(restarts.len() >= 4, "{s}");
-    assert!(restarts.iter().all(|r| r["recovered_ms"].is_number()), "{s}");
+    assert!(
+        restarts.iter().all(|r| r["recovered_ms"].is_number()),
+        "{s}"
+    );
     assert!(s["client_cycles"].as_u64().unwrap() >= 50, "{s}");
     assert_eq!(s["client_errors"], 0);
     assert!(s["slip_ticks"].as_u64().unwrap() > 5_000, "{s}");

@@ -137,8 +137,12 @@ fn main() {
         });
         let lazy = (mode == Mode::LazyReader).then(|| {
             let g = Glance::attach(&prefix).unwrap();
-            let slip = g.slip().unwrap();
-            let wrench = g.subscribe::<WrenchSample>(g.names().wrench()).unwrap();
+            let mut slip = g.slip().unwrap();
+            let mut wrench = g.subscribe::<WrenchSample>(g.names().wrench()).unwrap();
+            // One sample each, so the client knows where the streams stood; then it stops
+            // reading for the rest of the run.
+            let wait = Duration::from_secs(5);
+            assert!(slip.next(wait).unwrap().is_some() && wrench.next(wait).unwrap().is_some());
             (g, slip, wrench)
         });
         // Stop the clients a little before glanced ends, and read its count before it does.
@@ -149,18 +153,10 @@ fn main() {
         if let Some(c) = churner {
             c.join().unwrap();
         }
+        // The lazy client reads at last: what its queues overwrote is counted, not silent.
         let lazy_missed = lazy.map_or(0, |(_g, slip, wrench)| {
-            let drain = |n: &mut u64, f: &dyn Fn() -> bool| {
-                while f() {
-                    *n += 1;
-                }
-            };
-            let mut n = 0;
-            drain(&mut n, &|| slip.poll_with(|_| ()).unwrap().is_some());
-            drain(&mut n, &|| wrench.poll_with(|_| ()).unwrap().is_some());
-            std::thread::sleep(Duration::from_millis(20));
-            drain(&mut n, &|| slip.poll_with(|_| ()).unwrap().is_some());
-            drain(&mut n, &|| wrench.poll_with(|_| ()).unwrap().is_some());
+            while slip.poll_with(|_| ()).unwrap().is_some() {}
+            while wrench.poll_with(|_| ()).unwrap().is_some() {}
             slip.missed() + wrench.missed()
         });
         let out = daemon.wait_with_output().unwrap();

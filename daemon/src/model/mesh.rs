@@ -119,23 +119,63 @@ impl TriMesh {
     }
 }
 
-/// Reads an OBJ (any polygons, triangulated) or STL (binary or ASCII) file and scales it.
-pub fn load_mesh(path: &Path, scale: Vec3, link: &str) -> Result<TriMesh, ModelError> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    let mut mesh = match ext.as_str() {
-        "obj" => load_obj(path)?,
-        "stl" => load_stl(path)?,
-        _ => {
-            return Err(ModelError::UnsupportedMesh {
+/// The mesh formats [`load_mesh`] reads, told apart by the file's extension.
+#[derive(Clone, Copy)]
+enum MeshFormat {
+    Obj,
+    Stl,
+}
+
+impl MeshFormat {
+    fn of(path: &Path, link: &str) -> Result<Self, ModelError> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .unwrap_or("")
+            .to_ascii_lowercase();
+        match ext.as_str() {
+            "obj" => Ok(Self::Obj),
+            "stl" => Ok(Self::Stl),
+            _ => Err(ModelError::UnsupportedMesh {
                 link: link.into(),
                 path: path.into(),
                 extension: ext,
-            });
+            }),
         }
+    }
+}
+
+/// Reads an OBJ (any polygons, triangulated) or STL (binary or ASCII) file and scales it.
+pub fn load_mesh(path: &Path, scale: Vec3, link: &str) -> Result<TriMesh, ModelError> {
+    let format = MeshFormat::of(path, link)?;
+    let bytes = std::fs::read(path).map_err(|source| ModelError::Io {
+        path: path.into(),
+        source,
+    })?;
+    parse_as(format, &bytes, path, scale)
+}
+
+/// [`load_mesh`] on the file's content `bytes`: `path` only chooses the format (by its
+/// extension) and names the file in errors. OBJ materials (`.mtl`) are not read: only the
+/// geometry is used.
+pub fn parse_mesh(
+    bytes: &[u8],
+    path: &Path,
+    scale: Vec3,
+    link: &str,
+) -> Result<TriMesh, ModelError> {
+    parse_as(MeshFormat::of(path, link)?, bytes, path, scale)
+}
+
+fn parse_as(
+    format: MeshFormat,
+    bytes: &[u8],
+    path: &Path,
+    scale: Vec3,
+) -> Result<TriMesh, ModelError> {
+    let mut mesh = match format {
+        MeshFormat::Obj => parse_obj(bytes, path)?,
+        MeshFormat::Stl => parse_stl(bytes, path)?,
     };
     if scale != Vec3::ONE {
         for p in &mut mesh.positions {
@@ -151,18 +191,39 @@ pub fn load_mesh(path: &Path, scale: Vec3, link: &str) -> Result<TriMesh, ModelE
     mesh.check(path)
 }
 
-fn load_obj(path: &Path) -> Result<TriMesh, ModelError> {
+/// `text` without its texture-coordinate (`vt`) and normal (`vn`) statements: only positions
+/// are used, and tobj 4.0.5 overflows computing the offset of a `vt`/`vn` index that is huge
+/// or negative beyond the file's count (`f 1//-112`): a panic where overflow checks are on
+/// (debug builds), a wrong index where not. Without those statements it never looks at
+/// those indices. Lines are kept as empty lines.
+fn geometry_only(text: &str) -> String {
+    text.split_inclusive('\n')
+        .map(|line| match line.split_whitespace().next() {
+            Some("vt" | "vn") => "\n",
+            _ => line,
+        })
+        .collect()
+}
+
+fn parse_obj(bytes: &[u8], path: &Path) -> Result<TriMesh, ModelError> {
+    let bad = |message: String| ModelError::BadMesh {
+        path: path.into(),
+        message,
+    };
+    let text = std::str::from_utf8(bytes)
+        .map_err(|e| bad(format!("not UTF-8 text (byte {})", e.valid_up_to())))?;
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ignore_points: true,
         ignore_lines: true,
     };
-    // Materials (.mtl) are not needed for geometry; a missing one is not an error.
-    let (models, _materials) = tobj::load_obj(path, &options).map_err(|e| ModelError::BadMesh {
-        path: path.into(),
-        message: e.to_string(),
-    })?;
+    // Materials (.mtl) are not needed for geometry: none is opened.
+    let (models, _materials) =
+        tobj::load_obj_buf(&mut geometry_only(text).as_bytes(), &options, |_| {
+            Ok(Default::default())
+        })
+        .map_err(|e| bad(e.to_string()))?;
     let mut mesh = TriMesh::default();
     for m in models {
         let base = mesh.positions.len() as u32;
@@ -185,15 +246,12 @@ fn load_obj(path: &Path) -> Result<TriMesh, ModelError> {
     Ok(mesh)
 }
 
-fn load_stl(path: &Path) -> Result<TriMesh, ModelError> {
-    let mut file = std::fs::File::open(path).map_err(|source| ModelError::Io {
-        path: path.into(),
-        source,
-    })?;
-    let stl = stl_io::read_stl(&mut file).map_err(|e| ModelError::BadMesh {
-        path: path.into(),
-        message: e.to_string(),
-    })?;
+fn parse_stl(bytes: &[u8], path: &Path) -> Result<TriMesh, ModelError> {
+    let stl =
+        stl_io::read_stl(&mut std::io::Cursor::new(bytes)).map_err(|e| ModelError::BadMesh {
+            path: path.into(),
+            message: e.to_string(),
+        })?;
     let positions = stl
         .vertices
         .iter()
@@ -214,4 +272,38 @@ fn load_stl(path: &Path) -> Result<TriMesh, ModelError> {
         positions,
         triangles,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn obj(text: &str) -> Result<TriMesh, ModelError> {
+        parse_mesh(text.as_bytes(), Path::new("m.obj"), Vec3::ONE, "link")
+    }
+
+    /// Found by the `obj` fuzz target (fuzz/corpus/obj/regression-normal-index-overflow): a
+    /// relative normal index far before the first normal made tobj overflow.
+    #[test]
+    fn regression_negative_normal_or_texture_index_is_no_panic() {
+        let faces = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\n\
+                     f 1//-112 2//1 3//1\nf 1/-9/1 2/1/1 3/1/1\nf 1/4611686018427387904/4611686018427387904 2 3\n";
+        let mesh = obj(faces).unwrap();
+        assert_eq!(mesh.triangle_count(), 3);
+        assert_eq!(mesh.bounds(), Some((Vec3::ZERO, Vec3::new(1.0, 1.0, 0.0))));
+    }
+
+    #[test]
+    fn bad_obj_and_stl_name_the_file() {
+        let e = obj("v 0 0 0\nf 1 2 3\n").unwrap_err().to_string();
+        assert!(e.contains("m.obj"), "{e}");
+        let e = parse_mesh(b"v 0 0 0\xff\n", Path::new("m.obj"), Vec3::ONE, "link")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("m.obj") && e.contains("byte 7"), "{e}");
+        let e = parse_mesh(b"solid x\nfacet", Path::new("m.stl"), Vec3::ONE, "link")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("m.stl"), "{e}");
+    }
 }

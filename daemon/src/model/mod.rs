@@ -15,7 +15,7 @@ mod urdf;
 pub use embedded::{EMBEDDED_ROBOT_NAME, embedded_robot, embedded_robot_fine, embedded_urdf};
 pub use error::ModelError;
 pub use kinematics::{Joint, JointKind, Link, RobotModel, Visual};
-pub use mesh::{TriMesh, load_mesh};
+pub use mesh::{TriMesh, load_mesh, parse_mesh};
 pub use primitive::{box_mesh, capsule_mesh, cylinder_mesh, sphere_mesh};
 pub use repair::RepairReport;
 pub use resolve::MeshResolver;

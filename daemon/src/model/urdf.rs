@@ -193,7 +193,9 @@ pub fn parse_urdf_tessellated(
         let limits = match kind {
             JointKind::Revolute | JointKind::Prismatic => {
                 let (lo, hi) = (j.limit.lower, j.limit.upper);
-                if lo.is_finite() && hi.is_finite() && lo > hi {
+                // Infinite limits mean "unlimited"; NaN means nothing (and would make every
+                // clamp into the range panic).
+                if lo.is_nan() || hi.is_nan() || lo > hi {
                     return Err(ModelError::BadJoint {
                         path: path.into(),
                         joint: j.name.clone(),
@@ -220,4 +222,44 @@ pub fn parse_urdf_tessellated(
         });
     }
     RobotModel::new(robot.name.clone(), links, joints, meshes, path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn robot(limit: &str) -> Result<RobotModel, ModelError> {
+        let text = format!(
+            r#"<robot name="r"><link name="a"/><link name="b"/>
+               <joint name="j" type="prismatic"><parent link="a"/><child link="b"/>
+               <axis xyz="1 0 0"/><limit {limit} effort="1" velocity="1"/></joint></robot>"#
+        );
+        parse_urdf(
+            &text,
+            Path::new("r.urdf"),
+            &MeshResolver::for_urdf(Path::new(".")),
+        )
+    }
+
+    /// Reproduced with the `urdf` fuzz target (fuzz/corpus/urdf/regression-nan-limit.urdf): a NaN
+    /// limit was accepted, and `RobotModel::home` then panicked clamping into it.
+    #[test]
+    fn regression_nan_or_reversed_limits_are_errors_naming_the_joint() {
+        for limit in [
+            r#"lower="nan" upper="1""#,
+            r#"lower="0" upper="NaN""#,
+            r#"lower="inf" upper="-inf""#,
+            r#"lower="2" upper="1""#,
+        ] {
+            let e = robot(limit).unwrap_err().to_string();
+            assert!(
+                e.starts_with("r.urdf: joint `j`: lower limit"),
+                "{limit}: {e}"
+            );
+        }
+        let m = robot(r#"lower="-inf" upper="inf""#).unwrap();
+        assert_eq!(m.home(), vec![0.0]);
+        let m = robot(r#"lower="0.5" upper="1""#).unwrap();
+        assert_eq!(m.home(), vec![0.5]);
+    }
 }

@@ -231,8 +231,11 @@ impl Decoder {
             );
         }
         let data = str_member(obj, "data")?;
-        // The length follows from the base64 text: 4 characters per 3 bytes.
-        let bytes_len = data.len() / 4 * 3 - data.bytes().rev().take_while(|&b| b == b'=').count();
+        // The length follows from the base64 text: 4 characters per 3 bytes, less the padding.
+        let padding = data.bytes().rev().take_while(|&b| b == b'=').count();
+        let bytes_len = (data.len() / 4 * 3).checked_sub(padding).ok_or_else(|| {
+            FieldError::new("bad base64 data: more padding than data").inside("data")
+        })?;
         if bytes_len % 12 != 0 || bytes_len / 12 > MAX_CLOUD_POINTS {
             return Err(FieldError::new(format!(
                 "{bytes_len} bytes is not a whole number of at most {MAX_CLOUD_POINTS} points"
@@ -277,4 +280,26 @@ fn tactile(v: &Value) -> Result<Box<TactileContacts>, FieldError> {
     }
     read_prefix(&mut t.cells, cells).map_err(|e| e.inside("cells"))?;
     Ok(t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Found by the `mcap` fuzz target (fuzz/corpus/mcap/regression-cloud-padding): point data
+    /// of only padding made the length computation underflow.
+    #[test]
+    fn regression_cloud_data_of_only_padding_is_an_error() {
+        let header =
+            r#"{"seq":1,"stamp_ns":2,"source_stamp_ns":3,"schema_version":1,"reserved":0}"#;
+        for data in ["=", "==", "=====", "A==="] {
+            let json = format!(
+                r#"{{"point_stride":12,"data":"{data}","glance":{{"header":{header},"after_touch":0,"eye":[1.0,2.0,3.0]}}}}"#
+            );
+            let e = Decoder::new()
+                .decode(Stream::ObjectCloud, 0, json.as_bytes())
+                .unwrap_err();
+            assert_eq!(e.path, "data", "{data}: {e}");
+        }
+    }
 }

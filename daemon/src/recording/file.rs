@@ -43,6 +43,17 @@ pub enum RecordingError {
         /// The cause.
         source: mcap::McapError,
     },
+    /// The file is damaged where the MCAP reader cannot be trusted to notice (see
+    /// [`RecordingReader::messages`]).
+    #[error("{path}: byte {offset}: {message}")]
+    Damaged {
+        /// The file.
+        path: PathBuf,
+        /// Where, in bytes from the start of the file.
+        offset: usize,
+        /// What is wrong.
+        message: String,
+    },
     /// A message's content could not be decoded.
     #[error("{path}: message {index} on {topic}: {error}")]
     Decode {
@@ -223,10 +234,15 @@ impl RecordingReader {
             path: path.to_path_buf(),
             source,
         })?;
-        Ok(Self {
+        Ok(Self::from_bytes(path, data))
+    }
+
+    /// A recording already in memory; `path` names it in errors.
+    pub fn from_bytes(path: &Path, data: Vec<u8>) -> Self {
+        Self {
             path: path.to_path_buf(),
             data,
-        })
+        }
     }
 
     /// The file.
@@ -239,18 +255,22 @@ impl RecordingReader {
     /// message. Channels that are not glance's are skipped.
     pub fn messages(&self) -> Messages<'_> {
         // A file that does not end cleanly (truncated) is read up to its last whole chunk;
-        // chunk CRCs are checked, because zstd alone does not notice flipped bytes.
-        let options = mcap::read::Options::IgnoreEndMagic | mcap::read::Options::ValidateChunkCrcs;
-        let stream = mcap::MessageStream::new_with_options(&self.data, options).map_err(|source| {
-            RecordingError::Mcap {
-                path: self.path.clone(),
-                what: "reading the header",
-                source,
-            }
-        });
+        // chunk CRCs are checked, because zstd alone does not notice flipped bytes. Records
+        // and chunks are capped (mcap's `MessageStream` caps nothing, so a damaged chunk
+        // header's uncompressed size was allocated as it stood, aborting the process).
+        let options = mcap::sans_io::LinearReaderOptions::default()
+            .with_skip_end_magic(true)
+            .with_validate_chunk_crcs(true)
+            .with_record_length_limit(MAX_RECORD_BYTES);
+        // The reader gets the file up to the first place it would misread, if any; that
+        // place's error comes after the messages before it.
+        let damage = overrunning_chunk(&self.data);
+        let readable = damage.as_ref().map_or(self.data.len(), |d| d.0);
         Messages {
             path: &self.path,
-            stream: Some(stream),
+            unread: &self.data[..readable],
+            damage,
+            reader: Some(mcap::sans_io::MessageReader::new_with_options(options)),
             decoder: Decoder::new(),
             index: 0,
             skipped: 0,
@@ -258,16 +278,123 @@ impl RecordingReader {
     }
 }
 
+/// Largest record, or chunk before or after decompression, that a recording may hold: 16 times
+/// the 4 MiB chunks [`RecordingWriter`] closes (a chunk ends after the message that takes it
+/// past 4 MiB, and the largest message, a 640×480 colour image, is under 1.3 MB of JSON).
+const MAX_RECORD_BYTES: usize = 64 << 20;
+
+/// The first uncompressed chunk (compression `""`) whose records overrun it, as the offset of
+/// the bad record and what is wrong. mcap 0.26 subtracts each record's length from what is
+/// left of such a chunk without checking it: past zero, that is a panic where overflow checks
+/// are on and a misread file where not. Only the records' framing is walked (opcode u8,
+/// length u64, body), nothing is copied; anything else that is malformed is left to the
+/// reader, and so is the summary after the data end record.
+fn overrunning_chunk(data: &[u8]) -> Option<(usize, String)> {
+    const CHUNK: u8 = 0x06;
+    const DATA_END: u8 = 0x0F;
+    let u64_at = |at: usize| -> Option<u64> {
+        let bytes = data.get(at..at.checked_add(8)?)?;
+        Some(u64::from_le_bytes(bytes.try_into().ok()?))
+    };
+    let mut at = 8; // after the magic
+    loop {
+        let opcode = *data.get(at)?;
+        if opcode == DATA_END {
+            return None;
+        }
+        let body = at.checked_add(9)?;
+        let end = body.checked_add(usize::try_from(u64_at(at + 1)?).ok()?)?;
+        if opcode == CHUNK {
+            // Start time, end time, uncompressed size (u64 each), CRC (u32), compression (u32
+            // length and text), records length (u64), records.
+            let name = data.get(body.checked_add(28)?..body.checked_add(32)?)?;
+            let name_len = u32::from_le_bytes(name.try_into().ok()?) as usize;
+            let size_at = body.checked_add(32)?.checked_add(name_len)?;
+            let mut left = u64_at(size_at)?;
+            let mut r = size_at.checked_add(8)?;
+            if name_len == 0 && usize::try_from(left).ok()?.checked_add(r)? <= end {
+                while left > 0 {
+                    let bad = |what: String| {
+                        Some((r, format!("uncompressed chunk at byte {at}: {what}")))
+                    };
+                    if left < 9 {
+                        return bad(format!("{left} bytes left, too few for a record"));
+                    }
+                    // A file that ends inside the chunk is the reader's to report.
+                    let len = u64_at(r.checked_add(1)?)?;
+                    if len > left - 9 {
+                        return bad(format!("a record of {len} bytes, {} left", left - 9));
+                    }
+                    left -= 9 + len;
+                    r = r.checked_add(9 + len as usize)?;
+                }
+            }
+        }
+        at = end;
+    }
+}
+
 /// Iterator over a recording's messages, see [`RecordingReader::messages`].
 pub struct Messages<'a> {
     path: &'a Path,
-    stream: Option<Result<mcap::MessageStream<'a>, RecordingError>>,
+    /// The part of the file not handed to `reader` yet.
+    unread: &'a [u8],
+    /// Where the file stops being readable ([`overrunning_chunk`]), reported at the end.
+    damage: Option<(usize, String)>,
+    /// `None` once the file is read or has failed.
+    reader: Option<mcap::sans_io::MessageReader>,
     decoder: Decoder,
     index: u64,
     skipped: u64,
 }
 
 impl Messages<'_> {
+    /// The next MCAP message, feeding `reader` from `unread`; `None` at the end, after which
+    /// `reader` is gone.
+    fn next_mcap(&mut self) -> Option<Result<mcap::Message<'static>, RecordingError>> {
+        use mcap::sans_io::MessageReadEvent;
+        let Some(reader) = self.reader.as_mut() else {
+            return self.damaged();
+        };
+        while let Some(event) = reader.next_event() {
+            match event {
+                Ok(MessageReadEvent::ReadRequest(need)) => {
+                    // Never more than the file has left (a damaged length asks for more).
+                    let n = need.min(self.unread.len());
+                    reader.insert(n).copy_from_slice(&self.unread[..n]);
+                    reader.notify_read(n);
+                    self.unread = &self.unread[n..];
+                }
+                Ok(MessageReadEvent::Message(m)) => return Some(Ok(m)),
+                Err(source) => {
+                    self.reader = None;
+                    // Running out where the file was cut off is the damage's error.
+                    if self.unread.is_empty() && self.damage.is_some() {
+                        return self.damaged();
+                    }
+                    self.damage = None;
+                    return Some(Err(RecordingError::Mcap {
+                        path: self.path.to_path_buf(),
+                        what: "reading",
+                        source,
+                    }));
+                }
+            }
+        }
+        self.reader = None;
+        self.damaged()
+    }
+
+    /// The damage's error, once.
+    fn damaged(&mut self) -> Option<Result<mcap::Message<'static>, RecordingError>> {
+        let (offset, message) = self.damage.take()?;
+        Some(Err(RecordingError::Damaged {
+            path: self.path.to_path_buf(),
+            offset,
+            message,
+        }))
+    }
+
     /// Messages on channels that are not glance's.
     pub fn skipped(&self) -> u64 {
         self.skipped
@@ -284,22 +411,9 @@ impl Iterator for Messages<'_> {
 
     fn next(&mut self) -> Option<Self::Item> {
         loop {
-            let stream = match self.stream.as_mut()? {
-                Ok(s) => s,
-                Err(_) => {
-                    return self.stream.take().and_then(|r| r.err()).map(Err);
-                }
-            };
-            let m = match stream.next()? {
+            let m = match self.next_mcap()? {
                 Ok(m) => m,
-                Err(source) => {
-                    self.stream = None;
-                    return Some(Err(RecordingError::Mcap {
-                        path: self.path.to_path_buf(),
-                        what: "reading",
-                        source,
-                    }));
-                }
+                Err(e) => return Some(Err(e)),
             };
             let index = self.index;
             self.index += 1;
@@ -335,6 +449,119 @@ impl Iterator for Messages<'_> {
                     }));
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glance_ipc::{Header, WrenchSample};
+
+    use super::*;
+
+    /// A recording of `n` wrench samples, as bytes.
+    fn recording(n: u64) -> Vec<u8> {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("w.mcap");
+        let mut w = RecordingWriter::create(&path, &ServicePrefix::new("t").unwrap()).unwrap();
+        for seq in 0..n {
+            let sample = WrenchSample {
+                header: Header::new(seq, seq, seq),
+                ..Default::default()
+            };
+            w.write(seq, &sample).unwrap();
+        }
+        w.finish().unwrap();
+        std::fs::read(&path).unwrap()
+    }
+
+    /// Offset of the body of the first top-level record with `opcode` (MCAP: 8 magic bytes,
+    /// then records of opcode u8, body length u64, body).
+    fn record_body(data: &[u8], opcode: u8) -> usize {
+        let mut at = 8;
+        loop {
+            let len = u64::from_le_bytes(data[at + 1..at + 9].try_into().unwrap()) as usize;
+            if data[at] == opcode {
+                return at + 9;
+            }
+            at += 9 + len;
+        }
+    }
+
+    fn read_all(data: Vec<u8>) -> Vec<Result<RecordedMessage, RecordingError>> {
+        RecordingReader::from_bytes(Path::new("bad.mcap"), data)
+            .messages()
+            .collect()
+    }
+
+    /// Found by the `mcap` fuzz target (fuzz/corpus/mcap/regression-huge-chunk): a chunk
+    /// header claiming 4 EB uncompressed was allocated as it stood, which aborts the process.
+    #[test]
+    fn regression_huge_chunk_or_record_length_is_an_error_naming_the_file() {
+        let good = recording(3);
+        assert_eq!(read_all(good.clone()).len(), 3);
+        // Chunk: start and end time, then the uncompressed size.
+        let mut data = good.clone();
+        let at = record_body(&data, 0x06) + 16;
+        data[at..at + 8].copy_from_slice(&(1u64 << 62).to_le_bytes());
+        let items = read_all(data);
+        let e = items.last().unwrap().as_ref().unwrap_err().to_string();
+        assert!(e.starts_with("bad.mcap: MCAP reading:"), "{e}");
+        // A record (the header) whose length is beyond the file.
+        let mut data = good;
+        data[9..17].copy_from_slice(&(1u64 << 62).to_le_bytes());
+        let items = read_all(data);
+        assert_eq!(items.len(), 1);
+        let e = items[0].as_ref().unwrap_err().to_string();
+        assert!(e.starts_with("bad.mcap: MCAP reading:"), "{e}");
+    }
+
+    /// Found by the `mcap` fuzz target (fuzz/corpus/mcap/regression-uncompressed-chunk-overrun):
+    /// a record longer than the rest of its uncompressed chunk made mcap subtract past zero.
+    #[test]
+    fn regression_record_overrunning_an_uncompressed_chunk_is_an_error_at_its_byte() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("u.mcap");
+        let file = std::io::BufWriter::new(File::create(&path).unwrap());
+        let mut w = mcap::WriteOptions::new()
+            .compression(None)
+            .create(file)
+            .unwrap();
+        let channel = w
+            .add_channel(0, "/other", "json", &BTreeMap::new())
+            .unwrap();
+        for sequence in 0..2 {
+            let h = mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence,
+                log_time: 1,
+                publish_time: 1,
+            };
+            w.write_to_known_channel(&h, b"{}").unwrap();
+        }
+        w.finish().unwrap();
+        drop(w);
+        let good = std::fs::read(&path).unwrap();
+        let reader = RecordingReader::from_bytes(Path::new("u.mcap"), good.clone());
+        let mut messages = reader.messages();
+        assert!(messages.by_ref().next().is_none());
+        assert_eq!(messages.skipped(), 2);
+        // The chunk's first record: after the chunk header with an empty compression name.
+        let first = record_body(&good, 0x06) + 32 + 8;
+        let left = u64::from_le_bytes(good[first - 8..first].try_into().unwrap());
+        // One byte more than the chunk has (the file has more after it), and far more.
+        for len in [left - 8, 1 << 62] {
+            let mut data = good.clone();
+            data[first + 1..first + 9].copy_from_slice(&len.to_le_bytes());
+            let items = read_all(data);
+            assert_eq!(items.len(), 1);
+            let e = items[0].as_ref().unwrap_err().to_string();
+            assert!(
+                e.starts_with(&format!(
+                    "bad.mcap: byte {first}: uncompressed chunk at byte"
+                )),
+                "{e}"
+            );
         }
     }
 }

@@ -42,6 +42,17 @@ impl ProcessKind {
     }
 }
 
+/// Flags of an [`InputHealth`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct InputFlags;
+
+impl InputFlags {
+    /// The consumer uses only the newest samples of this input (the pose tracker: the newest
+    /// camera frame, the joint states near it): its gaps are samples skipped by design, not
+    /// lost data.
+    pub const LATEST_ONLY: u32 = 1;
+}
+
 /// Counts of one input stream of a process.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
@@ -49,18 +60,33 @@ impl ProcessKind {
 pub struct InputHealth {
     /// The input's service leaf (e.g. `ft/wrench`), NUL-padded.
     pub name: [u8; HEALTH_NAME_BYTES],
+    /// [`InputFlags`].
+    pub flags: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
     /// Samples received.
     pub received: u64,
     /// Samples rejected by validation (a subset of `received`).
     pub rejected: u64,
     /// Sequence numbers that never arrived: samples a full queue overwrote before they were
-    /// read (lost), not counting a publisher's restart.
+    /// read, not counting a publisher's restart. Lost data, unless the input is
+    /// [`InputFlags::LATEST_ONLY`].
     pub gaps: u64,
     /// Times the stream's sequence restarted (a publisher came back).
     pub restarts: u64,
 }
 
 impl InputHealth {
+    /// Samples lost: gaps of an input whose every sample matters, zero for a
+    /// [`InputFlags::LATEST_ONLY`] one.
+    pub fn lost(&self) -> u64 {
+        if self.flags & InputFlags::LATEST_ONLY != 0 {
+            0
+        } else {
+            self.gaps
+        }
+    }
+
     /// The name as text (up to the first NUL; invalid UTF-8 gives `"?"`).
     pub fn name(&self) -> &str {
         let end = self

@@ -31,7 +31,7 @@ pub use gate::{
     GraspVerdict, PLANNED_FEATURES, PLANNED_GROUPS,
 };
 pub use header::{Header, SCHEMA_VERSION};
-pub use health::{InputHealth, ProcessHealth, ProcessKind};
+pub use health::{InputFlags, InputHealth, ProcessHealth, ProcessKind};
 pub use pose::{PoseEstimate, PoseStatus};
 pub use service::{DEFAULT_PREFIX, ServiceNames, ServicePrefix, ServicePrefixError, leaf};
 pub use slip::{

@@ -38,7 +38,10 @@ fn cases() -> Vec<Case> {
     vec![
         Case {
             what: "configuration: a TOML syntax error",
-            files: vec![("glance.toml", b"[slip]\nrate_hz = 650\nstale_periods = = 2\n")],
+            files: vec![(
+                "glance.toml",
+                b"[slip]\nrate_hz = 650\nstale_periods = = 2\n",
+            )],
             program: "glance",
             args: &["config", "check", "glance.toml"],
             expect: &["glance.toml:3"],
@@ -83,14 +86,14 @@ fn cases() -> Vec<Case> {
             files: vec![],
             program: "glance",
             args: &["render", "--urdf", "stl.urdf", "--out", "x.png"],
-            expect: &["part.stl", "base"],
+            expect: &["part.stl", "base", "1000 triangles"],
         },
         Case {
             what: "mesh: an OBJ face with an index beyond its vertices",
             files: vec![],
             program: "glance",
             args: &["render", "--urdf", "obj.urdf", "--out", "x.png"],
-            expect: &["part.obj", "base"],
+            expect: &["part.obj", "base", "line 4"],
         },
         Case {
             what: "mesh: an unsupported format",
@@ -180,14 +183,20 @@ fn every_malformed_file_fails_with_its_name_and_place_and_no_panic() {
         let stderr = String::from_utf8_lossy(&out.stderr);
         let all = format!("{stderr}{}", String::from_utf8_lossy(&out.stdout));
         if out.status.success() {
-            failures.push(format!("{}: {} {:?} succeeded", case.what, case.program, case.args));
+            failures.push(format!(
+                "{}: {} {:?} succeeded",
+                case.what, case.program, case.args
+            ));
         }
         if all.contains("panicked") {
             failures.push(format!("{}: {} panicked:\n{all}", case.what, case.program));
         }
         for e in case.expect {
             if !all.contains(e) {
-                failures.push(format!("{}: the error does not mention {e:?}:\n{all}", case.what));
+                failures.push(format!(
+                    "{}: the error does not mention {e:?}:\n{all}",
+                    case.what
+                ));
             }
         }
     }

@@ -73,8 +73,11 @@ const PROCESSES: [&str; 5] = [
 pub struct SoakSample {
     /// Seconds since the start.
     pub t_s: f64,
-    /// Resident memory per process of [`PROCESSES`], MiB (`None`: not running).
+    /// Resident memory per process of [`PROCESSES`], MiB (`None`: not running). Includes
+    /// mapped shared memory, which moves when a publisher restarts.
     pub rss_mib: [Option<f64>; 5],
+    /// Anonymous resident memory (heap, stacks) per process, MiB: what a leak grows.
+    pub anon_mib: [Option<f64>; 5],
     /// Slip loop: 99th-percentile lateness of the last statistics interval, µs.
     pub lateness_p99_us: Option<f64>,
     /// Slip loop: largest lateness of the interval, µs.
@@ -110,8 +113,11 @@ pub struct InputTotals {
     pub received: u64,
     /// Rejected by validation.
     pub rejected: u64,
-    /// Sequence numbers that never arrived: lost.
+    /// Sequence numbers that never arrived, of an input whose every sample matters: lost.
     pub lost: u64,
+    /// Sequence numbers skipped by a consumer that uses only the newest samples (the pose
+    /// tracker's camera frames and joint states): by design, not lost.
+    pub skipped: u64,
     /// Publisher restarts seen.
     pub restarts: u64,
 }
@@ -142,19 +148,24 @@ pub struct SoakSummary {
     pub slip_totals: [u64; 3],
     /// Input counts of every process at the end.
     pub inputs: Vec<InputTotals>,
-    /// Resident-memory growth from the first minute to the end, MiB, for glanced and the
-    /// clients (the processes that ran throughout); `None` for runs under two minutes.
+    /// Growth of anonymous resident memory (heap, stacks) from the first minute to the end,
+    /// MiB, for glanced and the clients (the processes that ran throughout); `None` for runs
+    /// under two minutes.
     pub growth_mib: [Option<f64>; 2],
     /// Whether the run passed: every restart recovered, nothing lost, memory flat.
     pub passed: bool,
 }
 
-/// Resident memory of `pid`, MiB (`VmRSS` of `/proc/<pid>/status`).
-fn rss_mib(pid: u32) -> Option<f64> {
+/// Resident memory of `pid`, MiB: all (`VmRSS`) and anonymous (`RssAnon`) from
+/// `/proc/<pid>/status`.
+fn rss_mib(pid: u32) -> Option<(f64, f64)> {
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
-    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb / 1024.0)
+    let field = |name: &str| -> Option<f64> {
+        let line = status.lines().find(|l| l.starts_with(name))?;
+        let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+        Some(kb / 1024.0)
+    };
+    Some((field("VmRSS:")?, field("RssAnon:")?))
 }
 
 /// The slip loop's `[ticks, …]` histogram quantiles of a whole-run statistics message.
@@ -356,15 +367,16 @@ pub fn run(args: &SoakArgs) -> anyhow::Result<()> {
         }
         if start.elapsed() >= next_sample {
             next_sample += Duration::from_secs(1);
-            let mut rss = [None; 5];
-            for (i, r) in rss.iter_mut().enumerate().take(4) {
+            let mut mem = [None; 5];
+            for (i, r) in mem.iter_mut().enumerate().take(4) {
                 *r = sys.pid(i).and_then(rss_mib);
             }
-            rss[4] = rss_mib(std::process::id());
+            mem[4] = rss_mib(std::process::id());
             let row = history.row();
             let sample = SoakSample {
                 t_s: start.elapsed().as_secs_f64(),
-                rss_mib: rss,
+                rss_mib: mem.map(|m| m.map(|m| m.0)),
+                anon_mib: mem.map(|m| m.map(|m| m.1)),
                 lateness_p99_us: row.as_ref().and_then(|r| r.lateness_p99_us),
                 lateness_max_us: row.as_ref().and_then(|r| r.lateness_max_us),
                 slip_totals: row.as_ref().map_or([0; 3], |r| r.totals),
@@ -373,10 +385,10 @@ pub fn run(args: &SoakArgs) -> anyhow::Result<()> {
             };
             if (sample.t_s.round() as u64).is_multiple_of(10) {
                 eprintln!(
-                    "  {:>5.0} s  glanced {:.1} MiB, clients {:.1} MiB  lateness p99 {} µs  restarts {}  client cycles {}",
+                    "  {:>5.0} s  heap+stacks: glanced {:.1} MiB, clients {:.1} MiB  lateness p99 {} µs  restarts {}  client cycles {}",
                     sample.t_s,
-                    sample.rss_mib[0].unwrap_or(f64::NAN),
-                    sample.rss_mib[4].unwrap_or(f64::NAN),
+                    sample.anon_mib[0].unwrap_or(f64::NAN),
+                    sample.anon_mib[4].unwrap_or(f64::NAN),
                     sample
                         .lateness_p99_us
                         .map_or("-".into(), |v| format!("{v:.0}")),
@@ -401,7 +413,8 @@ pub fn run(args: &SoakArgs) -> anyhow::Result<()> {
                     input: i.name().to_string(),
                     received: i.received,
                     rejected: i.rejected,
-                    lost: i.gaps,
+                    lost: i.lost(),
+                    skipped: i.gaps - i.lost(),
                     restarts: i.restarts,
                 });
             }
@@ -439,9 +452,9 @@ fn judge(s: &mut SoakSummary, max_growth_mib: f64) {
             s.samples
                 .iter()
                 .find(|x| x.t_s >= t)
-                .and_then(|x| x.rss_mib[col])
+                .and_then(|x| x.anon_mib[col])
         };
-        let last = |col: usize| s.samples.last().and_then(|x| x.rss_mib[col]);
+        let last = |col: usize| s.samples.last().and_then(|x| x.anon_mib[col]);
         for (k, col) in [0, 4].into_iter().enumerate() {
             s.growth_mib[k] = at(col, 60.0).zip(last(col)).map(|(a, b)| b - a);
         }
@@ -493,22 +506,26 @@ pub fn markdown(s: &SoakSummary) -> String {
         s.client_cycles, s.client_errors
     );
     let lost: u64 = s.inputs.iter().map(|i| i.lost).sum();
-    let _ = writeln!(out, "| samples lost (all inputs) | {lost} |");
+    let skipped: u64 = s.inputs.iter().map(|i| i.skipped).sum();
     let _ = writeln!(
         out,
-        "| memory growth after the first minute: glanced / clients | {} / {} MiB |",
+        "| samples lost / skipped by design (pose tracker: newest only) | {lost} / {skipped} |"
+    );
+    let _ = writeln!(
+        out,
+        "| heap + stack growth after the first minute: glanced / clients | {} / {} MiB |",
         opt(s.growth_mib[0], 2),
         opt(s.growth_mib[1], 2)
     );
     let _ = writeln!(
         out,
-        "\n| process | input | received | rejected | lost | restarts |\n|---|---|---|---|---|---|"
+        "\n| process | input | received | rejected | lost | skipped (newest only) | restarts |\n|---|---|---|---|---|---|---|"
     );
     for i in &s.inputs {
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} |",
-            i.process, i.input, i.received, i.rejected, i.lost, i.restarts
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            i.process, i.input, i.received, i.rejected, i.lost, i.skipped, i.restarts
         );
     }
     let _ = writeln!(
@@ -552,7 +569,10 @@ fn memory_panel(area: &Area, s: &SoakSummary) -> anyhow::Result<()> {
         1.0,
     );
     let mut chart = ChartBuilder::on(area)
-        .caption("resident memory", ("sans-serif", 20))
+        .caption(
+            "anonymous resident memory (heap, stacks)",
+            ("sans-serif", 20),
+        )
         .margin(12)
         .x_label_area_size(36)
         .y_label_area_size(56)
@@ -568,7 +588,7 @@ fn memory_panel(area: &Area, s: &SoakSummary) -> anyhow::Result<()> {
         let points: Vec<(f64, f64)> = s
             .samples
             .iter()
-            .filter_map(|x| Some((x.t_s, x.rss_mib[col]?)))
+            .filter_map(|x| Some((x.t_s, x.anon_mib[col]?)))
             .collect();
         chart
             .draw_series(LineSeries::new(points, color.stroke_width(2)))?
@@ -618,8 +638,8 @@ mod tests {
 
     #[test]
     fn rss_of_this_process_is_read() {
-        let mib = rss_mib(std::process::id()).expect("VmRSS");
-        assert!(mib > 0.5 && mib < 100_000.0, "{mib}");
+        let (all, anon) = rss_mib(std::process::id()).expect("VmRSS and RssAnon");
+        assert!(anon > 0.1 && anon <= all && all < 100_000.0, "{all} {anon}");
         assert_eq!(rss_mib(u32::MAX), None);
     }
 
@@ -627,7 +647,7 @@ mod tests {
     fn growth_lost_samples_and_failed_recoveries_fail_the_run() {
         let sample = |t: f64, rss: f64| SoakSample {
             t_s: t,
-            rss_mib: [Some(rss), None, None, None, Some(10.0)],
+            anon_mib: [Some(rss), None, None, None, Some(10.0)],
             ..SoakSample::default()
         };
         let mut s = SoakSummary {
@@ -649,6 +669,7 @@ mod tests {
             received: 10,
             rejected: 0,
             lost: 1,
+            skipped: 0,
             restarts: 0,
         });
         judge(&mut s, 1.0);

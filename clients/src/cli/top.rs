@@ -105,8 +105,10 @@ pub struct InputRow {
     pub received: u64,
     /// Samples rejected by validation.
     pub rejected: u64,
-    /// Sequence numbers that never arrived (samples lost to a full queue).
+    /// Sequence numbers that never arrived (samples a full queue overwrote).
     pub gaps: u64,
+    /// The consumer uses only the newest samples: its gaps are skipped by design, not lost.
+    pub latest_only: bool,
     /// Times the input's publisher restarted.
     pub restarts: u64,
 }
@@ -128,6 +130,7 @@ impl ProcessRow {
                         received: i.received,
                         rejected: i.rejected,
                         gaps: i.gaps,
+                        latest_only: i.flags & glance_ipc::InputFlags::LATEST_ONLY != 0,
                         restarts: i.restarts,
                     })
                     .collect()
@@ -840,7 +843,9 @@ pub fn table(s: &Snapshot) -> String {
             }
         )),
     }
-    out.push_str("\nprocesses (inputs: received / rejected / gaps / restarts since start):\n");
+    out.push_str(
+        "\nprocesses (inputs: received / rejected / lost (~ skipped: newest only) / restarts since start):\n",
+    );
     for p in &s.processes {
         let state = match (p.alive, p.age_ms) {
             (true, _) => format!("alive (pid {})", p.pid.unwrap_or(0)),
@@ -849,9 +854,14 @@ pub fn table(s: &Snapshot) -> String {
         };
         out.push_str(&format!("{:<14} {state}\n", p.process));
         for i in &p.inputs {
+            let gaps = if i.latest_only {
+                format!("~{}", i.gaps)
+            } else {
+                i.gaps.to_string()
+            };
             out.push_str(&format!(
-                "  {:<20} {:>9} {:>6} {:>6} {:>4}\n",
-                i.service, i.received, i.rejected, i.gaps, i.restarts
+                "  {:<20} {:>9} {:>6} {:>8} {:>4}\n",
+                i.service, i.received, i.rejected, gaps, i.restarts
             ));
         }
     }

@@ -83,8 +83,10 @@ pub enum ModelError {
         extension: String,
     },
     /// A mesh file is malformed.
-    #[error("mesh {path}: {message}")]
+    #[error("link `{link}`: mesh {path}: {message}")]
     BadMesh {
+        /// The link whose visual it is.
+        link: String,
         /// The file.
         path: PathBuf,
         /// What is wrong.

@@ -97,10 +97,11 @@ impl TriMesh {
             .sum()
     }
 
-    fn check(self, path: &Path) -> Result<Self, ModelError> {
+    fn check(self, path: &Path, link: &str) -> Result<Self, ModelError> {
         let n = self.positions.len() as u32;
         if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
             return Err(ModelError::BadMesh {
+                link: link.into(),
                 path: path.into(),
                 message: format!("vertex {i} is not finite"),
             });
@@ -111,6 +112,7 @@ impl TriMesh {
             .position(|t| t.iter().any(|&v| v >= n))
         {
             return Err(ModelError::BadMesh {
+                link: link.into(),
                 path: path.into(),
                 message: format!("triangle {i} refers to a vertex beyond {n}"),
             });
@@ -152,7 +154,7 @@ pub fn load_mesh(path: &Path, scale: Vec3, link: &str) -> Result<TriMesh, ModelE
         path: path.into(),
         source,
     })?;
-    parse_as(format, &bytes, path, scale)
+    parse_as(format, &bytes, path, scale, link)
 }
 
 /// [`load_mesh`] on the file's content `bytes`: `path` only chooses the format (by its
@@ -164,7 +166,7 @@ pub fn parse_mesh(
     scale: Vec3,
     link: &str,
 ) -> Result<TriMesh, ModelError> {
-    parse_as(MeshFormat::of(path, link)?, bytes, path, scale)
+    parse_as(MeshFormat::of(path, link)?, bytes, path, scale, link)
 }
 
 fn parse_as(
@@ -172,10 +174,16 @@ fn parse_as(
     bytes: &[u8],
     path: &Path,
     scale: Vec3,
+    link: &str,
 ) -> Result<TriMesh, ModelError> {
+    let bad = |message: String| ModelError::BadMesh {
+        link: link.into(),
+        path: path.into(),
+        message,
+    };
     let mut mesh = match format {
-        MeshFormat::Obj => parse_obj(bytes, path)?,
-        MeshFormat::Stl => parse_stl(bytes, path)?,
+        MeshFormat::Obj => parse_obj(bytes, &bad)?,
+        MeshFormat::Stl => parse_stl(bytes, &bad)?,
     };
     if scale != Vec3::ONE {
         for p in &mut mesh.positions {
@@ -188,7 +196,7 @@ fn parse_as(
             }
         }
     }
-    mesh.check(path)
+    mesh.check(path, link)
 }
 
 /// `text` without its texture-coordinate (`vt`) and normal (`vn`) statements: only positions
@@ -205,13 +213,47 @@ fn geometry_only(text: &str) -> String {
         .collect()
 }
 
-fn parse_obj(bytes: &[u8], path: &Path) -> Result<TriMesh, ModelError> {
-    let bad = |message: String| ModelError::BadMesh {
-        path: path.into(),
-        message,
-    };
+/// The first face index of `text` that names no vertex, as "line N: …". tobj reports only
+/// "face vertex index out of bounds", with no place.
+fn check_face_indices(text: &str) -> Result<(), String> {
+    let total = text
+        .lines()
+        .filter(|l| l.split_whitespace().next() == Some("v"))
+        .count() as i64;
+    let mut so_far = 0i64;
+    for (n, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => so_far += 1,
+            Some("f") => {
+                for w in words {
+                    let Some(Ok(i)) = w.split('/').next().map(str::parse::<i64>) else {
+                        return Err(format!("line {}: face vertex {w:?} is not an index", n + 1));
+                    };
+                    // Positive: 1-based into all vertices; negative: relative to this line.
+                    let ok = if i > 0 {
+                        i <= total
+                    } else {
+                        i < 0 && -i <= so_far
+                    };
+                    if !ok {
+                        return Err(format!(
+                            "line {}: face index {i} names no vertex ({total} in the file)",
+                            n + 1
+                        ));
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+fn parse_obj(bytes: &[u8], bad: &dyn Fn(String) -> ModelError) -> Result<TriMesh, ModelError> {
     let text = std::str::from_utf8(bytes)
         .map_err(|e| bad(format!("not UTF-8 text (byte {})", e.valid_up_to())))?;
+    check_face_indices(text).map_err(bad)?;
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
@@ -238,20 +280,41 @@ fn parse_obj(bytes: &[u8], path: &Path) -> Result<TriMesh, ModelError> {
         );
     }
     if mesh.triangles.is_empty() {
-        return Err(ModelError::BadMesh {
-            path: path.into(),
-            message: "no faces".into(),
-        });
+        return Err(bad("no faces".into()));
     }
     Ok(mesh)
 }
 
-fn parse_stl(bytes: &[u8], path: &Path) -> Result<TriMesh, ModelError> {
-    let stl =
-        stl_io::read_stl(&mut std::io::Cursor::new(bytes)).map_err(|e| ModelError::BadMesh {
-            path: path.into(),
-            message: e.to_string(),
-        })?;
+/// A binary STL whose length does not match the triangle count in its header, said with
+/// the numbers (stl_io says only "failed to fill whole buffer").
+fn check_binary_stl_length(bytes: &[u8]) -> Result<(), String> {
+    let ascii = bytes.trim_ascii_start().starts_with(b"solid")
+        && bytes.iter().take(512).all(|b| b.is_ascii());
+    if ascii {
+        return Ok(());
+    }
+    let Some(count) = bytes.get(80..84) else {
+        return Err(format!(
+            "{} bytes: too short for a binary STL (84-byte header) and not ASCII STL",
+            bytes.len()
+        ));
+    };
+    let n = u32::from_le_bytes([count[0], count[1], count[2], count[3]]) as u64;
+    let needed = 84 + 50 * n;
+    if (bytes.len() as u64) < needed {
+        return Err(format!(
+            "binary STL truncated: its header says {n} triangles ({needed} bytes), the file \
+             has {} bytes ({} whole triangles)",
+            bytes.len(),
+            (bytes.len() as u64 - 84) / 50
+        ));
+    }
+    Ok(())
+}
+
+fn parse_stl(bytes: &[u8], bad: &dyn Fn(String) -> ModelError) -> Result<TriMesh, ModelError> {
+    check_binary_stl_length(bytes).map_err(bad)?;
+    let stl = stl_io::read_stl(&mut std::io::Cursor::new(bytes)).map_err(|e| bad(e.to_string()))?;
     let positions = stl
         .vertices
         .iter()
@@ -263,10 +326,7 @@ fn parse_stl(bytes: &[u8], path: &Path) -> Result<TriMesh, ModelError> {
         .map(|f| f.vertices.map(|i| i as u32))
         .collect::<Vec<_>>();
     if triangles.is_empty() {
-        return Err(ModelError::BadMesh {
-            path: path.into(),
-            message: "no faces".into(),
-        });
+        return Err(bad("no faces".into()));
     }
     Ok(TriMesh {
         positions,
@@ -280,6 +340,45 @@ mod tests {
 
     fn obj(text: &str) -> Result<TriMesh, ModelError> {
         parse_mesh(text.as_bytes(), Path::new("m.obj"), Vec3::ONE, "link")
+    }
+
+    #[test]
+    fn a_face_index_beyond_the_vertices_names_its_line_and_the_link() {
+        let e = obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 -4 2\n").unwrap_err();
+        let text = e.to_string();
+        assert!(
+            text.contains("link `link`") && text.contains("m.obj"),
+            "{text}"
+        );
+        assert!(text.contains("line 5: face index -4"), "{text}");
+        assert!(
+            obj("v 0 0 0\nf 1 0 1\n")
+                .unwrap_err()
+                .to_string()
+                .contains("line 2")
+        );
+        assert!(
+            obj("v 0 0 0\nf a b c\n")
+                .unwrap_err()
+                .to_string()
+                .contains("not an index")
+        );
+    }
+
+    #[test]
+    fn a_truncated_binary_stl_says_how_many_triangles_it_claims_and_holds() {
+        let mut b = vec![0u8; 80];
+        b.extend_from_slice(&3u32.to_le_bytes());
+        b.extend_from_slice(&[0u8; 120]);
+        let e = parse_mesh(&b, Path::new("p.stl"), Vec3::ONE, "hand").unwrap_err();
+        let text = e.to_string();
+        assert!(text.contains("link `hand`: mesh p.stl"), "{text}");
+        assert!(
+            text.contains("3 triangles (234 bytes)") && text.contains("204 bytes (2 whole"),
+            "{text}"
+        );
+        let short = parse_mesh(b"xyz", Path::new("p.stl"), Vec3::ONE, "hand").unwrap_err();
+        assert!(short.to_string().contains("too short"), "{short}");
     }
 
     /// Found by the `obj` fuzz target (fuzz/corpus/obj/regression-normal-index-overflow): a

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use glance_ipc::{LoopStatistics, ProcessKind, ServiceNames, leaf};
+use glance_ipc::{InputFlags, LoopStatistics, ProcessKind, ServiceNames, leaf};
 use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
 
 use super::config::IntrinsicsSource;
@@ -76,7 +76,13 @@ pub fn run(config: &GlancedConfig, options: &RunOptions) -> Result<LoopStatistic
     let names = ServiceNames::new(config.prefix());
     let board = Arc::new(HealthBoard::new(
         ProcessKind::Glanced,
-        &[leaf::WRENCH, leaf::GRASP, leaf::JOINTS, leaf::RGBD],
+        &[
+            (leaf::WRENCH, 0),
+            (leaf::GRASP, 0),
+            // The pose tracker uses the newest frame and the joint states near it.
+            (leaf::JOINTS, InputFlags::LATEST_ONLY),
+            (leaf::RGBD, InputFlags::LATEST_ONLY),
+        ],
     ));
     let mut slip_loop = SlipLoop::new(&node, settings, monitor, recorder)?
         .with_health(board.input(leaf::WRENCH), board.input(leaf::GRASP));

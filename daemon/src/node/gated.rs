@@ -133,7 +133,7 @@ pub fn run_gated(config: GlanceConfig, stop: Arc<AtomicBool>) -> Result<GatedSum
     let verdicts = Publication::<ipc::Service, GraspVerdict>::open(&node, names.gate_verdicts())
         .map_err(|e| ipc_err("gate verdict service")(e.to_string()))?;
 
-    let board = Arc::new(HealthBoard::new(ProcessKind::Gated, &[leaf::GATE]));
+    let board = Arc::new(HealthBoard::new(ProcessKind::Gated, &[(leaf::GATE, 0)]));
     let queries = board.input(leaf::GATE);
     let _health =
         HealthThread::start(&names, board).map_err(|e| ipc_err("health thread")(e.to_string()))?;

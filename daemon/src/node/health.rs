@@ -95,8 +95,9 @@ impl InputCounter {
         self.rejected.load(Ordering::Relaxed)
     }
 
-    fn snapshot(&self, name: &str) -> InputHealth {
+    fn snapshot(&self, name: &str, flags: u32) -> InputHealth {
         let mut h = InputHealth {
+            flags,
             received: self.received(),
             rejected: self.rejected(),
             gaps: self.gaps.load(Ordering::Relaxed),
@@ -115,19 +116,20 @@ impl InputCounter {
 pub struct HealthBoard {
     kind: ProcessKind,
     started_ns: u64,
-    inputs: Vec<(String, Arc<InputCounter>)>,
+    inputs: Vec<(String, u32, Arc<InputCounter>)>,
 }
 
 impl HealthBoard {
-    /// A board for `kind` with one counter per input leaf (at most [`MAX_HEALTH_INPUTS`]).
-    pub fn new(kind: ProcessKind, inputs: &[&str]) -> Self {
+    /// A board for `kind` with one counter per input leaf (at most [`MAX_HEALTH_INPUTS`]),
+    /// each with its [`glance_ipc::InputFlags`].
+    pub fn new(kind: ProcessKind, inputs: &[(&str, u32)]) -> Self {
         assert!(inputs.len() <= MAX_HEALTH_INPUTS, "too many health inputs");
         Self {
             kind,
             started_ns: monotonic_ns(),
             inputs: inputs
                 .iter()
-                .map(|n| (n.to_string(), Arc::new(InputCounter::default())))
+                .map(|(n, f)| (n.to_string(), *f, Arc::new(InputCounter::default())))
                 .collect(),
         }
     }
@@ -139,8 +141,8 @@ impl HealthBoard {
     pub fn input(&self, leaf: &str) -> Arc<InputCounter> {
         self.inputs
             .iter()
-            .find(|(n, _)| n == leaf)
-            .map(|(_, c)| c.clone())
+            .find(|(n, _, _)| n == leaf)
+            .map(|(_, _, c)| c.clone())
             .unwrap_or_else(|| panic!("no health input {leaf}"))
     }
 
@@ -155,8 +157,8 @@ impl HealthBoard {
             period_ns: HEALTH_PERIOD_NS,
             ..ProcessHealth::default()
         };
-        for (o, (name, c)) in h.inputs.iter_mut().zip(&self.inputs) {
-            *o = c.snapshot(name);
+        for (o, (name, flags, c)) in h.inputs.iter_mut().zip(&self.inputs) {
+            *o = c.snapshot(name, *flags);
         }
         h
     }
@@ -261,14 +263,17 @@ mod tests {
         assert!(c.admit(&wrench(6)));
         // The publisher restarted.
         assert!(c.admit(&wrench(0)));
-        let h = c.snapshot("ft/wrench");
+        let h = c.snapshot("ft/wrench", 0);
         assert_eq!((h.received, h.rejected, h.gaps, h.restarts), (7, 2, 2, 1));
         assert_eq!(h.name(), "ft/wrench");
     }
 
     #[test]
     fn report_lists_every_input_and_validates() {
-        let b = HealthBoard::new(ProcessKind::Touchd, &["touch/cloud", "tactile/contacts"]);
+        let b = HealthBoard::new(
+            ProcessKind::Touchd,
+            &[("touch/cloud", 0), ("tactile/contacts", 0)],
+        );
         b.input("tactile/contacts").admit(&wrench(0));
         let r = b.report(4);
         assert_eq!(r.check(), Ok(()));

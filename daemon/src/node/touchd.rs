@@ -112,7 +112,7 @@ pub fn run_touchd(
 
     let board = Arc::new(HealthBoard::new(
         ProcessKind::Touchd,
-        &[leaf::OBJECT_CLOUD, leaf::TACTILE],
+        &[(leaf::OBJECT_CLOUD, 0), (leaf::TACTILE, 0)],
     ));
     let (cloud_input, tactile_input) =
         (board.input(leaf::OBJECT_CLOUD), board.input(leaf::TACTILE));

@@ -18,6 +18,13 @@ use iceoryx2::service::port_factory::{event, publish_subscribe, request_response
 /// Samples a subscriber buffers before the oldest is overwritten. A slow client loses old
 /// samples (counted by sequence gaps), it never blocks a publisher.
 pub const SUBSCRIBER_BUFFER: usize = 16;
+/// The buffer of [`Qos::STREAM`] services whose messages are small (≤ [`SMALL_MESSAGE`]
+/// bytes): about 100 ms of 650 Hz samples, so a reader stalled that long (a shared VM's
+/// pause) loses nothing. A soak on the development VM lost wrench samples to a 34 ms stall
+/// with a 16-sample buffer.
+pub const SMALL_MESSAGE_BUFFER: usize = 64;
+/// Largest message that gets [`SMALL_MESSAGE_BUFFER`], bytes.
+pub const SMALL_MESSAGE: usize = 1024;
 /// Samples delivered to a subscriber that attaches late, so it has the latest value at once.
 pub const HISTORY: usize = 1;
 /// Subscribers per service (clients, recorder, monitors).
@@ -60,6 +67,19 @@ impl Qos {
     };
 }
 
+impl Qos {
+    /// The subscriber buffer of a service carrying `T`: [`SMALL_MESSAGE_BUFFER`] for small
+    /// messages on [`Qos::STREAM`], else `buffer`. A function of the type, so every process
+    /// that opens the service asks for the same size.
+    pub fn buffer_for<T>(&self) -> usize {
+        if *self == Self::STREAM && core::mem::size_of::<T>() <= SMALL_MESSAGE {
+            SMALL_MESSAGE_BUFFER
+        } else {
+            self.buffer
+        }
+    }
+}
+
 /// Opens (or creates) the publish–subscribe service `name` carrying `T`, with [`Qos::STREAM`].
 pub fn open_data<S: Service, T: Debug + ZeroCopySend + 'static>(
     node: &Node<S>,
@@ -78,7 +98,7 @@ fn data_builder<S: Service, T: Debug + ZeroCopySend + 'static>(
     node.service_builder(name)
         .publish_subscribe::<T>()
         .enable_safe_overflow(true)
-        .subscriber_max_buffer_size(qos.buffer)
+        .subscriber_max_buffer_size(qos.buffer_for::<T>())
         .history_size(qos.history)
         .max_subscribers(qos.subscribers)
         .max_publishers(qos.publishers)

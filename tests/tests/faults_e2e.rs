@@ -229,11 +229,12 @@ fn a_client_that_never_reads_slows_nothing_and_its_overflow_is_counted() {
         queued > 0 && queued < published,
         "{queued} of {published} were queued"
     );
-    std::thread::sleep(Duration::from_millis(50));
+    // 64 samples of buffer are 100 ms at 650 Hz: wait longer, and the queue overflows.
+    std::thread::sleep(Duration::from_millis(250));
     take(&lazy_slip);
     assert!(lazy_slip.missed() > 0, "the overflow is counted");
     take(&lazy_wrench);
-    std::thread::sleep(Duration::from_millis(50));
+    std::thread::sleep(Duration::from_millis(250));
     take(&lazy_wrench);
     assert!(lazy_wrench.missed() > 0);
 }

@@ -135,7 +135,7 @@ pub unsafe extern "C" fn glance_slip_subscriber_latest(
     unsafe { read_into(sub, out, GlanceSlipSubscriber::latest) }
 }
 
-/// The next slip state in order (no state is skipped unless the subscriber's buffer of 16
+/// The next slip state in order (no state is skipped unless the subscriber's buffer of 64
 /// overflowed, which shows as a sequence gap), waiting up to `timeout_ms` milliseconds for
 /// one to arrive. The thread sleeps on the service's event listener while it waits.
 ///

@@ -28,7 +28,8 @@ import iceoryx2 as iox2
 
 # glance_ipc::qos: Qos::STREAM and the service limits. A service is created by whichever process
 # opens it first, so every participant must ask for the same settings.
-SUBSCRIBER_BUFFER = 16
+# SlipState is a small message: SMALL_MESSAGE_BUFFER (Qos::buffer_for).
+SUBSCRIBER_BUFFER = 64
 HISTORY = 1
 MAX_SUBSCRIBERS = 32
 MAX_PUBLISHERS = 4

@@ -317,11 +317,14 @@ fn overrunning_chunk(data: &[u8]) -> Option<(usize, String)> {
                     let bad = |what: String| {
                         Some((r, format!("uncompressed chunk at byte {at}: {what}")))
                     };
+                    // A file that ends inside the chunk is the reader's to report.
+                    if data.len() < r.checked_add(9)? {
+                        return None;
+                    }
                     if left < 9 {
                         return bad(format!("{left} bytes left, too few for a record"));
                     }
-                    // A file that ends inside the chunk is the reader's to report.
-                    let len = u64_at(r.checked_add(1)?)?;
+                    let len = u64_at(r + 1)?;
                     if len > left - 9 {
                         return bad(format!("a record of {len} bytes, {} left", left - 9));
                     }
@@ -563,5 +566,23 @@ mod tests {
                 "{e}"
             );
         }
+        // 5 more bytes at the end of the chunk's records: too few for another record.
+        let mut data = good.clone();
+        let end = first + left as usize;
+        data.splice(end..end, [0; 5]);
+        data[first - 8..first].copy_from_slice(&(left + 5).to_le_bytes());
+        let chunk = record_body(&good, 0x06);
+        let chunk_len = u64::from_le_bytes(good[chunk - 8..chunk].try_into().unwrap());
+        data[chunk - 8..chunk].copy_from_slice(&(chunk_len + 5).to_le_bytes());
+        let e = read_all(data.clone())
+            .pop()
+            .unwrap()
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with(&format!("bad.mcap: byte {end}: ")), "{e}");
+        // … and the file ends there: the reader's error, not a slice past the end.
+        data.truncate(end + 4);
+        let e = read_all(data).pop().unwrap().unwrap_err().to_string();
+        assert!(e.starts_with("bad.mcap: MCAP reading:"), "{e}");
     }
 }

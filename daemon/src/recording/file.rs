@@ -257,7 +257,8 @@ impl RecordingReader {
         // A file that does not end cleanly (truncated) is read up to its last whole chunk;
         // chunk CRCs are checked, because zstd alone does not notice flipped bytes. Records
         // and chunks are capped (mcap's `MessageStream` caps nothing, so a damaged chunk
-        // header's uncompressed size was allocated as it stood, aborting the process).
+        // header's uncompressed size was allocated as it stood, aborting the process). Only
+        // the records that messages need are parsed, see [`Messages::next_mcap`].
         let options = mcap::sans_io::LinearReaderOptions::default()
             .with_skip_end_magic(true)
             .with_validate_chunk_crcs(true)
@@ -270,7 +271,8 @@ impl RecordingReader {
             path: &self.path,
             unread: &self.data[..readable],
             damage,
-            reader: Some(mcap::sans_io::MessageReader::new_with_options(options)),
+            reader: Some(mcap::sans_io::LinearReader::new_with_options(options)),
+            channels: mcap::read::ChannelAccumulator::default(),
             decoder: Decoder::new(),
             index: 0,
             skipped: 0,
@@ -345,7 +347,9 @@ pub struct Messages<'a> {
     /// Where the file stops being readable ([`overrunning_chunk`]), reported at the end.
     damage: Option<(usize, String)>,
     /// `None` once the file is read or has failed.
-    reader: Option<mcap::sans_io::MessageReader>,
+    reader: Option<mcap::sans_io::LinearReader>,
+    /// Schemas and channels read so far.
+    channels: mcap::read::ChannelAccumulator<'static>,
     decoder: Decoder,
     index: u64,
     skipped: u64,
@@ -353,39 +357,84 @@ pub struct Messages<'a> {
 
 impl Messages<'_> {
     /// The next MCAP message, feeding `reader` from `unread`; `None` at the end, after which
-    /// `reader` is gone.
+    /// `reader` is gone. Schemas and channels are checked as mcap's `MessageStream` does
+    /// (schema ID 0 is invalid, a redefinition must match, a channel's schema and a
+    /// message's channel must come first); no other record is parsed: mcap 0.26 panics
+    /// parsing a damaged attachment, and glance needs none of them. Reading ends at the data
+    /// end record (the summary after it only repeats schemas and channels; one inside a
+    /// chunk, which the format forbids, ends it too).
     fn next_mcap(&mut self) -> Option<Result<mcap::Message<'static>, RecordingError>> {
-        use mcap::sans_io::MessageReadEvent;
+        use mcap::records::{Record, op};
+        use mcap::sans_io::LinearReadEvent;
         let Some(reader) = self.reader.as_mut() else {
             return self.damaged();
         };
-        while let Some(event) = reader.next_event() {
-            match event {
-                Ok(MessageReadEvent::ReadRequest(need)) => {
+        let next = loop {
+            let (opcode, data) = match reader.next_event() {
+                None => break None,
+                Some(Err(e)) => break Some(Err(e)),
+                Some(Ok(LinearReadEvent::ReadRequest(need))) => {
                     // Never more than the file has left (a damaged length asks for more).
                     let n = need.min(self.unread.len());
                     reader.insert(n).copy_from_slice(&self.unread[..n]);
                     reader.notify_read(n);
                     self.unread = &self.unread[n..];
+                    continue;
                 }
-                Ok(MessageReadEvent::Message(m)) => return Some(Ok(m)),
-                Err(source) => {
-                    self.reader = None;
-                    // Running out where the file was cut off is the damage's error.
-                    if self.unread.is_empty() && self.damage.is_some() {
-                        return self.damaged();
-                    }
-                    self.damage = None;
-                    return Some(Err(RecordingError::Mcap {
-                        path: self.path.to_path_buf(),
-                        what: "reading",
-                        source,
-                    }));
+                Some(Ok(LinearReadEvent::Record { opcode, data })) => (opcode, data),
+            };
+            let record = match opcode {
+                op::DATA_END => break None,
+                op::SCHEMA | op::CHANNEL | op::MESSAGE => mcap::parse_record(opcode, data),
+                _ => continue,
+            };
+            let checked = match record {
+                Ok(Record::Schema { header, data }) => self
+                    .channels
+                    .add_schema(header, std::borrow::Cow::Owned(data.into_owned())),
+                Ok(Record::Channel(channel)) => self.channels.add_channel(channel),
+                Ok(Record::Message { header, data }) => {
+                    break Some(match self.channels.get(header.channel_id) {
+                        Some(channel) => Ok(mcap::Message {
+                            channel,
+                            sequence: header.sequence,
+                            log_time: header.log_time,
+                            publish_time: header.publish_time,
+                            data: std::borrow::Cow::Owned(data.into_owned()),
+                        }),
+                        None => Err(mcap::McapError::UnknownChannel(
+                            header.sequence,
+                            header.channel_id,
+                        )),
+                    });
                 }
+                Ok(_) => Ok(()),
+                Err(e) => Err(e),
+            };
+            if let Err(e) = checked {
+                break Some(Err(e));
+            }
+        };
+        match next {
+            Some(Ok(m)) => Some(Ok(m)),
+            Some(Err(source)) => {
+                self.reader = None;
+                // Running out where the file was cut off is the damage's error.
+                if self.unread.is_empty() && self.damage.is_some() {
+                    return self.damaged();
+                }
+                self.damage = None;
+                Some(Err(RecordingError::Mcap {
+                    path: self.path.to_path_buf(),
+                    what: "reading",
+                    source,
+                }))
+            }
+            None => {
+                self.reader = None;
+                self.damaged()
             }
         }
-        self.reader = None;
-        self.damaged()
     }
 
     /// The damage's error, once.
@@ -584,5 +633,25 @@ mod tests {
         data.truncate(end + 4);
         let e = read_all(data).pop().unwrap().unwrap_err().to_string();
         assert!(e.starts_with("bad.mcap: MCAP reading:"), "{e}");
+    }
+
+    /// Found by the `mcap` fuzz target (fuzz/corpus/mcap/regression-short-attachment): mcap
+    /// 0.26 slices a too short attachment record out of range (a panic). glance needs no
+    /// attachments, so it does not parse them.
+    #[test]
+    fn regression_short_attachment_is_skipped() {
+        let good = recording(3);
+        let header = record_body(&good, 0x01);
+        let header_len = u64::from_le_bytes(good[header - 8..header].try_into().unwrap());
+        let at = header + header_len as usize;
+        // Two times, an empty name and media type, a data length: 32 bytes, then no CRC.
+        let mut attachment = vec![0x09];
+        attachment.extend_from_slice(&33u64.to_le_bytes());
+        attachment.extend_from_slice(&[0; 33]);
+        let mut data = good;
+        data.splice(at..at, attachment);
+        let items = read_all(data);
+        assert_eq!(items.len(), 3);
+        assert!(items.iter().all(Result::is_ok));
     }
 }

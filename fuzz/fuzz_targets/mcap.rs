@@ -32,10 +32,9 @@ fn check(message: &Message) {
 fn file(bytes: &[u8]) {
     let reader = RecordingReader::from_bytes(Path::new("fuzz.mcap"), bytes.to_vec());
     let mut messages = reader.messages();
-    for item in messages.by_ref() {
-        if let Ok(m) = item {
-            check(&m.message);
-        }
+    // Errors are what a damaged file should give; only the messages are checked further.
+    for m in messages.by_ref().flatten() {
+        check(&m.message);
     }
     let _ = (messages.skipped(), messages.incomplete_frames());
 }

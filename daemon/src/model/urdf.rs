@@ -68,6 +68,17 @@ pub fn parse_urdf_tessellated(
     resolver: &MeshResolver,
     tess: Tessellation,
 ) -> Result<RobotModel, ModelError> {
+    // RustyXML (under urdf-rs) panics writing the document back out once the reserved
+    // prefix `xmlns` is declared, which XML namespaces forbid anyway.
+    if let Some(at) = text.find("xmlns:xmlns") {
+        return Err(ModelError::Urdf {
+            path: path.into(),
+            message: format!(
+                "line {}: the reserved prefix `xmlns` cannot be declared",
+                text[..at].matches('\n').count() + 1
+            ),
+        });
+    }
     let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Urdf {
         path: path.into(),
         message: e.to_string(),
@@ -261,5 +272,20 @@ mod tests {
         assert_eq!(m.home(), vec![0.0]);
         let m = robot(r#"lower="0.5" upper="1""#).unwrap();
         assert_eq!(m.home(), vec![0.5]);
+    }
+
+    /// Found by the `urdf` fuzz target (fuzz/corpus/urdf/regression-xmlns-prefix): RustyXML
+    /// panicked ("No namespace prefix bound") on a declaration of the `xmlns` prefix.
+    #[test]
+    fn regression_declaring_the_xmlns_prefix_is_an_error_naming_the_line() {
+        let text = "<robot name=\"r\"\n  xmlns:xmlns=\"u\"><link name=\"a\"/></robot>";
+        let e = parse_urdf(
+            text,
+            Path::new("r.urdf"),
+            &MeshResolver::for_urdf(Path::new(".")),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("r.urdf") && e.contains("line 2"), "{e}");
     }
 }

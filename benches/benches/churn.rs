@@ -87,24 +87,10 @@ fn main() {
         println!("churn: benchmark");
         return;
     }
-    let seconds: u64 = std::env::var("GLANCE_BENCH_SECONDS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(15);
-    let (glanced, sim, glance_bin) = (
-        release_bin("glanced"),
-        release_bin("glance-sim"),
-        release_bin("glance"),
-    );
+    let seconds = support::bench_seconds();
+    let (glanced, sim) = (release_bin("glanced"), release_bin("glance-sim"));
     let out_dir = out_dir();
-    let model = out_dir.join("churn-slip-model.toml");
-    let st = Command::new(&glance_bin)
-        .args(["slip", "train", "--out"])
-        .arg(&model)
-        .stderr(Stdio::null())
-        .status()
-        .unwrap();
-    assert!(st.success(), "glance slip train failed");
+    let model = support::train_slip_model(&out_dir, "churn-slip-model.toml");
     let prefix = format!("bench-churn-{}", std::process::id());
     let simulator = Command::new(&sim)
         .args(["--prefix", &prefix, "--scenario", "manipulate"])

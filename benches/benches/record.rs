@@ -42,24 +42,14 @@ fn main() {
         println!("record: benchmark");
         return;
     }
-    let seconds: u64 = std::env::var("GLANCE_BENCH_SECONDS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(15);
+    let seconds = support::bench_seconds();
     let (glanced, sim, glance) = (
         release_bin("glanced"),
         release_bin("glance-sim"),
         release_bin("glance"),
     );
     let out_dir = out_dir();
-    let model = out_dir.join("record-slip-model.toml");
-    let st = Command::new(&glance)
-        .args(["slip", "train", "--out"])
-        .arg(&model)
-        .stderr(Stdio::null())
-        .status()
-        .unwrap();
-    assert!(st.success(), "glance slip train failed");
+    let model = support::train_slip_model(&out_dir, "record-slip-model.toml");
 
     let prefix = format!("bench-record-{}", std::process::id());
     let simulator = Command::new(&sim)

@@ -93,12 +93,8 @@ threshold = 0.37
     let glance = Glance::attach(&prefix).unwrap();
     // glanced (its model from the file) on glance-sim's hold wrench ([sim.hold]).
     let mut slip = glance.slip().unwrap();
-    let fresh = common::wait_for(Duration::from_secs(20), || {
-        slip.next(Duration::from_millis(50))
-            .unwrap()
-            .filter(|s| s.status.is_fresh())
-    })
-    .expect("a fresh slip state (with the file's model) on the file's prefix");
+    let fresh = common::fresh_slip(&mut slip)
+        .expect("a fresh slip state (with the file's model) on the file's prefix");
     assert!((fresh.f_t - 2.5).abs() < 0.05, "f_t = {}", fresh.f_t);
     assert!((fresh.tau_n - 0.03).abs() < 0.005, "τ_n = {}", fresh.tau_n);
 

@@ -97,15 +97,5 @@ fn demo_runs_and_leaves_nothing_behind() {
     }
     // No process of this demo is left: its prefix appears in no command line.
     let prefix = format!("glance-demo-{pid}");
-    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
-        if let Ok(cmd) = std::fs::read(entry.path().join("cmdline")) {
-            let cmd = String::from_utf8_lossy(&cmd).replace('\0', " ");
-            assert!(!cmd.contains(&prefix), "left running: {cmd}");
-        }
-    }
-    assert!(
-        glance_client::cli::demo::services_with_prefix(&prefix)
-            .unwrap()
-            .is_empty()
-    );
+    common::assert_nothing_left(&prefix);
 }

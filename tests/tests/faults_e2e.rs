@@ -13,7 +13,7 @@ use common::{Proc, unique_prefix, write_model};
 use glance::task::features::FeatureGroup;
 use glance_client::{GateClient, Glance, ProcessWatch};
 use glance_ipc::health::HEALTH_STALE_NS;
-use glance_ipc::{GateVerdict, GraspQuery, ProcessKind, SlipState};
+use glance_ipc::{GateVerdict, GraspQuery, ProcessKind};
 use iceoryx2::config::Config;
 use iceoryx2::node::NodeView;
 use iceoryx2::prelude::{CallbackProgression, Node, NodeState, ipc};
@@ -66,14 +66,6 @@ fn start_glanced(prefix: &str, model: &Path) -> Proc {
     )
 }
 
-fn fresh_slip(slip: &mut glance_client::Subscription<SlipState>) -> Option<SlipState> {
-    common::wait_for(Duration::from_secs(20), || {
-        slip.next(Duration::from_millis(50))
-            .unwrap()
-            .filter(|s| s.status.is_fresh())
-    })
-}
-
 #[test]
 fn kill_9_of_glanced_is_seen_within_100_ms_cleaned_up_and_a_restart_is_picked_up() {
     let _serial = common::serial();
@@ -89,7 +81,7 @@ fn kill_9_of_glanced_is_seen_within_100_ms_cleaned_up_and_a_restart_is_picked_up
     let mut slip = glance.slip().unwrap();
     let mut watch = glance.health(ProcessKind::Glanced).unwrap();
     until_alive(&mut watch, true, Duration::from_secs(20)).expect("glanced reports health");
-    fresh_slip(&mut slip).expect("fresh slip states");
+    common::fresh_slip(&mut slip).expect("fresh slip states");
     let first_pid = watch.last_report().unwrap().pid;
     assert_eq!(first_pid as i32, daemon.pid());
 
@@ -114,7 +106,7 @@ fn kill_9_of_glanced_is_seen_within_100_ms_cleaned_up_and_a_restart_is_picked_up
     // The replacement cleans up the dead nodes and is picked up by the same subscriptions.
     let daemon = start_glanced(&prefix, &model);
     until_alive(&mut watch, true, Duration::from_secs(20)).expect("the restart reports health");
-    let s = fresh_slip(&mut slip).expect("fresh slip states from the restarted daemon");
+    let s = common::fresh_slip(&mut slip).expect("fresh slip states from the restarted daemon");
     assert!(s.status.is_fresh());
     assert_eq!(watch.last_report().unwrap().pid as i32, daemon.pid());
     assert_eq!(
@@ -198,7 +190,7 @@ fn a_client_that_never_reads_slows_nothing_and_its_overflow_is_counted() {
     );
     let glance = Glance::attach(&prefix).unwrap();
     let mut slip = glance.slip().unwrap();
-    fresh_slip(&mut slip).expect("fresh slip states");
+    common::fresh_slip(&mut slip).expect("fresh slip states");
     // A client that subscribes to the slip state and the wrench stream and never reads.
     let lazy = Glance::attach(&prefix).unwrap();
     let lazy_slip = lazy.slip().unwrap();

@@ -53,12 +53,7 @@ fn shared_memory_and_files_of_glance_are_owner_only() {
     let _sim = Proc::spawn("glance-sim", &["--prefix", &prefix, "--scenario", "hold"]);
     let glance = Glance::attach(&prefix).unwrap();
     let mut slip = glance.slip().unwrap();
-    common::wait_for(Duration::from_secs(20), || {
-        slip.next(Duration::from_millis(50))
-            .unwrap()
-            .filter(|s| s.status.is_fresh())
-    })
-    .expect("fresh slip states");
+    common::fresh_slip(&mut slip).expect("fresh slip states");
     let after = snapshot();
     let mut checked = 0;
     for (path, (mode, is_dir)) in &after {
@@ -93,12 +88,7 @@ fn a_prefix_keeps_two_instances_apart() {
     let _sim = Proc::spawn("glance-sim", &["--prefix", &a, "--scenario", "hold"]);
     let (ga, gb) = (Glance::attach(&a).unwrap(), Glance::attach(&b).unwrap());
     let (mut sa, mut sb) = (ga.slip().unwrap(), gb.slip().unwrap());
-    common::wait_for(Duration::from_secs(20), || {
-        sa.next(Duration::from_millis(50))
-            .unwrap()
-            .filter(|s| s.status.is_fresh())
-    })
-    .expect("instance A is fed by its simulator");
+    common::fresh_slip(&mut sa).expect("instance A is fed by its simulator");
     // Instance B runs, but nothing of A's simulator reaches it.
     let mut states = 0;
     for _ in 0..200 {

@@ -61,14 +61,5 @@ fn a_short_soak_with_restarts_and_churn_passes_and_leaves_nothing_behind() {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     let prefix = format!("glance-soak-{pid}");
-    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
-        if let Ok(cmd) = std::fs::read(entry.path().join("cmdline")) {
-            let cmd = String::from_utf8_lossy(&cmd).replace('\0', " ");
-            assert!(!cmd.contains(&prefix), "left running: {cmd}");
-        }
-    }
-    assert_eq!(
-        glance_client::cli::demo::services_with_prefix(&prefix).unwrap(),
-        Vec::<String>::new()
-    );
+    common::assert_nothing_left(&prefix);
 }

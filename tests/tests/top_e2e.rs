@@ -71,12 +71,7 @@ fn top_reports_rates_latencies_and_attached_ports_of_a_running_system() {
     // A client of the slip states, as a controller would be.
     let glance = Glance::attach(&prefix).unwrap();
     let mut slip = glance.slip().unwrap();
-    common::wait_for(Duration::from_secs(20), || {
-        slip.next(Duration::from_millis(50))
-            .unwrap()
-            .filter(|s| s.status.is_fresh())
-    })
-    .expect("fresh slip states");
+    common::fresh_slip(&mut slip).expect("fresh slip states");
     // The statistics go out at 1 Hz: wait for the second, so top has an interval to show.
     std::thread::sleep(Duration::from_millis(2200));
 

@@ -1,5 +1,7 @@
 //! Shared by the whole-process benchmarks (not a benchmark itself: Cargo discovers only files
 //! directly in `benches/`).
+// Each benchmark compiles this module and uses only part of it.
+#![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
 
@@ -33,4 +35,26 @@ pub fn out_dir() -> PathBuf {
         .join("glance-bench");
     std::fs::create_dir_all(&dir).expect("creating target/glance-bench");
     dir
+}
+
+/// Each run's length, s: `GLANCE_BENCH_SECONDS`, default 15.
+pub fn bench_seconds() -> u64 {
+    std::env::var("GLANCE_BENCH_SECONDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(15)
+}
+
+/// A slip model trained by `glance slip train` (the release binary), written to
+/// `out_dir/<name>`.
+pub fn train_slip_model(out_dir: &Path, name: &str) -> PathBuf {
+    let model = out_dir.join(name);
+    let st = std::process::Command::new(release_bin("glance"))
+        .args(["slip", "train", "--out"])
+        .arg(&model)
+        .stderr(std::process::Stdio::null())
+        .status()
+        .expect("running glance slip train");
+    assert!(st.success(), "glance slip train failed");
+    model
 }

@@ -168,7 +168,7 @@ fn rss_mib(pid: u32) -> Option<(f64, f64)> {
     Some((field("VmRSS:")?, field("RssAnon:")?))
 }
 
-/// The slip loop's `[ticks, …]` histogram quantiles of a whole-run statistics message.
+/// Lateness p50, p99 and max (µs) of a whole-run statistics message.
 fn run_quantiles(s: &glance_ipc::LoopStatistics) -> [Option<f64>; 3] {
     let us = |v: Option<u64>| v.map(|n| n as f64 / 1e3);
     [

@@ -134,3 +134,28 @@ pub fn wait_for<T>(timeout: Duration, mut f: impl FnMut() -> Option<T>) -> Optio
     }
     None
 }
+
+/// The first fresh slip state on `slip` within 20 s.
+pub fn fresh_slip(
+    slip: &mut glance_client::Subscription<glance_ipc::SlipState>,
+) -> Option<glance_ipc::SlipState> {
+    wait_for(Duration::from_secs(20), || {
+        slip.next(Duration::from_millis(50))
+            .unwrap()
+            .filter(|s| s.status.is_fresh())
+    })
+}
+
+/// No process with `prefix` in its command line is left, and no iceoryx2 service of it.
+pub fn assert_nothing_left(prefix: &str) {
+    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+        if let Ok(cmd) = std::fs::read(entry.path().join("cmdline")) {
+            let cmd = String::from_utf8_lossy(&cmd).replace('\0', " ");
+            assert!(!cmd.contains(prefix), "left running: {cmd}");
+        }
+    }
+    assert_eq!(
+        glance_client::cli::demo::services_with_prefix(prefix).unwrap(),
+        Vec::<String>::new()
+    );
+}

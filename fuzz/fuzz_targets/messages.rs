@@ -1,11 +1,13 @@
-//! Message validation: every `#[repr(C)]` wire type with a `validate` method, built from the
-//! fuzz bytes (all of these types are plain integers and floats, so any bytes are a value).
-//! Whatever `validate` accepts must hold what its documentation promises: finite values in
-//! range, counts within the arrays. Then the slip loop's algorithm (`SlipCore`, no IPC) on a
+//! Message validation: every `#[repr(C)]` wire type, built from the fuzz bytes (all of these
+//! types are plain integers and floats, so any bytes are a value), through its `validate`
+//! method or the `Validate` trait every receiver calls. Whatever is accepted must hold what
+//! the documentation promises: finite values in range, counts within the arrays, accessors
+//! that index by those counts never out of bounds. Then the slip loop's algorithm (`SlipCore`, no IPC) on a
 //! sequence of wrench samples, grasp states and ticks: a published margin is NaN exactly
 //! when no fresh estimate exists, and finite otherwise.
 //!
-//! Input: first byte chooses the type (the last choice is the `SlipCore` sequence), second
+//! Input: first byte chooses the type (6: the `SlipCore` sequence; 7 and up: the types that
+//! have only `Validate`), second
 //! byte bit 0 forces the header's schema version to the current one (so that the fuzzer gets
 //! past the version check at once), the rest are the struct's bytes (zero-filled when short).
 #![no_main]
@@ -18,9 +20,11 @@ use glance::node::slip_loop::{SlipCore, SlipLoopSettings};
 use glance::slip::{Feature, SensorMount, SlipModel, SlipMonitor, TrainingAction};
 use glance_fuzz::split_selector;
 use glance_ipc::{
-    GateStage, GateTask, GateVerdict, GraspQuery, GraspState, GraspVerdict, Header,
-    MAX_CLOUD_POINTS, MAX_GRASP_FEATURES, MAX_TACTILE_CELLS, ObjectCloud, SCHEMA_VERSION,
-    ServiceNames, ServicePrefix, SlipMode, SlipStatus, TactileContacts, WrenchLimits, WrenchSample,
+    CameraPoseTruth, GateStage, GateTask, GateVerdict, GraspQuery, GraspState, GraspVerdict,
+    Header, JointState, LoopStatistics, MAX_CATEGORIES, MAX_CLOUD_POINTS, MAX_GRASP_FEATURES,
+    MAX_IMAGE_HEIGHT, MAX_IMAGE_WIDTH, MAX_JOINTS, MAX_TACTILE_CELLS, ObjectCloud, PoseEstimate,
+    ProcessHealth, RgbdFrame, SCHEMA_VERSION, ServiceNames, ServicePrefix, ShapeSummary, SlipMode,
+    SlipState, SlipStatus, TactileContacts, TouchAction, Validate, WrenchLimits, WrenchSample,
 };
 use libfuzzer_sys::fuzz_target;
 
@@ -68,6 +72,151 @@ unsafe impl AnyBits for GraspQuery {
 unsafe impl AnyBits for GraspVerdict {
     fn header_mut(&mut self) -> &mut Header {
         &mut self.header
+    }
+}
+
+/// `AnyBits` for types of plain integers, floats and arrays or newtypes of them.
+macro_rules! any_bits {
+    ($($t:ty),* $(,)?) => {$(
+        // SAFETY: every field of these types is an integer, a float, or an array or `u32`
+        // newtype of them (checked against their definitions in ipc-schema).
+        unsafe impl AnyBits for $t {
+            fn header_mut(&mut self) -> &mut Header {
+                &mut self.header
+            }
+        }
+    )*};
+}
+
+any_bits!(
+    JointState,
+    RgbdFrame,
+    CameraPoseTruth,
+    PoseEstimate,
+    SlipState,
+    LoopStatistics,
+    TouchAction,
+    ShapeSummary,
+    ProcessHealth,
+);
+
+/// `Validate::check`; when it accepts, the header is of this version.
+fn accepted<T: Validate>(t: &T) -> bool {
+    let ok = t.check().is_ok();
+    if ok {
+        assert_eq!(t.header().schema_version, SCHEMA_VERSION);
+    }
+    ok
+}
+
+fn unit_quaternion(q: [f64; 4]) {
+    let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+    assert!((norm - 1.0).abs() <= 1e-3, "quaternion norm {norm}");
+}
+
+/// Every type that has only `Validate`: `which` picks it.
+fn validated(which: u8, bytes: &[u8], current: bool) {
+    match which {
+        0 => {
+            let j: Box<JointState> = build(bytes, current);
+            if accepted(&*j) {
+                let n = j.n as usize;
+                assert!(n <= MAX_JOINTS);
+                assert!(
+                    j.position[..n]
+                        .iter()
+                        .chain(&j.velocity[..n])
+                        .all(|v| v.is_finite())
+                );
+            }
+        }
+        1 => {
+            let f: Box<RgbdFrame> = build(bytes, current);
+            if accepted(&*f) {
+                let k = f.intrinsics;
+                assert!((1..=MAX_IMAGE_WIDTH as u32).contains(&k.width));
+                assert!((1..=MAX_IMAGE_HEIGHT as u32).contains(&k.height));
+                assert!(f.depth_scale.is_finite() && f.depth_scale > 0.0);
+                assert!(k.fx > 0.0 && k.fy > 0.0 && k.cx.is_finite() && k.cy.is_finite());
+                // Indexing by the accepted size stays inside the buffers.
+                let _ = f.depth_m(k.width - 1, k.height - 1);
+                assert_eq!(f.depth_m(k.width, 0), None);
+            }
+        }
+        2 => {
+            let t: Box<CameraPoseTruth> = build(bytes, current);
+            if accepted(&*t) {
+                unit_quaternion(t.camera_in_base.orientation);
+            }
+        }
+        3 => {
+            let e: Box<PoseEstimate> = build(bytes, current);
+            if accepted(&*e) {
+                unit_quaternion(e.camera_in_base.orientation);
+                assert!(e.n_joints as usize <= MAX_JOINTS);
+                assert!((0.0..=1.0).contains(&e.inlier_ratio));
+                assert!(e.residual_px.is_finite() && e.residual_px >= -1.0);
+            }
+        }
+        4 => {
+            let s: Box<SlipState> = build(bytes, current);
+            if accepted(&*s) {
+                let all = [
+                    s.f_slip_mean,
+                    s.f_slip_lower,
+                    s.tau_slip_mean,
+                    s.tau_slip_lower,
+                    s.f_t,
+                    s.tau_n,
+                    s.margin,
+                ];
+                assert!(all.iter().all(|v| !v.is_infinite()));
+                if !s.margin.is_nan() {
+                    assert!(!s.status.has(SlipStatus::STALE_WRENCH));
+                    assert!(s.f_t.is_finite() && s.tau_n.is_finite());
+                }
+                let _ = s.slip_mode().as_str();
+            }
+        }
+        5 => {
+            let s: Box<LoopStatistics> = build(bytes, current);
+            if accepted(&*s) {
+                assert!(s.period_ns > 0);
+                let h = &s.lateness;
+                assert_eq!(h.bins.iter().sum::<u64>(), h.count);
+                if let Some(q) = h.quantile_ns(0.99) {
+                    assert!(q <= h.max_ns, "p99 {q} beyond the maximum {}", h.max_ns);
+                }
+            }
+        }
+        6 => {
+            let a: Box<TouchAction> = build(bytes, current);
+            if accepted(&*a) {
+                assert!(a.angle.is_finite() && a.height.is_finite());
+                assert!(a.predicted_variance.is_finite() && a.predicted_variance >= 0.0);
+            }
+        }
+        7 => {
+            let s: Box<ShapeSummary> = build(bytes, current);
+            if accepted(&*s) {
+                let n = s.n_categories as usize;
+                assert!(n <= MAX_CATEGORIES);
+                assert!(n == 0 || (s.best_category as usize) < n);
+                assert!(s.category_scores[..n].iter().all(|v| v.is_finite()));
+                assert!(s.zernike.iter().all(|v| v.is_finite()));
+            }
+        }
+        _ => {
+            let h: Box<ProcessHealth> = build(bytes, current);
+            if accepted(&*h) {
+                assert_eq!(h.inputs().len(), h.n_inputs as usize);
+                for i in h.inputs() {
+                    assert!(i.rejected <= i.received);
+                    let _ = i.name();
+                    assert!(i.lost() <= i.gaps);
+                }
+            }
+        }
     }
 }
 
@@ -284,13 +433,14 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     let current = flags & 1 != 0;
-    match which % 7 {
+    match which % 16 {
         0 => wrench(&build(bytes, current)),
         1 => grasp(&build(bytes, current)),
         2 => cloud(&build(bytes, current)),
         3 => tactile(&build(bytes, current)),
         4 => query(&build(bytes, current)),
         5 => verdict(&build(bytes, current)),
-        _ => slip_core(flags, bytes),
+        6 => slip_core(flags, bytes),
+        k => validated(k - 7, bytes, current),
     }
 });

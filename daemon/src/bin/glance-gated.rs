@@ -60,12 +60,8 @@ fn real_main() -> anyhow::Result<()> {
     if let Some(t) = args.threshold {
         config.gate.threshold = Some(t);
     }
-    config.validate_for(
-        Process::Gated,
-        args.config
-            .as_deref()
-            .unwrap_or(std::path::Path::new("command line")),
-    )?;
+    // The file's values were checked when it was read: what fails now came from a flag.
+    config.validate_for(Process::Gated, std::path::Path::new("command line"))?;
     glance::node::signals::install();
     let (stop, watcher) = glance::node::process::stop_flag(args.duration);
     let result = run_gated(config, stop.clone());

@@ -73,12 +73,8 @@ fn real_main() -> anyhow::Result<()> {
     if let Some(r) = args.references {
         config.touch.references = Some(r);
     }
-    config.validate_for(
-        Process::Touchd,
-        args.config
-            .as_deref()
-            .unwrap_or(std::path::Path::new("command line")),
-    )?;
+    // The file's values were checked when it was read: what fails now came from a flag.
+    config.validate_for(Process::Touchd, std::path::Path::new("command line"))?;
     glance::node::signals::install();
     let (stop, watcher) = glance::node::process::stop_flag(args.duration);
     let result = run_touchd(config, stop.clone());

@@ -88,13 +88,9 @@ fn real_main() -> anyhow::Result<()> {
     if let Some(p) = args.priority {
         config.rt.priority = Some(p);
     }
+    // The file's values were checked when it was read: what fails now came from a flag.
     config
-        .validate_for(
-            Process::Glanced,
-            args.config
-                .as_deref()
-                .unwrap_or(std::path::Path::new("<command line>")),
-        )
+        .validate_for(Process::Glanced, std::path::Path::new("command line"))
         .context("invalid configuration")?;
     if let (Some(input), Some(output)) = (&args.offline, &args.out) {
         let monitor = glance::node::daemon::load_monitor(&config, args.model.as_deref())?;

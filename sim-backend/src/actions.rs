@@ -111,14 +111,21 @@ pub fn simulate(
     simulate_with_grip(setup, f_n, object, sensor, mount)
 }
 
-/// Simulates one action with exactly the grip force `f_n`.
-pub fn simulate_with_grip(
-    setup: &ActionSetup,
-    f_n: f64,
-    object: &FrictionBox,
-    sensor: &mut FtSensor,
-    mount: &SensorMount,
-) -> ActionRun {
+/// The load of one action over time: the drive's contact load along the action's direction,
+/// one value per sensor sample, and the sample of the first slip.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadProfile {
+    /// Contact load per sample at [`SENSOR_RATE_HZ`], along `setup.direction`.
+    pub loads: Vec<f64>,
+    /// Index of the first sample after the contact slipped.
+    pub slip_sample: Option<usize>,
+    /// The static limit of the load, the action's true peak along its direction.
+    pub limit: f64,
+}
+
+/// The contact load of one action with exactly the grip force `f_n`: rest, ramp until the
+/// contact slips, then 0.4 s of sliding. Noise-free; the sensor adds its own.
+pub fn load_profile(setup: &ActionSetup, f_n: f64, object: &FrictionBox) -> LoadProfile {
     let f_s = object.f_slip(setup.x, f_n);
     let tau_s = object.tau_slip(setup.x, f_n);
     let limit = static_limit(setup.direction, f_s, tau_s);
@@ -126,7 +133,8 @@ pub fn simulate_with_grip(
     let mut contact = StickSlip::new(limit, object.kinetic_ratio, limit / 0.01);
     let velocity = 0.01 / setup.ramp_s;
     let dt = 1.0 / SENSOR_RATE_HZ;
-    let mut profile = Vec::new();
+    let mut loads = Vec::new();
+    let mut slip_sample = None;
     let mut t = 0.0;
     let max_s = REST_S + 3.0 * setup.ramp_s + AFTER_SLIP_S;
     while t < max_s {
@@ -135,18 +143,45 @@ pub fn simulate_with_grip(
             t += dt / SUBSTEPS as f64;
             contact.step(dt / SUBSTEPS as f64, v, t);
         }
-        let (fh, th) = hand_wrench(setup, contact.load());
-        let (fs, ts) = mount.to_sensor(&fh, &th);
-        let (f, tq) = sensor.read(fs, ts, dt);
-        profile.push([f[0], f[1], f[2], tq[0], tq[1], tq[2]]);
+        loads.push(contact.load());
+        if contact.first_slip_s.is_some() {
+            slip_sample.get_or_insert(loads.len() - 1);
+        }
         if contact.first_slip_s.is_some_and(|s| t > s + AFTER_SLIP_S) {
             break;
         }
     }
+    LoadProfile {
+        loads,
+        slip_sample,
+        limit,
+    }
+}
+
+/// Simulates one action with exactly the grip force `f_n`.
+pub fn simulate_with_grip(
+    setup: &ActionSetup,
+    f_n: f64,
+    object: &FrictionBox,
+    sensor: &mut FtSensor,
+    mount: &SensorMount,
+) -> ActionRun {
+    let load = load_profile(setup, f_n, object);
+    let dt = 1.0 / SENSOR_RATE_HZ;
+    let profile = load
+        .loads
+        .iter()
+        .map(|&l| {
+            let (fh, th) = hand_wrench(setup, l);
+            let (fs, ts) = mount.to_sensor(&fh, &th);
+            let (f, tq) = sensor.read(fs, ts, dt);
+            [f[0], f[1], f[2], tq[0], tq[1], tq[2]]
+        })
+        .collect();
     let true_peak = if setup.action.is_torsional() {
-        setup.direction.b * limit
+        setup.direction.b * load.limit
     } else {
-        setup.direction.a * limit
+        setup.direction.a * load.limit
     };
     ActionRun {
         setup: *setup,

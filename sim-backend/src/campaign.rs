@@ -2,7 +2,7 @@
 //! pushing examples for τ_slip, 10 rotations for the separate τ_slip GP, and held-out test
 //! actions "in different configurations compared to the ones used for training".
 
-use glance::slip::SensorMount;
+use glance::slip::{SensorMount, TrainingAction};
 use rand::{Rng, SeedableRng, rngs::SmallRng};
 
 use crate::actions::{ActionRun, ActionSetup, simulate};
@@ -75,43 +75,55 @@ fn positions(n: usize, object: &FrictionBox, rng: &mut SmallRng, jitter: f64) ->
         .collect()
 }
 
+/// The set-ups of a campaign's actions, before simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CampaignPlan {
+    /// Sliding actions (f_slip training).
+    pub slides: Vec<ActionSetup>,
+    /// Pushes on a corner (τ_slip training).
+    pub pushes: Vec<ActionSetup>,
+    /// Rotations of the hand (separate τ_slip training).
+    pub rotations: Vec<ActionSetup>,
+    /// Held-out test slides.
+    pub test_slides: Vec<ActionSetup>,
+    /// Held-out test pushes.
+    pub test_pushes: Vec<ActionSetup>,
+}
+
+impl CampaignPlan {
+    /// The training set-ups of `action`.
+    pub fn training(&self, action: TrainingAction) -> &[ActionSetup] {
+        match action {
+            TrainingAction::Slide => &self.slides,
+            TrainingAction::Push => &self.pushes,
+            TrainingAction::Rotate => &self.rotations,
+        }
+    }
+}
+
 impl Campaign {
-    /// Simulates every action with the simulated hand's mount.
-    pub fn run(&self) -> CampaignRuns {
+    /// Every action's set-up: grasp positions evenly spread with a seeded jitter, ramp
+    /// durations, lever arms and offsets drawn from the campaign's seed.
+    pub fn plan(&self) -> CampaignPlan {
         let mut rng = SmallRng::seed_from_u64(self.seed);
-        let mut sensor = FtSensor::new(self.sensor, self.seed.wrapping_mul(7919));
-        let mount = SensorMount::SIMULATED_HAND;
         let o = &self.object;
         let ramp = |rng: &mut SmallRng| rng.random_range(0.6..1.0);
         let slides = positions(self.slides, o, &mut rng, 0.003)
             .into_iter()
-            .map(|x| {
-                let r = ramp(&mut rng);
-                simulate(&ActionSetup::slide(x, self.f_n, r), o, &mut sensor, &mount)
-            })
+            .map(|x| ActionSetup::slide(x, self.f_n, ramp(&mut rng)))
             .collect();
         let pushes = positions(self.pushes, o, &mut rng, 0.003)
             .into_iter()
             .map(|x| {
                 let (r, lever) = (ramp(&mut rng), rng.random_range(0.09..0.11));
-                simulate(
-                    &ActionSetup::push(x, self.f_n, lever, r),
-                    o,
-                    &mut sensor,
-                    &mount,
-                )
+                ActionSetup::push(x, self.f_n, lever, r)
             })
             .collect();
         let rotations = positions(self.rotations, o, &mut rng, 0.003)
             .into_iter()
             .map(|x| {
                 let (r, offset) = (ramp(&mut rng), rng.random_range(0.018..0.024));
-                simulate(
-                    &ActionSetup::rotate(x, self.f_n, offset, r),
-                    o,
-                    &mut sensor,
-                    &mount,
-                )
+                ActionSetup::rotate(x, self.f_n, offset, r)
             })
             .collect();
         // Tests sit between the training positions, with other directions and lever arms.
@@ -121,21 +133,41 @@ impl Campaign {
                 let mut s = ActionSetup::slide(x, self.f_n, ramp(&mut rng));
                 s.in_plane_angle = rng.random_range(-0.6..0.6);
                 s.direction.b = rng.random_range(0.0..0.004);
-                simulate(&s, o, &mut sensor, &mount)
+                s
             })
             .collect();
         let test_pushes = (0..self.tests)
             .map(|_| {
                 let x = rng.random_range(0.03..o.length - 0.03);
                 let (r, lever) = (ramp(&mut rng), rng.random_range(0.08..0.14));
-                simulate(
-                    &ActionSetup::push(x, self.f_n, lever, r),
-                    o,
-                    &mut sensor,
-                    &mount,
-                )
+                ActionSetup::push(x, self.f_n, lever, r)
             })
             .collect();
+        CampaignPlan {
+            slides,
+            pushes,
+            rotations,
+            test_slides,
+            test_pushes,
+        }
+    }
+
+    /// Simulates every action of [`Campaign::plan`] with the simulated hand's mount.
+    pub fn run(&self) -> CampaignRuns {
+        let plan = self.plan();
+        let mut sensor = FtSensor::new(self.sensor, self.seed.wrapping_mul(7919));
+        let mount = SensorMount::SIMULATED_HAND;
+        let mut all = |setups: &[ActionSetup]| -> Vec<ActionRun> {
+            setups
+                .iter()
+                .map(|s| simulate(s, &self.object, &mut sensor, &mount))
+                .collect()
+        };
+        let slides = all(&plan.slides);
+        let pushes = all(&plan.pushes);
+        let rotations = all(&plan.rotations);
+        let test_slides = all(&plan.test_slides);
+        let test_pushes = all(&plan.test_pushes);
         CampaignRuns {
             slides,
             pushes,

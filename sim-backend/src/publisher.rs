@@ -202,7 +202,7 @@ pub fn run(options: &SimOptions, stop: impl Fn() -> bool) -> Result<SimSummary, 
     while !stop() {
         let Some(tick) = timer.wait() else { continue };
         let t = (tick.deadline_ns - t0) as f64 * 1e-9;
-        if options.duration_s.is_some_and(|d| t >= d) {
+        if options.duration_s.is_some_and(|d| t >= d) || scenario.end_s().is_some_and(|e| t >= e) {
             break;
         }
         let frame = scenario.frame(t);

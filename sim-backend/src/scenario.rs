@@ -1,5 +1,13 @@
 //! Scripted live scenarios for the `glance-sim` process.
 
+use glance::slip::TrainingAction;
+use rand::{SeedableRng, rngs::SmallRng};
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::actions::{
+    ActionSetup, GRIP_FORCE_VARIATION, LoadProfile, SENSOR_RATE_HZ, hand_wrench, load_profile,
+};
+use crate::campaign::Campaign;
 use crate::object::FrictionBox;
 
 /// Standard gravity, m/s².
@@ -38,6 +46,99 @@ pub enum Scenario {
         /// Hand-frame torque.
         torque: [f64; 3],
     },
+    /// Paper B's training actions of one kind, each its own grasp, then nothing held.
+    Training(TrainingPlay),
+}
+
+/// Released time before, between and after the actions of [`Scenario::Training`], s: each
+/// action is then one grasp episode of its own in a recording.
+const TRAINING_GAP_S: f64 = 0.3;
+
+/// The training actions of one kind, played in real time: what a robot does to collect
+/// training data for the slip model (paper B, Section V-A), as the live streams show it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainingPlay {
+    /// Each action with the grip force the hand actually applies and its contact load.
+    actions: Vec<(ActionSetup, LoadProfile)>,
+    /// Start of each action, scenario time, s.
+    starts: Vec<f64>,
+    /// When the last action has ended and the hand has let go, s.
+    end_s: f64,
+}
+
+impl TrainingPlay {
+    /// `count` actions of `action` with grip force `f_n` on the default box, at the grasp
+    /// positions, ramps and lever arms of a [`Campaign`] with `seed`. The applied grip force
+    /// varies from action to action as in the offline campaign.
+    pub fn new(action: TrainingAction, count: usize, f_n: f64, seed: u64) -> Self {
+        let campaign = Campaign {
+            slides: count,
+            pushes: count,
+            rotations: count,
+            tests: 0,
+            f_n,
+            seed,
+            ..Campaign::default()
+        };
+        let plan = campaign.plan();
+        let mut rng = SmallRng::seed_from_u64(seed ^ 0x7a1e);
+        let mut t = TRAINING_GAP_S;
+        let mut starts = Vec::with_capacity(count);
+        let actions = plan
+            .training(action)
+            .iter()
+            .map(|setup| {
+                let z: f64 = StandardNormal.sample(&mut rng);
+                let applied = setup.f_n * (1.0 + GRIP_FORCE_VARIATION * z).max(0.5);
+                let load = load_profile(setup, applied, &campaign.object);
+                starts.push(t);
+                t += load.loads.len() as f64 / SENSOR_RATE_HZ + TRAINING_GAP_S;
+                (*setup, load)
+            })
+            .collect();
+        Self {
+            actions,
+            starts,
+            end_s: t,
+        }
+    }
+
+    /// The actions' set-ups, in the order they are played.
+    pub fn setups(&self) -> impl Iterator<Item = &ActionSetup> {
+        self.actions.iter().map(|(s, _)| s)
+    }
+
+    /// When the scenario is over, s.
+    pub fn end_s(&self) -> f64 {
+        self.end_s
+    }
+
+    fn frame(&self, t: f64) -> Frame {
+        let k = self.starts.partition_point(|&s| s <= t);
+        let released = Frame {
+            force: [0.0; 3],
+            torque: [0.0; 3],
+            grasp: None,
+            phase: "release",
+            slipped: false,
+        };
+        let Some(k) = k.checked_sub(1) else {
+            return released;
+        };
+        let (setup, load) = &self.actions[k];
+        let i = ((t - self.starts[k]) * SENSOR_RATE_HZ) as usize;
+        let Some(&l) = load.loads.get(i) else {
+            return released;
+        };
+        let (force, torque) = hand_wrench(setup, l);
+        Frame {
+            force,
+            torque,
+            grasp: Some((setup.x, setup.f_n)),
+            phase: setup.action.as_str(),
+            slipped: load.slip_sample.is_some_and(|s| i >= s),
+        }
+    }
 }
 
 /// State of the manipulation scenario.
@@ -189,6 +290,15 @@ impl Scenario {
                 phase: "hold",
                 slipped: false,
             },
+            Self::Training(p) => p.frame(t),
+        }
+    }
+
+    /// When a scenario that ends is over, s; `None` for those that go on until stopped.
+    pub fn end_s(&self) -> Option<f64> {
+        match self {
+            Self::Training(p) => Some(p.end_s()),
+            Self::Manipulate(_) | Self::Hold { .. } => None,
         }
     }
 }
@@ -196,6 +306,7 @@ impl Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::stick_slip::static_limit;
 
     #[test]
     fn manipulation_slips_during_the_pour_and_only_then() {
@@ -212,5 +323,55 @@ mod tests {
         let (t, phase) = first.expect("the pour crosses the boundary");
         assert_eq!(phase, "pour");
         assert!(t > 3.5 && t < 5.6, "slip at {t}");
+    }
+
+    #[test]
+    fn training_plays_each_action_as_its_own_grasp_up_to_the_true_limit_then_ends() {
+        let play = TrainingPlay::new(TrainingAction::Push, 3, 12.0, 5);
+        let object = FrictionBox::default();
+        let setups: Vec<ActionSetup> = play.setups().copied().collect();
+        assert_eq!(setups.len(), 3);
+        let mut s = Scenario::Training(play);
+        let end = s.end_s().expect("the training scenario ends");
+        // Per grasp: its position, the largest torque about x_H, whether it slipped.
+        let mut grasps: Vec<(f64, f64, bool)> = Vec::new();
+        let mut held = None;
+        let mut t = 0.0;
+        while t < end + 0.5 {
+            let f = s.frame(t);
+            if f.grasp != held {
+                if let Some((x, _)) = f.grasp {
+                    grasps.push((x, 0.0, false));
+                }
+                held = f.grasp;
+            }
+            match grasps.last_mut() {
+                Some(g) if f.grasp.is_some() => {
+                    g.1 = g.1.max(f.torque[0]);
+                    g.2 |= f.slipped;
+                }
+                _ => assert!(
+                    f.force == [0.0; 3] && f.torque == [0.0; 3],
+                    "released at {t}"
+                ),
+            }
+            t += 1.0 / SENSOR_RATE_HZ;
+        }
+        assert_eq!(grasps.len(), 3);
+        for ((x, peak, slipped), setup) in grasps.iter().zip(&setups) {
+            assert_eq!(*x, setup.x);
+            assert!(slipped, "every action ends in slip");
+            // The applied grip force varies by a few percent around the commanded one.
+            let (f_s, tau_s) = (
+                object.f_slip(setup.x, setup.f_n),
+                object.tau_slip(setup.x, setup.f_n),
+            );
+            let truth = setup.direction.b * static_limit(setup.direction, f_s, tau_s);
+            assert!(
+                (peak / truth - 1.0).abs() < 0.15,
+                "peak {peak} truth {truth}"
+            );
+        }
+        assert!(s.frame(end).grasp.is_none());
     }
 }

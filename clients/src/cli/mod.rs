@@ -25,6 +25,7 @@ pub mod robot_args;
 pub mod slip_add;
 pub mod slip_fit;
 pub mod slip_train;
+pub mod slip_train_recorded;
 pub mod soak;
 pub mod top;
 pub mod touch_explore;

@@ -1,14 +1,17 @@
-//! `glance slip train`: the training campaign of paper B in the simulator, peak extraction,
-//! GP fit, model file.
+//! `glance slip train`: the training campaign of paper B in the simulator (or recordings of
+//! one, [`super::slip_train_recorded`]), peak extraction, GP fit, model file.
 
 use std::path::PathBuf;
 
 use anyhow::Context;
 use glance::gp::FitOptions;
+use glance::node::config::{GlanceConfig, Process};
 use glance::slip::training::example_from_profile;
-use glance::slip::{Feature, PeakOptions, SensorMount, SlipModel, TrainingExample};
+use glance::slip::{Feature, PeakOptions, SensorMount, SlipModel, TrainingAction, TrainingExample};
 use glance_sim::actions::ActionRun;
 use glance_sim::campaign::{Campaign, CampaignRuns};
+
+use super::slip_train_recorded::{self as recorded, SensorSetup};
 
 /// Which action trains the τ_slip GP.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -43,6 +46,35 @@ pub struct TrainArgs {
     /// Restarts of the hyperparameter search.
     #[arg(long, default_value_t = 8)]
     pub restarts: usize,
+    /// Train from recordings instead of the simulator: a recording (`glance record`, wrench
+    /// and grasp services) of sliding actions for f_slip, one grasp per action. Repeatable.
+    #[arg(long, value_name = "FILE.mcap", requires = "tau_recordings")]
+    pub slides_from: Vec<PathBuf>,
+    /// Recorded pushes on a corner for τ_slip (with `--slides-from`). Repeatable.
+    #[arg(
+        long,
+        value_name = "FILE.mcap",
+        group = "tau_recordings",
+        requires = "slides_from"
+    )]
+    pub pushes_from: Vec<PathBuf>,
+    /// Recorded hand rotations for τ_slip (with `--slides-from`), instead of pushes.
+    /// Repeatable.
+    #[arg(
+        long,
+        value_name = "FILE.mcap",
+        group = "tau_recordings",
+        requires = "slides_from"
+    )]
+    pub rotations_from: Vec<PathBuf>,
+    /// Grasp features of a model trained from recordings, comma-separated (hand_x, hand_y,
+    /// hand_z, grip_force, extra0 …).
+    #[arg(long, value_delimiter = ',', default_value = "hand_x")]
+    pub features: Vec<String>,
+    /// Configuration file for training from recordings: the sensor mount and range of
+    /// `[slip.sensor]` (default: the simulated hand's).
+    #[arg(long, short)]
+    pub config: Option<PathBuf>,
 }
 
 /// Training examples from simulated runs: the peak of each profile.
@@ -94,8 +126,100 @@ pub fn train(
     Ok(model)
 }
 
+/// Trains from the recordings named in `args`.
+fn train_from_recordings(args: &TrainArgs, options: &FitOptions) -> anyhow::Result<SlipModel> {
+    let features = args
+        .features
+        .iter()
+        .map(|f| Feature::parse(f).with_context(|| format!("--features {f:?}")))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let config = match &args.config {
+        Some(p) => GlanceConfig::load_for(p, Process::Glanced)?,
+        None => GlanceConfig::default(),
+    };
+    let sensor = SensorSetup {
+        mount: config.mount(),
+        limits: config.wrench_limits(),
+    };
+    let (tau_action, tau_name, tau_files) = if args.rotations_from.is_empty() {
+        (TrainingAction::Push, "pushes", &args.pushes_from)
+    } else {
+        (TrainingAction::Rotate, "rotations", &args.rotations_from)
+    };
+    let f = recorded::examples(&args.slides_from, TrainingAction::Slide, &features, &sensor)?;
+    let tau = recorded::examples(tau_files, tau_action, &features, &sensor)?;
+    for (set, what) in [(&f, "slides"), (&tau, tau_name)] {
+        for s in &set.skipped {
+            tracing::warn!("left out: {s}");
+        }
+        eprintln!(
+            "{what}: {} grasp episodes, {} examples, {} left out, {} samples rejected",
+            set.episodes,
+            set.examples.len(),
+            set.skipped.len(),
+            set.rejected
+        );
+    }
+    anyhow::ensure!(
+        f.examples.len() >= 2 && tau.examples.len() >= 2,
+        "need at least 2 examples of each action, found {} slides and {} {tau_name}",
+        f.examples.len(),
+        tau.examples.len(),
+    );
+    let files = |p: &[PathBuf]| {
+        p.iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let description = format!(
+        "trained by glance {} from {} recorded slides ({}) and {} recorded {tau_name} ({})",
+        env!("CARGO_PKG_VERSION"),
+        f.examples.len(),
+        files(&args.slides_from),
+        tau.examples.len(),
+        files(tau_files)
+    );
+    let mut examples = f.examples;
+    examples.extend(tau.examples);
+    let mut model = SlipModel::train(features, &examples, options)?;
+    model.description = description;
+    Ok(model)
+}
+
 /// Runs `glance slip train`.
 pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
+    let options = FitOptions {
+        restarts: args.restarts,
+        seed: args.seed,
+        ..FitOptions::default()
+    };
+    let model = if args.slides_from.is_empty() {
+        train_from_simulation(args, &options)?
+    } else {
+        train_from_recordings(args, &options)?
+    };
+    model.save(&args.out)?;
+    for (name, gp, unit) in [
+        ("f_slip", &model.f_slip, "N"),
+        ("tau_slip", &model.tau_slip, "N·m"),
+    ] {
+        let k = gp.kernel();
+        println!(
+            "{name}: {} examples, σ_f = {:.4} {unit}, l = {:.4} m, σ_n = {:.4} {unit}, log marginal likelihood = {:.3}",
+            gp.len(),
+            k.signal_std,
+            k.length_scales[0],
+            k.noise_std,
+            gp.log_marginal_likelihood()
+        );
+    }
+    println!("wrote {}", args.out.display());
+    Ok(())
+}
+
+/// Simulates the campaign `args` describe and trains on it.
+fn train_from_simulation(args: &TrainArgs, options: &FitOptions) -> anyhow::Result<SlipModel> {
     anyhow::ensure!(
         args.slides >= 2 && args.pushes >= 2,
         "need at least 2 slides and 2 pushes"
@@ -114,27 +238,5 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
         args.slides, args.pushes, args.tau_action
     );
     let runs = campaign.run();
-    let options = FitOptions {
-        restarts: args.restarts,
-        seed: args.seed,
-        ..FitOptions::default()
-    };
-    let model = train(&runs, args.tau_action, &options)?;
-    model.save(&args.out)?;
-    for (name, gp, unit) in [
-        ("f_slip", &model.f_slip, "N"),
-        ("tau_slip", &model.tau_slip, "N·m"),
-    ] {
-        let k = gp.kernel();
-        println!(
-            "{name}: {} examples, σ_f = {:.4} {unit}, l = {:.4} m, σ_n = {:.4} {unit}, log marginal likelihood = {:.3}",
-            gp.len(),
-            k.signal_std,
-            k.length_scales[0],
-            k.noise_std,
-            gp.log_marginal_likelihood()
-        );
-    }
-    println!("wrote {}", args.out.display());
-    Ok(())
+    train(&runs, args.tau_action, options)
 }

@@ -14,7 +14,7 @@ pub const MODEL_FORMAT: &str = "glance-slip-model";
 pub const MODEL_VERSION: u32 = 1;
 
 /// The training action an example came from (paper B, Section V-A).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum TrainingAction {
     /// Sliding the object along y_H with the other arm: gives f_slip (Fig. 7).

@@ -11,7 +11,7 @@ use glance::render::PinholeCamera;
 use glance::slip::SensorMount;
 use glance_sim::ft_sensor::FtSensorModel;
 use glance_sim::publisher::{SimOptions, run};
-use glance_sim::scenario::{Manipulate, Scenario};
+use glance_sim::scenario::{Manipulate, Scenario, TrainingPlay};
 
 /// Simulated robot hand with a wrist F/T sensor holding a box: publishes wrench samples at
 /// 650 Hz and grasp states over iceoryx2, like a real driver would. Settings come from
@@ -42,6 +42,12 @@ struct Args {
     /// Grip force for `--scenario hold`, N, overriding `sim.hold.grip_force`.
     #[arg(long)]
     grip_force: Option<f64>,
+    /// Action of `--scenario training`, overriding `sim.training.action`.
+    #[arg(long, value_enum)]
+    training_action: Option<glance::slip::TrainingAction>,
+    /// Number of actions of `--scenario training`, overriding `sim.training.count`.
+    #[arg(long)]
+    training_count: Option<usize>,
     /// Ideal sensor: no noise, bias or quantisation (`sim.noise = false`).
     #[arg(long)]
     no_noise: bool,
@@ -103,6 +109,12 @@ fn configure(args: &Args) -> anyhow::Result<GlanceConfig> {
     if let Some(f) = args.grip_force {
         sim.hold.grip_force = f;
     }
+    if let Some(a) = args.training_action {
+        sim.training.action = a;
+    }
+    if let Some(n) = args.training_count {
+        sim.training.count = n;
+    }
     if args.no_noise {
         sim.noise = false;
     }
@@ -150,6 +162,10 @@ fn real_main() -> anyhow::Result<()> {
             force: [hold.wrench[0], hold.wrench[1], hold.wrench[2]],
             torque: [hold.wrench[3], hold.wrench[4], hold.wrench[5]],
         },
+        SimScenario::Training => {
+            let t = &sim.training;
+            Scenario::Training(TrainingPlay::new(t.action, t.count, t.grip_force, sim.seed))
+        }
     };
     let c = &config.camera;
     signals::install();

@@ -81,6 +81,10 @@ const SECTIONS: &[SectionDoc] = &[
         doc: "The hold scenario: a constant wrench at a fixed grasp (glance-sim).",
     },
     SectionDoc {
+        path: "sim.training",
+        doc: "The training scenario: paper B's training actions of one kind, one grasp each, then the simulator stops (glance-sim).",
+    },
+    SectionDoc {
         path: "touch",
         doc: "Touch planning (glance-touchd).",
     },
@@ -226,7 +230,7 @@ const KEYS: &[KeyDoc] = &[
     ),
     key(
         "sim.scenario",
-        "\"manipulate\" (grasp, lift, transport, pour, release; repeats) or \"hold\".",
+        "\"manipulate\" (grasp, lift, transport, pour, release; repeats), \"hold\" or \"training\".",
     ),
     key(
         "sim.noise",
@@ -263,6 +267,15 @@ const KEYS: &[KeyDoc] = &[
     ),
     key("sim.hold.grasp_x", "Grasp position along the box, m."),
     key("sim.hold.grip_force", "Grip force, N."),
+    key(
+        "sim.training.action",
+        "\"slide\" (trains f_slip), \"push\" or \"rotate\" (train τ_slip).",
+    ),
+    key(
+        "sim.training.count",
+        "Number of actions, at grasp positions spread along the box (≥ 1).",
+    ),
+    key("sim.training.grip_force", "Commanded grip force, N (> 0)."),
     key(
         "touch.strategy",
         "Next touch: \"ordered\" (maximum variance), \"random\" or \"exhaustive\".",

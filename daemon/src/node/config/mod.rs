@@ -366,6 +366,31 @@ pub enum SimScenario {
     Manipulate,
     /// Hold a constant wrench (`[sim.hold]`) at a fixed grasp.
     Hold,
+    /// Play paper B's training actions of one kind (`[sim.training]`), each a grasp of its
+    /// own, then stop: what a recording for `glance slip train --slides/--pushes` holds.
+    Training,
+}
+
+/// `[sim.training]`: the training scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainingSection {
+    /// The action played: slide (f_slip), push or rotate (τ_slip).
+    pub action: crate::slip::TrainingAction,
+    /// Number of actions, at grasp positions spread along the box.
+    pub count: usize,
+    /// Commanded grip force, N.
+    pub grip_force: f64,
+}
+
+impl Default for TrainingSection {
+    fn default() -> Self {
+        Self {
+            action: crate::slip::TrainingAction::Slide,
+            count: 14,
+            grip_force: 12.0,
+        }
+    }
 }
 
 /// `[sim.hold]`: the hold scenario.
@@ -414,6 +439,8 @@ pub struct SimSection {
     pub encoder_bias: f64,
     /// The hold scenario.
     pub hold: HoldSection,
+    /// The training scenario.
+    pub training: TrainingSection,
 }
 
 impl Default for SimSection {
@@ -429,6 +456,7 @@ impl Default for SimSection {
             encoder_noise: 0.0005,
             encoder_bias: 0.0,
             hold: HoldSection::default(),
+            training: TrainingSection::default(),
         }
     }
 }

@@ -269,6 +269,10 @@ impl GlanceConfig {
         r.finite("sim.hold.wrench", &s.hold.wrench);
         r.finite("sim.hold.grasp_x", &[s.hold.grasp_x]);
         r.non_negative("sim.hold.grip_force", s.hold.grip_force);
+        if s.training.count == 0 {
+            r.bad("sim.training.count", "must be at least 1".to_string());
+        }
+        r.positive("sim.training.grip_force", s.training.grip_force);
     }
 
     fn touch_rules(&self, r: &mut Rules) {

@@ -1,6 +1,7 @@
 //! Recording and replay with real processes: `glance record` of a live run (simulator with
 //! camera, `glanced` with the pose tracker), the file read back by an independent reader (the
-//! PyPI `mcap` package), `glanced --offline` bit-identical twice, `glance replay` driving a
+//! PyPI `mcap` package), `glanced --offline --pose` bit-identical twice (slip states and pose
+//! estimates, as close to the truth as the live tracker's), `glance replay` driving a
 //! fresh `glanced`, and a truncated file replayed up to the damage with a clear error.
 
 mod common;
@@ -70,6 +71,30 @@ fn record_live(dir: &Path, model: &Path) -> (PathBuf, Value) {
     sim.terminate();
     daemon.terminate();
     (file, json_file(&summary))
+}
+
+/// Per pose estimate in `estimates`: converged, and the distance of its camera position to
+/// the true one of the same frame in `truth`, m.
+fn pose_errors(estimates: &Path, truth: &Path) -> Vec<(bool, f64)> {
+    let mut true_position = BTreeMap::new();
+    for m in RecordingReader::open(truth).unwrap().messages() {
+        if let Message::CameraTruth(t) = m.unwrap().message {
+            true_position.insert(t.header.seq, t.camera_in_base.position);
+        }
+    }
+    RecordingReader::open(estimates)
+        .unwrap()
+        .messages()
+        .filter_map(|m| match m.unwrap().message {
+            Message::Pose(p) => {
+                let t = true_position[&p.frame_seq];
+                let e = p.camera_in_base.position;
+                let d = (0..3).map(|i| (e[i] - t[i]).powi(2)).sum::<f64>().sqrt();
+                Some((p.status & glance_ipc::PoseStatus::CONVERGED != 0, d))
+            }
+            _ => None,
+        })
+        .collect()
 }
 
 /// The slip states of a recording.
@@ -208,7 +233,7 @@ fn record_read_independently_offline_twice_and_replay() {
         let st = Command::new(bin("glanced"))
             .args(["--offline", file.to_str().unwrap(), "--out"])
             .arg(&out)
-            .args(["--model", model.to_str().unwrap()])
+            .args(["--model", model.to_str().unwrap(), "--pose"])
             .env("RUST_LOG", "warn")
             .status()
             .unwrap();
@@ -234,6 +259,26 @@ fn record_read_independently_offline_twice_and_replay() {
         fresh * 10 > states.len() * 8,
         "{fresh} of {} fresh",
         states.len()
+    );
+
+    // With --pose the tracker ran on every recorded frame: one estimate each, mostly
+    // converged, and as close to the true camera pose as the live tracker's.
+    let frames = ours[&Stream::Rgbd];
+    let offline_poses = pose_errors(&offline, &file);
+    let live_poses = pose_errors(&file, &file);
+    assert_eq!(offline_poses.len() as u64, frames);
+    let converged = |p: &[(bool, f64)]| p.iter().filter(|(c, _)| *c).count();
+    assert!(converged(&offline_poses) * 10 >= offline_poses.len() * 8);
+    let median = |p: &[(bool, f64)]| {
+        let mut e: Vec<f64> = p.iter().filter(|(c, _)| *c).map(|(_, e)| *e).collect();
+        e.sort_by(f64::total_cmp);
+        e[e.len() / 2]
+    };
+    let (off, live) = (median(&offline_poses), median(&live_poses));
+    // Measured: 9 mm offline, 10 mm live (which skipped half the frames in a debug build).
+    assert!(
+        off < 0.03 && off < 1.5 * live + 0.005,
+        "median position error offline {off} m, live {live} m"
     );
 
     // Replay into a fresh glanced: it computes fresh margins from the recorded samples.

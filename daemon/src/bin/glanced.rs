@@ -50,11 +50,11 @@ struct Args {
     /// exit.
     #[arg(long)]
     print_config: bool,
-    /// Run the slip estimator over this recording (from `glance record`) as fast as possible,
-    /// instead of on live services; needs `--out`.
+    /// Run the slip estimator (with `--pose` also the pose tracker) over this recording (from
+    /// `glance record`) as fast as possible, instead of on live services; needs `--out`.
     #[arg(long, value_name = "IN.mcap", requires = "out")]
     offline: Option<PathBuf>,
-    /// Where `--offline` writes the slip states (MCAP).
+    /// Where `--offline` writes the slip states and pose estimates (MCAP).
     #[arg(long, value_name = "OUT.mcap", requires = "offline")]
     out: Option<PathBuf>,
 }
@@ -94,9 +94,22 @@ fn real_main() -> anyhow::Result<()> {
         .context("invalid configuration")?;
     if let (Some(input), Some(output)) = (&args.offline, &args.out) {
         let monitor = glance::node::daemon::load_monitor(&config, args.model.as_deref())?;
+        let pose = config
+            .pose
+            .enabled
+            .then(|| {
+                glance::node::pose_core::PoseCore::new(
+                    &config.pose,
+                    glance::node::daemon::pose_intrinsics(&config),
+                    Default::default(),
+                )
+            })
+            .transpose()
+            .context("the pose tracker")?;
         let summary = glance::node::offline::run_offline(
             glance::node::daemon::slip_settings(&config),
             monitor,
+            pose,
             &config.prefix(),
             input,
             output,
@@ -111,6 +124,17 @@ fn real_main() -> anyhow::Result<()> {
             output.display(),
             summary.rejected
         );
+        if config.pose.enabled {
+            eprintln!(
+                "glanced --offline: {} camera frames and {} joint states → {} pose estimates \
+                 ({} converged, {} bad frames)",
+                summary.frames,
+                summary.joint_states,
+                summary.pose_estimates,
+                summary.pose_converged,
+                summary.bad_frames
+            );
+        }
         if let Some(p) = args.stats_json {
             std::fs::write(&p, serde_json::to_string_pretty(&summary)? + "\n")
                 .with_context(|| format!("writing {}", p.display()))?;

@@ -97,8 +97,7 @@ pub fn run(config: &GlancedConfig, options: &RunOptions) -> Result<LoopStatistic
             joints: board.input(leaf::JOINTS),
             frames: board.input(leaf::RGBD),
         };
-        let intrinsics = (config.pose.intrinsics == IntrinsicsSource::Camera)
-            .then(|| config.camera.intrinsics());
+        let intrinsics = pose_intrinsics(config);
         Some(
             std::thread::Builder::new()
                 .name("glanced-pose".into())
@@ -174,4 +173,12 @@ pub fn slip_settings(config: &GlancedConfig) -> SlipLoopSettings {
         stats_interval_ns: 1_000_000_000,
         tare_on_grasp: config.slip.tare_on_grasp,
     }
+}
+
+/// The intrinsics the pose tracker uses in place of each frame's: `[camera]`'s with
+/// `pose.intrinsics = "camera"`, none with `"frame"`.
+pub fn pose_intrinsics(
+    config: &super::config::GlanceConfig,
+) -> Option<glance_ipc::CameraIntrinsics> {
+    (config.pose.intrinsics == IntrinsicsSource::Camera).then(|| config.camera.intrinsics())
 }

@@ -6,6 +6,7 @@ pub mod daemon;
 pub mod gated;
 pub mod health;
 pub mod offline;
+pub mod pose_core;
 pub mod pose_loop;
 pub mod process;
 pub mod publication;

@@ -1,15 +1,19 @@
-//! `glanced --offline IN.mcap --out OUT.mcap`: the slip estimator over a recording, as fast
-//! as possible and deterministically.
+//! `glanced --offline IN.mcap --out OUT.mcap`: the slip estimator (and with `--pose` the pose
+//! tracker) over a recording, as fast as possible and deterministically.
 //!
 //! Time is the recording's: a slip tick every period from the first sensor message, each
-//! sample arriving at its recorded receive time (MCAP log time). The live loop's algorithm
-//! ([`SlipCore`]) runs unchanged, so two runs over one file write identical files, and an
-//! offline run shows what `glanced` would have computed from the same samples.
+//! sample arriving at its recorded receive time (MCAP log time). The live loops' algorithms
+//! ([`SlipCore`], [`PoseCore`]) run unchanged, so two runs over one file write identical
+//! files, and an offline run shows what `glanced` would have computed from the same samples.
+//! Two differences from live, both for determinism: the tracker processes every recorded
+//! frame (live, a frame that arrives while one is processed replaces the waiting one), and a
+//! pose estimate's stamps are the frame's log time, so its `compute_ns` is 0.
 
 use std::path::Path;
 
 use glance_ipc::ServicePrefix;
 
+use super::pose_core::PoseCore;
 use super::slip_loop::{SlipCore, SlipLoopSettings};
 use crate::recording::{Message, RecordingError, RecordingReader, RecordingWriter};
 
@@ -24,7 +28,17 @@ pub struct OfflineSummary {
     pub rejected: u64,
     /// Slip states written.
     pub slip_states: u64,
-    /// Messages of other streams (not inputs of the slip estimator).
+    /// Joint states read by the pose tracker.
+    pub joint_states: u64,
+    /// Camera frames tracked.
+    pub frames: u64,
+    /// Pose estimates written (one per frame).
+    pub pose_estimates: u64,
+    /// Frames on which the servoing converged.
+    pub pose_converged: u64,
+    /// Frames that were invalid or unusable (an estimate flagged `BAD_FRAME` was written).
+    pub bad_frames: u64,
+    /// Messages of other streams (not inputs of an estimator that runs).
     pub other_messages: u64,
     /// Recorded seconds covered.
     pub seconds: f64,
@@ -32,10 +46,12 @@ pub struct OfflineSummary {
     pub input_error: Option<String>,
 }
 
-/// Runs the slip estimator over `input`, writing slip states to `output` under `prefix`.
+/// Runs the slip estimator (and `pose`, the tracker, if given) over `input`, writing slip
+/// states (and pose estimates) to `output` under `prefix`.
 pub fn run_offline(
     settings: SlipLoopSettings,
     monitor: Option<crate::slip::SlipMonitor>,
+    mut pose: Option<PoseCore>,
     prefix: &ServicePrefix,
     input: &Path,
     output: &Path,
@@ -64,6 +80,32 @@ pub fn run_offline(
             }
         };
         let t = m.log_time_ns;
+        if let Some(core) = &mut pose {
+            match &m.message {
+                Message::Joints(j) => {
+                    first.get_or_insert(t);
+                    last = last.max(t);
+                    summary.joint_states += 1;
+                    if !core.offer_joints(j) {
+                        summary.rejected += 1;
+                    }
+                    continue;
+                }
+                Message::Rgbd(f) => {
+                    first.get_or_insert(t);
+                    last = last.max(t);
+                    let estimate = core.process_frame(f, &mut || t);
+                    summary.frames += 1;
+                    // As live: an estimate that fails validation is not written.
+                    if glance_ipc::Validate::check(&estimate).is_ok() {
+                        writer.write(t, &estimate)?;
+                        summary.pose_estimates += 1;
+                    }
+                    continue;
+                }
+                _ => {}
+            }
+        }
         let is_input = matches!(m.message, Message::Wrench(_) | Message::Grasp(_));
         if !is_input {
             summary.other_messages += 1;
@@ -103,6 +145,11 @@ pub fn run_offline(
         summary.slip_states += 1;
     }
     summary.seconds = first.map_or(0.0, |f| (last - f) as f64 * 1e-9);
+    if let Some(core) = &pose {
+        let p = core.summary();
+        summary.pose_converged = p.converged;
+        summary.bad_frames = p.bad_frames;
+    }
     writer.finish()?;
     Ok(summary)
 }

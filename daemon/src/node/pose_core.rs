@@ -14,7 +14,7 @@ use super::config::PoseSection;
 use super::pose_loop::{PoseInputs, PoseLoopError, PoseLoopSummary};
 use crate::model::{RobotModel, embedded_robot, load_urdf};
 use crate::render::{PinholeCamera, RenderScene, look_at};
-use crate::vvs::{ServoParams, Tracker, TrackerInput};
+use crate::vvs::{Estimate, ServoParams, Tracker, TrackerInput};
 
 /// Joint states kept for matching frames by time: at 650 Hz, about 400 ms.
 const JOINT_HISTORY: usize = 256;
@@ -41,6 +41,8 @@ pub struct PoseCore {
     q: Vec<f64>,
     home: Vec<f64>,
     tracker: Option<Tracker>,
+    /// The last frame's result (its joint vectors reused frame to frame).
+    result: Estimate,
     pose: DAffine3,
     misses: u32,
     summary: PoseLoopSummary,
@@ -77,6 +79,7 @@ impl PoseCore {
             ..ServoParams::default()
         };
         tracing::info!(robot = %robot.name, dof = robot.dof(), "pose tracker ready");
+        let dof = robot.dof();
         Ok(Self {
             q: vec![0.0; robot.dof()],
             home: robot.home(),
@@ -89,6 +92,7 @@ impl PoseCore {
             inputs,
             history: VecDeque::with_capacity(JOINT_HISTORY),
             tracker: None,
+            result: Estimate::with_joints(dof),
             pose: guess,
             misses: 0,
             summary: PoseLoopSummary::default(),
@@ -160,7 +164,7 @@ impl PoseCore {
         }
         let usable = valid && size_matches;
         let camera = PinholeCamera::from_intrinsics(self.intrinsics.as_ref().unwrap_or(&k));
-        let mut estimate = None;
+        let mut estimated = false;
         if usable && camera.validate().is_ok() {
             let t = match &mut self.tracker {
                 Some(t) if *t.camera() == camera => t,
@@ -189,10 +193,11 @@ impl PoseCore {
                 depth: &f.depth[..n],
                 depth_scale: f.depth_scale as f32,
             };
-            if t.set_image(input).is_ok() {
-                estimate = t.estimate(self.pose, &self.q).ok();
-            }
+            estimated = t.set_image(input).is_ok()
+                && t.estimate_into(self.pose, &self.q, &mut self.result)
+                    .is_ok();
         }
+        let estimate = estimated.then_some(&self.result);
         let frame_seq = f.header.seq;
         let mut msg = PoseEstimate {
             frame_seq,

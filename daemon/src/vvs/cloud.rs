@@ -40,6 +40,16 @@ impl PointGrid {
         }
     }
 
+    /// Makes room for `points` observed points (at most one per pixel), so that building the
+    /// grid allocates nothing.
+    pub fn reserve(&mut self, points: usize) {
+        for v in [&mut self.points, &mut self.sorted] {
+            v.reserve(points.saturating_sub(v.len()));
+        }
+        self.cell_of
+            .reserve(points.saturating_sub(self.cell_of.len()));
+    }
+
     /// Points in the grid.
     pub fn len(&self) -> usize {
         self.sorted.len()

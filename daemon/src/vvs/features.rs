@@ -49,6 +49,15 @@ pub struct ModelFeatures {
 }
 
 impl ModelFeatures {
+    /// Makes room for a rendering of `pixels` pixels and `points` sampled points, so that
+    /// sampling allocates nothing.
+    pub fn reserve(&mut self, pixels: usize, points: usize) {
+        self.candidates
+            .reserve(pixels.saturating_sub(self.candidates.len()));
+        self.points
+            .reserve(points.saturating_sub(self.points.len()));
+    }
+
     /// Samples up to `max_edges` edge points and `max_surface` surface points from `target`
     /// (rendered with links at `camera_from_link`).
     pub fn sample(

@@ -2,8 +2,6 @@
 //! correct the camera-to-robot pose (and optionally the joint angles) by a damped
 //! least-squares step with robust weights, repeat until the correction vanishes.
 
-use faer::linalg::solvers::Solve;
-use faer::{Mat, Side};
 use glam::{DAffine3, DQuat, DVec3, Vec3};
 
 use super::features::PointKind;
@@ -108,6 +106,48 @@ pub struct Estimate {
     pub matches: (usize, usize),
 }
 
+impl Estimate {
+    /// An estimate with room for `dof` joints, for [`Tracker::estimate_into`].
+    pub fn with_joints(dof: usize) -> Self {
+        Self {
+            camera_from_base: DAffine3::IDENTITY,
+            joints: vec![0.0; dof],
+            joint_corrections: vec![0.0; dof],
+            residual_px: f64::INFINITY,
+            iterations: 0,
+            converged: false,
+            inlier_ratio: 0.0,
+            matches: (0, 0),
+        }
+    }
+}
+
+/// The estimator's working buffers, sized on the first frame and reused after it, so that a
+/// frame allocates nothing once the match count has been seen.
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    /// Residuals at the current estimate.
+    r: Vec<f64>,
+    /// Residuals after a trial step, or the + side of a central difference.
+    trial: Vec<f64>,
+    /// The − side of a central difference.
+    minus: Vec<f64>,
+    /// Huber weights of `r`.
+    weights: Vec<f64>,
+    /// Jacobian, column-major (m × np).
+    jac: Vec<f64>,
+    /// Parameter step of a difference.
+    step: Vec<f64>,
+    /// Joint angles a residual evaluation uses.
+    joints: Vec<f64>,
+    /// Joint corrections of the current estimate.
+    dq: Vec<f64>,
+    /// Normal matrix (np × np, row-major) and right-hand side; the solution goes into `x`.
+    a: Vec<f64>,
+    b: Vec<f64>,
+    x: Vec<f64>,
+}
+
 /// A match of the last rendering: the model point, and its target.
 #[derive(Debug, Clone, Copy)]
 enum Target {
@@ -143,6 +183,7 @@ pub struct Tracker {
     matches: Vec<(usize, usize, Target)>,
     moved: Vec<DVec3>,
     moved_normals: Vec<DVec3>,
+    scratch: Scratch,
 }
 
 /// The real image a frame is matched against.
@@ -166,7 +207,7 @@ impl Tracker {
     ) -> Self {
         let (w, h) = (camera.width, camera.height);
         let n = robot.links.len();
-        Self {
+        let mut t = Self {
             raster: Rasterizer::new(&scene),
             target: RenderTarget::new(&camera),
             gray: GrayImage::new(w, h),
@@ -182,11 +223,39 @@ impl Tracker {
             matches: Vec::new(),
             moved: Vec::new(),
             moved_normals: Vec::new(),
+            scratch: Scratch::default(),
             robot,
             scene,
             camera,
             params,
+        };
+        t.reserve();
+        t
+    }
+
+    /// Sizes every per-frame buffer for the largest frame the settings allow: a contour
+    /// candidate and an observed point per pixel, `edge_points + surface_points` matches,
+    /// 6 + dof parameters.
+    fn reserve(&mut self) {
+        let pixels = (self.camera.width * self.camera.height) as usize;
+        let m = self.params.edge_points + self.params.surface_points;
+        let np = 6 + self.robot.dof();
+        self.grid.reserve(pixels);
+        self.features.reserve(pixels, m);
+        let grow = |v: &mut Vec<f64>, n: usize| v.reserve(n.saturating_sub(v.len()));
+        let s = &mut self.scratch;
+        for v in [&mut s.r, &mut s.trial, &mut s.minus, &mut s.weights] {
+            grow(v, m);
         }
+        grow(&mut s.jac, m * np);
+        for v in [&mut s.step, &mut s.b, &mut s.x, &mut s.joints, &mut s.dq] {
+            grow(v, np);
+        }
+        grow(&mut s.a, np * np);
+        self.matches.reserve(m.saturating_sub(self.matches.len()));
+        self.moved.reserve(m.saturating_sub(self.moved.len()));
+        self.moved_normals
+            .reserve(m.saturating_sub(self.moved_normals.len()));
     }
 
     /// The settings.
@@ -197,6 +266,7 @@ impl Tracker {
     /// Changes the settings.
     pub fn set_params(&mut self, params: ServoParams) {
         self.params = params;
+        self.reserve();
     }
 
     /// The image edges of the last frame.
@@ -259,38 +329,65 @@ impl Tracker {
         camera_from_base: DAffine3,
         q: &[f64],
     ) -> Result<Estimate, VvsError> {
+        let mut out = Estimate::with_joints(q.len());
+        self.estimate_into(camera_from_base, q, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Self::estimate`] into `out`, reusing its joint vectors: after the first frames have
+    /// sized the buffers, a frame allocates nothing (the tracker's hot path).
+    pub fn estimate_into(
+        &mut self,
+        camera_from_base: DAffine3,
+        q: &[f64],
+        out: &mut Estimate,
+    ) -> Result<(), VvsError> {
         if q.len() != self.robot.dof() {
             return Err(VvsError::WrongJointCount {
                 got: q.len(),
                 want: self.robot.dof(),
             });
         }
+        // The buffers leave `self` for the frame so that `&mut self` methods can fill them.
+        let mut s = std::mem::take(&mut self.scratch);
+        self.servo(camera_from_base, q, out, &mut s);
+        self.scratch = s;
+        Ok(())
+    }
+
+    fn servo(
+        &mut self,
+        camera_from_base: DAffine3,
+        q: &[f64],
+        out: &mut Estimate,
+        s: &mut Scratch,
+    ) {
         let np = self.parameter_count();
         let mut pose = camera_from_base;
-        let mut dq = vec![0.0; self.robot.dof()];
-        let mut joints = q.to_vec();
-        let mut out = Estimate {
-            camera_from_base: pose,
-            joints: joints.clone(),
-            joint_corrections: dq.clone(),
-            residual_px: f64::INFINITY,
-            iterations: 0,
-            converged: false,
-            inlier_ratio: 0.0,
-            matches: (0, 0),
-        };
-        self.build_grid(pose, &joints);
+        s.dq.clear();
+        s.dq.resize(q.len(), 0.0);
+        out.joints.clear();
+        out.joints.extend_from_slice(q);
+        out.camera_from_base = pose;
+        out.residual_px = f64::INFINITY;
+        out.iterations = 0;
+        out.converged = false;
+        out.inlier_ratio = 0.0;
+        out.matches = (0, 0);
+        self.build_grid(pose, q);
         let mut lambda = 1e-3;
         // With noisy data the matches shift by a pixel from one rendering to the next, and the
         // steps stay small without falling below tolerance: count such iterations.
         let mut stalled = 0;
         let mut last_residual = f64::INFINITY;
+        let k_huber = self.params.huber_px;
+        let cost = |res: &[f64]| -> f64 { res.iter().map(|&e| huber_rho(e, k_huber)).sum() };
         for it in 0..self.params.max_iterations {
             out.iterations = it + 1;
-            for (j, d) in joints.iter_mut().zip(q.iter().zip(&dq)) {
+            for (j, d) in out.joints.iter_mut().zip(q.iter().zip(&s.dq)) {
                 *j = d.0 + d.1;
             }
-            self.render_and_match(pose, &joints);
+            self.render_and_match(pose, &out.joints);
             let m = self.residual_count();
             out.matches = self.match_counts();
             if m < 3 * np {
@@ -298,51 +395,48 @@ impl Tracker {
                 break; // too few matches: the estimate is lost
             }
             // Residuals and the numeric Jacobian (central differences) with the matches fixed.
-            let r = self.residuals(pose, q, &dq, &NO_STEP);
-            let jac = self.jacobian(pose, q, &dq, np, m);
-            let weights: Vec<f64> = r
-                .iter()
-                .map(|&e| huber_weight(e, self.params.huber_px))
-                .collect();
-            let k_huber = self.params.huber_px;
-            let cost = |res: &[f64]| -> f64 { res.iter().map(|&e| huber_rho(e, k_huber)).sum() };
-            let c0 = cost(&r);
+            self.residuals_into(pose, q, &s.dq, &NO_STEP, &mut s.joints, &mut s.r);
+            self.jacobian_into(pose, q, np, s);
+            s.weights.clear();
+            s.weights
+                .extend(s.r.iter().map(|&e| huber_weight(e, self.params.huber_px)));
+            let c0 = cost(&s.r);
             out.residual_px =
-                (r.iter().zip(&weights).map(|(e, w)| w * e * e).sum::<f64>() / m as f64).sqrt();
+                (s.r.iter()
+                    .zip(&s.weights)
+                    .map(|(e, w)| w * e * e)
+                    .sum::<f64>()
+                    / m as f64)
+                    .sqrt();
             out.inlier_ratio =
-                r.iter().filter(|e| e.abs() <= self.params.huber_px).count() as f64 / m as f64;
-            let delta = match self.params.solver {
+                s.r.iter()
+                    .filter(|e| e.abs() <= self.params.huber_px)
+                    .count() as f64
+                    / m as f64;
+            let pose_fixed = !self.params.estimate_pose;
+            let accepted = match self.params.solver {
                 Solver::PseudoInverse { gain } => {
-                    let ones = vec![1.0; m];
-                    let prior = Prior {
-                        weight: 0.0,
-                        dq: &dq,
-                    };
-                    solve_normal(&jac, &r, &ones, 0.0, !self.params.estimate_pose, &prior)
-                        .map(|d| d.iter().map(|x| gain * x).collect())
+                    s.weights.fill(1.0);
+                    let ok = solve_normal(s, m, np, 0.0, pose_fixed, 0.0);
+                    if ok {
+                        s.x.iter_mut().for_each(|x| *x *= gain);
+                    }
+                    ok
                 }
                 Solver::LevenbergMarquardt => {
                     // μ: one pixel² per match for a correction of `joint_prior_deg`.
                     let weight = m as f64 / self.params.joint_prior_deg.to_radians().powi(2);
-                    let prior = Prior { weight, dq: &dq };
-                    let c0 = c0 + prior.cost(&[]);
-                    let mut accepted = None;
+                    let c0 = c0 + prior_cost(weight, &s.dq, &[]);
+                    let mut accepted = false;
                     for _ in 0..6 {
-                        let Some(d) = solve_normal(
-                            &jac,
-                            &r,
-                            &weights,
-                            lambda,
-                            !self.params.estimate_pose,
-                            &prior,
-                        ) else {
+                        if !solve_normal(s, m, np, lambda, pose_fixed, weight) {
                             lambda *= 10.0;
                             continue;
-                        };
-                        let trial = self.residuals(pose, q, &dq, &d);
-                        if cost(&trial) + prior.cost(&d[6..]) < c0 {
+                        }
+                        self.residuals_into(pose, q, &s.dq, &s.x, &mut s.joints, &mut s.trial);
+                        if cost(&s.trial) + prior_cost(weight, &s.dq, &s.x[6..]) < c0 {
                             lambda = (lambda / 3.0).max(1e-7);
-                            accepted = Some(d);
+                            accepted = true;
                             break;
                         }
                         lambda *= 4.0;
@@ -350,15 +444,16 @@ impl Tracker {
                     accepted
                 }
             };
-            let Some(delta) = delta else {
+            if !accepted {
                 // No step lowers the error for these matches: at a minimum.
                 out.converged = true;
                 break;
-            };
-            pose = apply_pose_step(&delta, pose);
+            }
+            let delta = &s.x;
+            pose = apply_pose_step(delta, pose);
             if self.params.estimate_joints {
-                for (d, s) in dq.iter_mut().zip(&delta[6..]) {
-                    *d += s;
+                for (d, st) in s.dq.iter_mut().zip(&delta[6..]) {
+                    *d += st;
                 }
             }
             let rot = DVec3::new(delta[0], delta[1], delta[2]).length();
@@ -392,35 +487,37 @@ impl Tracker {
                 break;
             }
         }
-        for (j, d) in joints.iter_mut().zip(q.iter().zip(&dq)) {
+        for (j, d) in out.joints.iter_mut().zip(q.iter().zip(&s.dq)) {
             *j = d.0 + d.1;
         }
         out.camera_from_base = pose;
-        out.joints = joints;
-        out.joint_corrections = dq;
+        out.joint_corrections.clear();
+        out.joint_corrections.extend_from_slice(&s.dq);
         if !out.residual_px.is_finite() {
             out.converged = false;
         }
-        Ok(out)
     }
 
     /// The numeric Jacobian (central differences, paper C Section III-E) of the current
-    /// matches' residuals with respect to the pose twist and the joint corrections.
-    fn jacobian(&mut self, pose: DAffine3, q: &[f64], dq: &[f64], np: usize, m: usize) -> Mat<f64> {
-        let mut jac = Mat::<f64>::zeros(m, np);
+    /// matches' residuals with respect to the pose twist and the joint corrections, into
+    /// `s.jac` (column-major, m × np), at joints `q + s.dq`.
+    fn jacobian_into(&mut self, pose: DAffine3, q: &[f64], np: usize, s: &mut Scratch) {
+        let m = self.residual_count();
         let h = 1e-4;
-        let mut step = vec![0.0; np];
+        s.jac.clear();
+        s.jac.resize(m * np, 0.0);
+        s.step.clear();
+        s.step.resize(np, 0.0);
         for k in 0..np {
-            step[k] = h;
-            let plus = self.residuals(pose, q, dq, &step);
-            step[k] = -h;
-            let minus = self.residuals(pose, q, dq, &step);
-            step[k] = 0.0;
-            for i in 0..m {
-                jac[(i, k)] = (plus[i] - minus[i]) / (2.0 * h);
+            s.step[k] = h;
+            self.residuals_into(pose, q, &s.dq, &s.step, &mut s.joints, &mut s.trial);
+            s.step[k] = -h;
+            self.residuals_into(pose, q, &s.dq, &s.step, &mut s.joints, &mut s.minus);
+            s.step[k] = 0.0;
+            for (i, col) in s.jac[k * m..(k + 1) * m].iter_mut().enumerate() {
+                *col = (s.trial[i] - s.minus[i]) / (2.0 * h);
             }
         }
-        jac
     }
 
     /// One iteration's linearisation at `camera_from_base` and joints `q`, for checks and
@@ -440,20 +537,31 @@ impl Tracker {
         if m < 3 * np {
             return None;
         }
-        let dq = vec![0.0; q.len()];
-        let r = self.residuals(camera_from_base, q, &dq, &NO_STEP);
-        let jac = self.jacobian(camera_from_base, q, &dq, np, m);
+        let mut s = std::mem::take(&mut self.scratch);
+        s.dq.clear();
+        s.dq.resize(q.len(), 0.0);
+        self.residuals_into(
+            camera_from_base,
+            q,
+            &s.dq,
+            &NO_STEP,
+            &mut s.joints,
+            &mut s.r,
+        );
+        self.jacobian_into(camera_from_base, q, np, &mut s);
         let k = self.params.huber_px;
+        let r = &s.r;
         let cost = r.iter().map(|&e| huber_rho(e, k)).sum::<f64>() / m as f64;
         // dρ/dr = w(r)·r for the Huber function.
         let grad = (0..np)
             .map(|p| {
                 (0..m)
-                    .map(|i| huber_weight(r[i], k) * r[i] * jac[(i, p)])
+                    .map(|i| huber_weight(r[i], k) * r[i] * s.jac[p * m + i])
                     .sum::<f64>()
                     / m as f64
             })
             .collect();
+        self.scratch = s;
         Some((cost, grad))
     }
 
@@ -466,9 +574,21 @@ impl Tracker {
         if m == 0 {
             return None;
         }
-        let r = self.residuals(camera_from_base, q, &vec![0.0; q.len()], &NO_STEP);
+        let mut s = std::mem::take(&mut self.scratch);
+        s.dq.clear();
+        s.dq.resize(q.len(), 0.0);
+        self.residuals_into(
+            camera_from_base,
+            q,
+            &s.dq,
+            &NO_STEP,
+            &mut s.joints,
+            &mut s.r,
+        );
         let k = self.params.huber_px;
-        Some(r.iter().map(|&e| huber_rho(e, k)).sum::<f64>() / m as f64)
+        let cost = s.r.iter().map(|&e| huber_rho(e, k)).sum::<f64>() / m as f64;
+        self.scratch = s;
+        Some(cost)
     }
 
     /// The observed cloud around the robot as rendered at the starting estimate (its camera
@@ -612,14 +732,22 @@ impl Tracker {
     }
 
     /// Residuals of the current matches after a parameter step `step` (pose twist, then
-    /// joint corrections; [`NO_STEP`] for none) from `pose` and joints `q + dq`.
-    fn residuals(&mut self, pose: DAffine3, q: &[f64], dq: &[f64], step: &[f64]) -> Vec<f64> {
+    /// joint corrections; [`NO_STEP`] for none) from `pose` and joints `q + dq`, into `out`
+    /// (`joints` is the buffer for the joint vector).
+    fn residuals_into(
+        &mut self,
+        pose: DAffine3,
+        q: &[f64],
+        dq: &[f64],
+        step: &[f64],
+        joints: &mut Vec<f64>,
+        out: &mut Vec<f64>,
+    ) {
         let moved_pose = apply_pose_step(step, pose);
-        let joints: Vec<f64> = (0..q.len())
-            .map(|j| q[j] + dq[j] + step.get(6 + j).copied().unwrap_or(0.0))
-            .collect();
+        joints.clear();
+        joints.extend((0..q.len()).map(|j| q[j] + dq[j] + step.get(6 + j).copied().unwrap_or(0.0)));
         self.robot
-            .forward_kinematics_into(&joints, DAffine3::IDENTITY, &mut self.poses);
+            .forward_kinematics_into(joints, DAffine3::IDENTITY, &mut self.poses);
         self.moved.clear();
         self.moved_normals.clear();
         for &(k, _, ref t) in &self.matches {
@@ -630,11 +758,10 @@ impl Tracker {
                 self.moved_normals.push(m.transform_vector3(*n));
             }
         }
-        let mut out = Vec::with_capacity(self.moved.len());
+        out.clear();
         let moved = std::mem::take(&mut self.moved);
-        self.push_residuals(&moved, &mut out);
+        self.push_residuals(&moved, out);
         self.moved = moved;
-        out
     }
 
     fn push_residuals(&self, points: &[DVec3], out: &mut Vec<f64>) {
@@ -690,66 +817,123 @@ fn huber_rho(e: f64, k: f64) -> f64 {
     }
 }
 
-/// A quadratic prior ½μ·|dq + δ|² on the joint corrections.
-struct Prior<'a> {
-    weight: f64,
-    dq: &'a [f64],
+/// The quadratic prior ½μ·|dq + δ|² on the joint corrections after the joint steps `step`
+/// (empty: none).
+fn prior_cost(weight: f64, dq: &[f64], step: &[f64]) -> f64 {
+    let s = |j: usize| dq.get(j).copied().unwrap_or(0.0) + step.get(j).copied().unwrap_or(0.0);
+    let n = step.len().max(dq.len());
+    0.5 * weight * (0..n).map(|j| s(j).powi(2)).sum::<f64>()
 }
 
-impl Prior<'_> {
-    /// The prior's cost after the joint steps `step` (empty: none).
-    fn cost(&self, step: &[f64]) -> f64 {
-        let s =
-            |j: usize| self.dq.get(j).copied().unwrap_or(0.0) + step.get(j).copied().unwrap_or(0.0);
-        let n = step.len().max(self.dq.len());
-        0.5 * self.weight * (0..n).map(|j| s(j).powi(2)).sum::<f64>()
-    }
-}
-
-/// Solves (JᵀWJ + μI_q + λ·diag(JᵀWJ)) δ = −JᵀW r − μ·dq (the joint prior on the joint
-/// parameters); with `pose_fixed`, the six pose parameters are held at zero.
+/// Solves (JᵀWJ + μI_q + λ·diag(JᵀWJ)) δ = −JᵀW r − μ·dq (the joint prior `mu` on the joint
+/// parameters) for `s.jac` (m × n), `s.r`, `s.weights` and `s.dq`, into `s.x`; with
+/// `pose_fixed`, the six pose parameters are held at zero. False when the system is singular
+/// or the solution not finite.
 fn solve_normal(
-    j: &Mat<f64>,
-    r: &[f64],
-    w: &[f64],
+    s: &mut Scratch,
+    m: usize,
+    n: usize,
     lambda: f64,
     pose_fixed: bool,
-    prior: &Prior<'_>,
-) -> Option<Vec<f64>> {
-    let (m, n) = (j.nrows(), j.ncols());
-    let mut a = Mat::<f64>::zeros(n, n);
-    let mut b = Mat::<f64>::zeros(n, 1);
-    for i in 0..m {
-        for p in 0..n {
-            let jp = j[(i, p)] * w[i];
-            b[(p, 0)] -= jp * r[i];
-            for q in 0..=p {
-                a[(p, q)] += jp * j[(i, q)];
-            }
+    mu: f64,
+) -> bool {
+    let (j, r, w) = (&s.jac, &s.r, &s.weights);
+    s.a.clear();
+    s.a.resize(n * n, 0.0);
+    s.b.clear();
+    s.b.resize(n, 0.0);
+    let a = &mut s.a;
+    let b = &mut s.b;
+    for p in 0..n {
+        let jp = &j[p * m..(p + 1) * m];
+        b[p] = -(0..m).map(|i| jp[i] * w[i] * r[i]).sum::<f64>();
+        for q in 0..=p {
+            let jq = &j[q * m..(q + 1) * m];
+            a[p * n + q] = (0..m).map(|i| jp[i] * w[i] * jq[i]).sum::<f64>();
         }
     }
     for p in 6..n {
-        a[(p, p)] += prior.weight;
-        b[(p, 0)] -= prior.weight * prior.dq.get(p - 6).copied().unwrap_or(0.0);
+        a[p * n + p] += mu;
+        b[p] -= mu * s.dq.get(p - 6).copied().unwrap_or(0.0);
     }
     for p in 0..n {
         for q in 0..p {
-            a[(q, p)] = a[(p, q)];
+            a[q * n + p] = a[p * n + q];
         }
-        a[(p, p)] += lambda * a[(p, p)].max(1e-9) + 1e-12;
+        a[p * n + p] += lambda * a[p * n + p].max(1e-9) + 1e-12;
     }
     if pose_fixed {
         for p in 0..6.min(n) {
             for q in 0..n {
-                a[(p, q)] = 0.0;
-                a[(q, p)] = 0.0;
+                a[p * n + q] = 0.0;
+                a[q * n + p] = 0.0;
             }
-            a[(p, p)] = 1.0;
-            b[(p, 0)] = 0.0;
+            a[p * n + p] = 1.0;
+            b[p] = 0.0;
         }
     }
-    let llt = a.llt(Side::Lower).ok()?;
-    let x = llt.solve(&b);
-    let out: Vec<f64> = (0..n).map(|p| x[(p, 0)]).collect();
-    out.iter().all(|v| v.is_finite()).then_some(out)
+    s.x.clear();
+    s.x.extend_from_slice(b);
+    cholesky_solve(a, n, &mut s.x) && s.x.iter().all(|v| v.is_finite())
+}
+
+/// Solves `a x = b` in place (`x` holds b on entry) for a symmetric positive definite `a`
+/// (n × n, row-major, overwritten by its Cholesky factor). Hand-written rather than faer's
+/// solver: the system has at most 6 + 16 unknowns, and faer's factorisation allocates its
+/// factor on every call, which the tracker's per-frame path must not. False when `a` is not
+/// positive definite.
+fn cholesky_solve(a: &mut [f64], n: usize, x: &mut [f64]) -> bool {
+    for k in 0..n {
+        let d = a[k * n + k] - (0..k).map(|i| a[k * n + i].powi(2)).sum::<f64>();
+        if d.is_nan() || d <= 0.0 {
+            return false;
+        }
+        let d = d.sqrt();
+        a[k * n + k] = d;
+        for i in k + 1..n {
+            let v = a[i * n + k] - (0..k).map(|t| a[i * n + t] * a[k * n + t]).sum::<f64>();
+            a[i * n + k] = v / d;
+        }
+    }
+    // L y = b, then Lᵀ x = y.
+    for i in 0..n {
+        let v = x[i] - (0..i).map(|t| a[i * n + t] * x[t]).sum::<f64>();
+        x[i] = v / a[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let v = x[i] - (i + 1..n).map(|t| a[t * n + i] * x[t]).sum::<f64>();
+        x[i] = v / a[i * n + i];
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cholesky_solve_matches_a_known_system_and_refuses_an_indefinite_one() {
+        // A = M Mᵀ + I for a fixed M; x known.
+        let n = 5;
+        let m: Vec<f64> = (0..n * n)
+            .map(|i| ((i * 7 % 11) as f64 - 5.0) / 3.0)
+            .collect();
+        let mut a = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                a[i * n + j] = (0..n).map(|k| m[i * n + k] * m[j * n + k]).sum::<f64>()
+                    + if i == j { 1.0 } else { 0.0 };
+            }
+        }
+        let x_true = [1.0, -2.0, 0.5, 3.0, -0.25];
+        let mut x: Vec<f64> = (0..n)
+            .map(|i| (0..n).map(|j| a[i * n + j] * x_true[j]).sum())
+            .collect();
+        assert!(cholesky_solve(&mut a, n, &mut x));
+        for (g, t) in x.iter().zip(x_true) {
+            assert!((g - t).abs() < 1e-10, "{g} vs {t}");
+        }
+        let mut indefinite = vec![1.0, 2.0, 2.0, 1.0];
+        assert!(!cholesky_solve(&mut indefinite, 2, &mut [1.0, 1.0]));
+    }
 }

@@ -183,6 +183,10 @@ pub struct Tracker {
     matches: Vec<(usize, usize, Target)>,
     moved: Vec<DVec3>,
     moved_normals: Vec<DVec3>,
+    /// Camera-from-link transforms after a trial step, per link.
+    moved_links: Vec<DAffine3>,
+    /// The joint angles `poses` was computed for (empty: unknown).
+    fk_joints: Vec<f64>,
     scratch: Scratch,
 }
 
@@ -223,6 +227,8 @@ impl Tracker {
             matches: Vec::new(),
             moved: Vec::new(),
             moved_normals: Vec::new(),
+            moved_links: vec![DAffine3::IDENTITY; n],
+            fk_joints: Vec::with_capacity(robot.dof()),
             scratch: Scratch::default(),
             robot,
             scene,
@@ -596,6 +602,8 @@ impl Tracker {
     fn build_grid(&mut self, pose: DAffine3, q: &[f64]) {
         self.robot
             .forward_kinematics_into(q, DAffine3::IDENTITY, &mut self.poses);
+        self.fk_joints.clear();
+        self.fk_joints.extend_from_slice(q);
         let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
         for part in &self.scene.parts {
             let m = pose * self.poses[part.link];
@@ -626,6 +634,8 @@ impl Tracker {
     fn render_and_match(&mut self, pose: DAffine3, q: &[f64]) {
         self.robot
             .forward_kinematics_into(q, DAffine3::IDENTITY, &mut self.poses);
+        self.fk_joints.clear();
+        self.fk_joints.extend_from_slice(q);
         for (c, p) in self.camera_from_link.iter_mut().zip(&self.poses) {
             *c = pose * *p;
         }
@@ -746,13 +756,23 @@ impl Tracker {
         let moved_pose = apply_pose_step(step, pose);
         joints.clear();
         joints.extend((0..q.len()).map(|j| q[j] + dq[j] + step.get(6 + j).copied().unwrap_or(0.0)));
-        self.robot
-            .forward_kinematics_into(joints, DAffine3::IDENTITY, &mut self.poses);
+        // A pose step leaves the joints alone: the link poses of the last evaluation hold
+        // (most of the Jacobian's 2·np evaluations are pose steps).
+        if self.fk_joints != *joints {
+            self.robot
+                .forward_kinematics_into(joints, DAffine3::IDENTITY, &mut self.poses);
+            self.fk_joints.clear();
+            self.fk_joints.extend_from_slice(joints);
+        }
+        // Each link's camera transform once, not once per point.
+        for (c, p) in self.moved_links.iter_mut().zip(&self.poses) {
+            *c = moved_pose * *p;
+        }
         self.moved.clear();
         self.moved_normals.clear();
         for &(k, _, ref t) in &self.matches {
             let f = &self.features.points[k];
-            let m = moved_pose * self.poses[f.link];
+            let m = self.moved_links[f.link];
             self.moved.push(m.transform_point3(f.in_link.as_dvec3()));
             if let Target::Point(_, n) = t {
                 self.moved_normals.push(m.transform_vector3(*n));

@@ -82,3 +82,90 @@ fn python_example_reads_consecutive_slip_states_from_a_live_glance() {
     eprintln!("slip_reader.py: {got} consecutive slip states");
     glance.expect_clean_exit();
 }
+
+#[test]
+fn python_example_accepts_exactly_what_the_rust_validation_accepts() {
+    use glance_ipc::{Header, SlipState, SlipStatus, Validate};
+    let Some(python) = python("python validation") else {
+        return;
+    };
+    let fresh = SlipState {
+        header: Header::new(3, 10, 9),
+        f_slip_mean: 8.0,
+        f_slip_lower: 6.0,
+        tau_slip_mean: 0.2,
+        tau_slip_lower: 0.1,
+        f_t: 2.0,
+        tau_n: 0.01,
+        margin: 0.5,
+        ..SlipState::default()
+    };
+    let stale = SlipState {
+        margin: f64::NAN,
+        f_t: f64::NAN,
+        tau_n: f64::NAN,
+        status: SlipStatus(SlipStatus::STALE_WRENCH),
+        ..fresh
+    };
+    let mut cases = vec![fresh, stale];
+    let mut bad = |f: &dyn Fn(&mut SlipState)| {
+        let mut s = fresh;
+        f(&mut s);
+        cases.push(s);
+    };
+    bad(&|s| s.f_t = f64::INFINITY);
+    bad(&|s| s.tau_slip_lower = -f64::INFINITY);
+    bad(&|s| s.f_slip_mean = 2e4);
+    bad(&|s| s.status = SlipStatus(1 << 9));
+    bad(&|s| s.mode = 5);
+    bad(&|s| s.status = SlipStatus(SlipStatus::STALE_WRENCH));
+    bad(&|s| s.tau_n = f64::NAN);
+    bad(&|s| s.header.schema_version = 7);
+    let hex: Vec<String> = cases
+        .iter()
+        .map(|s| {
+            // SAFETY: SlipState is #[repr(C)] of integers and floats without padding (its
+            // layout is the one the layout test compares); reading its bytes is sound.
+            let bytes = unsafe {
+                std::slice::from_raw_parts(
+                    (s as *const SlipState).cast::<u8>(),
+                    std::mem::size_of::<SlipState>(),
+                )
+            };
+            bytes.iter().map(|b| format!("{b:02x}")).collect()
+        })
+        .collect();
+    let dir = script();
+    let dir = dir.parent().unwrap().to_str().unwrap();
+    let program = format!(
+        "import sys\nsys.path.insert(0, {dir:?})\nimport slip_reader as r\n\
+         for h in sys.argv[1:]:\n    \
+         s = r.SlipState.from_buffer_copy(bytes.fromhex(h))\n    \
+         print('ok' if r.check(s) is None else 'rejected: ' + r.check(s))\n"
+    );
+    let out = Command::new(&python)
+        .arg("-c")
+        .arg(program)
+        .args(&hex)
+        .output()
+        .expect("running python");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<String> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(str::to_string)
+        .collect();
+    assert_eq!(lines.len(), cases.len(), "{lines:?}");
+    for (i, (s, line)) in cases.iter().zip(&lines).enumerate() {
+        assert_eq!(
+            s.check().is_ok(),
+            line == "ok",
+            "case {i}: Rust says {:?}, Python {line}",
+            s.check()
+        );
+    }
+    assert_eq!(lines.iter().filter(|l| *l == "ok").count(), 2, "{lines:?}");
+}

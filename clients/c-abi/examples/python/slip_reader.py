@@ -5,7 +5,9 @@
 
 Attaches to the glance instance with service prefix PREFIX (default "glance"), waits for N slip
 states (default 300) on ``<PREFIX>/slip/state`` and prints one line per state,
-``<seq> <margin> <status flags, hex>``, then a summary on stderr. Exit status: 0 if N states with
+``<seq> <margin> <status flags, hex>``, then a summary on stderr. Every state is validated with
+the rules of ``glance_ipc::Validate`` for ``SlipState`` (``check`` below); one that fails is
+reported, counted and skipped, never printed. Exit status: 0 if N states with
 consecutive sequence numbers arrived, 1 if states were missed (sequence gaps) or stopped
 arriving, 2 on a usage or iceoryx2 error.
 
@@ -21,6 +23,7 @@ sleeps on it.
 
 import argparse
 import ctypes
+import math
 import sys
 import time
 
@@ -37,6 +40,11 @@ MAX_NODES = 64
 
 # glance_ipc::SCHEMA_VERSION
 SCHEMA_VERSION = 1
+
+# glance_ipc::SlipStatus::ALL and STALE_WRENCH; SlipMode values 0..=2.
+STATUS_ALL = (1 << 7) - 1
+STALE_WRENCH = 1 << 0
+MAX_MODE = 2
 
 FIRST_TIMEOUT_S = 10.0
 NEXT_TIMEOUT_S = 1.0
@@ -97,6 +105,39 @@ def layout_lines():
     return lines
 
 
+def check(state: "SlipState"):
+    """Why ``state`` breaks the rules of ``glance_ipc::Validate`` for ``SlipState``, or None.
+
+    The same rules as the Rust receivers: the schema version, only defined flags and modes,
+    values finite or NaN (absent) within physical limits, and a margin only beside a fresh
+    wrench (then f_t and tau_n are finite).
+    """
+    if state.header.schema_version != SCHEMA_VERSION:
+        return f"schema version {state.header.schema_version}, this reader knows {SCHEMA_VERSION}"
+    if state.status & ~STATUS_ALL:
+        return f"unknown status flags 0x{state.status & ~STATUS_ALL:x}"
+    if state.mode > MAX_MODE:
+        return f"unknown slip mode {state.mode}"
+    for field, limit in [
+        ("f_slip_mean", 1e4),
+        ("f_slip_lower", 1e4),
+        ("tau_slip_mean", 1e3),
+        ("tau_slip_lower", 1e3),
+        ("f_t", 1e4),
+        ("tau_n", 1e3),
+        ("margin", 1e12),
+    ]:
+        v = getattr(state, field)
+        if not math.isnan(v) and not abs(v) <= limit:
+            return f"{field} = {v} beyond ±{limit:g}"
+    if not math.isnan(state.margin):
+        if state.status & STALE_WRENCH:
+            return "a margin beside status STALE"
+        if math.isnan(state.f_t) or math.isnan(state.tau_n):
+            return "a margin without the wrench it came from"
+    return None
+
+
 class SlipReader:
     """A subscriber of ``<prefix>/slip/state`` and the listener of its event service."""
 
@@ -137,11 +178,6 @@ class SlipReader:
         state = SlipState()
         ctypes.memmove(ctypes.byref(state), sample.payload_ptr, ctypes.sizeof(SlipState))
         sample.delete()  # hand the shared-memory chunk back at once
-        if state.header.schema_version != SCHEMA_VERSION:
-            raise ValueError(
-                f"slip state seq {state.header.seq} has schema version "
-                f"{state.header.schema_version}, this reader knows {SCHEMA_VERSION}"
-            )
         return state
 
     def wait(self, timeout_s: float):
@@ -185,7 +221,7 @@ def main() -> int:
         file=sys.stderr,
     )
 
-    received = gaps = missed = 0
+    received = gaps = missed = rejected = 0
     last_seq = None
     status = 0
     try:
@@ -199,6 +235,12 @@ def main() -> int:
                 )
                 status = 1
                 break
+            why = check(s)
+            if why is not None:
+                # Counted and skipped; the next valid state shows the hole as a gap.
+                rejected += 1
+                print(f"rejected slip state seq {s.header.seq}: {why}", file=sys.stderr)
+                continue
             seq = s.header.seq
             if last_seq is not None and seq != last_seq + 1:
                 gaps += 1
@@ -215,12 +257,13 @@ def main() -> int:
 
     sys.stdout.flush()
     print(
-        f"received {received} of {args.n} states, {gaps} gaps ({missed} missed)",
+        f"received {received} of {args.n} states, {gaps} gaps ({missed} missed), "
+        f"{rejected} rejected",
         file=sys.stderr,
     )
     if status != 0:
         return status
-    return 0 if gaps == 0 else 1
+    return 0 if gaps == 0 and rejected == 0 else 1
 
 
 if __name__ == "__main__":

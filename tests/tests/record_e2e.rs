@@ -10,24 +10,12 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use common::{Proc, bin, serial, unique_prefix, write_model};
+use common::{Proc, bin, run_glance, serial, unique_prefix, write_model};
 use glance::recording::{Message, RecordingReader, Stream};
 use glance_ipc::SlipStatus;
 use serde_json::Value;
 
 const RECORD_S: &str = "5";
-
-fn run_glance(args: &[&str]) -> (bool, String) {
-    let out = Command::new(bin("glance"))
-        .args(args)
-        .env("RUST_LOG", "warn")
-        .output()
-        .expect("running glance");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stderr).to_string(),
-    )
-}
 
 fn json_file(p: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()

@@ -8,29 +8,12 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::Duration;
 
-use common::{Proc, bin, serial, unique_prefix, wait_for};
+use common::{Proc, run_glance, serial, unique_prefix, wait_for};
 use glance::slip::SlipModel;
 use glance_sim::campaign::Campaign;
 use glance_sim::object::FrictionBox;
-
-fn glance(args: &[&str]) -> (bool, String) {
-    let out = Command::new(bin("glance"))
-        .args(args)
-        .env("RUST_LOG", "warn")
-        .output()
-        .expect("running glance");
-    (
-        out.status.success(),
-        format!(
-            "{}{}",
-            String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
-        ),
-    )
-}
 
 /// Records `count` actions of the training scenario of `action` (the given services) until
 /// the simulator ends.
@@ -79,7 +62,7 @@ fn a_model_trained_from_recorded_actions_knows_the_simulated_box() {
     let slides = record(dir.path(), "slide", "6", "wrench,grasp");
     let pushes = record(dir.path(), "push", "6", "wrench,grasp");
     let out = dir.path().join("model.toml");
-    let (ok, log) = glance(&[
+    let (ok, log) = run_glance(&[
         "slip",
         "train",
         "--slides-from",
@@ -141,7 +124,7 @@ fn a_recording_without_grasp_states_is_refused_by_name() {
     let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
     let wrench_only = record(dir.path(), "slide", "1", "wrench");
-    let (ok, log) = glance(&[
+    let (ok, log) = run_glance(&[
         "slip",
         "train",
         "--slides-from",
@@ -156,7 +139,7 @@ fn a_recording_without_grasp_states_is_refused_by_name() {
         log.contains("slide.mcap") && log.contains("grasp"),
         "the error names the file and what is missing: {log}"
     );
-    let (ok, log) = glance(&[
+    let (ok, log) = run_glance(&[
         "slip",
         "train",
         "--pushes-from",

@@ -544,16 +544,7 @@ impl Tracker {
             return None;
         }
         let mut s = std::mem::take(&mut self.scratch);
-        s.dq.clear();
-        s.dq.resize(q.len(), 0.0);
-        self.residuals_into(
-            camera_from_base,
-            q,
-            &s.dq,
-            &NO_STEP,
-            &mut s.joints,
-            &mut s.r,
-        );
+        self.uncorrected_residuals(camera_from_base, q, &mut s);
         self.jacobian_into(camera_from_base, q, np, &mut s);
         let k = self.params.huber_px;
         let r = &s.r;
@@ -571,16 +562,9 @@ impl Tracker {
         Some((cost, grad))
     }
 
-    /// The robust cost ½Σρ(r) after rendering and matching afresh at `camera_from_base`,
-    /// normalised per match (so that it does not jump when a match appears or goes).
-    pub fn cost_at(&mut self, camera_from_base: DAffine3, q: &[f64]) -> Option<f64> {
-        self.build_grid(camera_from_base, q);
-        self.render_and_match(camera_from_base, q);
-        let m = self.residual_count();
-        if m == 0 {
-            return None;
-        }
-        let mut s = std::mem::take(&mut self.scratch);
+    /// Residuals of the current matches at `camera_from_base` and the measured joints `q`
+    /// (no correction) into `s.r`; `s.dq` is reset to zero.
+    fn uncorrected_residuals(&mut self, camera_from_base: DAffine3, q: &[f64], s: &mut Scratch) {
         s.dq.clear();
         s.dq.resize(q.len(), 0.0);
         self.residuals_into(
@@ -591,6 +575,19 @@ impl Tracker {
             &mut s.joints,
             &mut s.r,
         );
+    }
+
+    /// The robust cost ½Σρ(r) after rendering and matching afresh at `camera_from_base`,
+    /// normalised per match (so that it does not jump when a match appears or goes).
+    pub fn cost_at(&mut self, camera_from_base: DAffine3, q: &[f64]) -> Option<f64> {
+        self.build_grid(camera_from_base, q);
+        self.render_and_match(camera_from_base, q);
+        let m = self.residual_count();
+        if m == 0 {
+            return None;
+        }
+        let mut s = std::mem::take(&mut self.scratch);
+        self.uncorrected_residuals(camera_from_base, q, &mut s);
         let k = self.params.huber_px;
         let cost = s.r.iter().map(|&e| huber_rho(e, k)).sum::<f64>() / m as f64;
         self.scratch = s;

@@ -26,6 +26,23 @@ pub fn bin(name: &str) -> PathBuf {
     p
 }
 
+/// Runs the `glance` CLI to its end: whether it succeeded, and its stdout and stderr.
+pub fn run_glance(args: &[&str]) -> (bool, String) {
+    let out = Command::new(bin("glance"))
+        .args(args)
+        .env("RUST_LOG", "warn")
+        .output()
+        .expect("running glance");
+    (
+        out.status.success(),
+        format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        ),
+    )
+}
+
 /// Serialises the end-to-end tests of one test binary: each starts a real 650 Hz system, and
 /// several at once on a two-core machine would starve each other's loops.
 pub fn serial() -> std::sync::MutexGuard<'static, ()> {

@@ -29,11 +29,29 @@ pub fn run_main(
         Err(e) => match e.downcast_ref::<ExitWith>() {
             Some(ExitWith(code)) => ExitCode::from(*code),
             None => {
-                eprintln!("{name}: error: {e:#}");
+                eprintln!("{name}: error: {}", error_message(&e));
                 ExitCode::from(2)
             }
         },
     }
+}
+
+/// The error and its causes, `: `-separated, leaving out a cause whose text the message
+/// already ends with: the library errors name their cause in their own text (`{path}: {source}`)
+/// and also return it as `source()`, which `{:#}` would print a second time.
+pub fn error_message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.ends_with(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
 }
 
 /// A stop flag for a daemon's main loop: set on SIGINT / SIGTERM (once
@@ -61,4 +79,26 @@ pub fn stop_flag(
         }
     });
     (stop, watcher)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cause_already_in_the_message_is_printed_once() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "No such file");
+        #[derive(Debug, thiserror::Error)]
+        #[error("/a.mcap: {source}")]
+        struct Named {
+            source: std::io::Error,
+        }
+        let e = anyhow::Error::new(Named { source: io }).context("reading the recording");
+        assert_eq!(
+            error_message(&e),
+            "reading the recording: /a.mcap: No such file"
+        );
+        let plain = anyhow::anyhow!("inner").context("outer");
+        assert_eq!(error_message(&plain), "outer: inner");
+    }
 }

@@ -3,28 +3,19 @@
 
 mod common;
 
-use std::process::Command;
-
 #[test]
 fn demo_runs_and_leaves_nothing_behind() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("demo");
-    let child = Command::new(common::bin("glance"))
-        .args([
-            "demo",
-            "--short",
-            "--duration",
-            "6.2",
-            "--plain",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let pid = child.id();
-    let output = child.wait_with_output().unwrap();
+    let (pid, output) = common::run_glance_captured(&[
+        "demo",
+        "--short",
+        "--duration",
+        "6.2",
+        "--plain",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(
         output.status.success(),

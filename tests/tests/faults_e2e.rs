@@ -9,7 +9,7 @@ mod common;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use common::{Proc, unique_prefix, write_model};
+use common::{Proc, spawn_glanced, unique_prefix, write_model};
 use glance::task::features::FeatureGroup;
 use glance_client::{GateClient, Glance, ProcessWatch};
 use glance_ipc::health::HEALTH_STALE_NS;
@@ -53,26 +53,13 @@ fn dead_nodes(name: &str) -> usize {
     n
 }
 
-fn start_glanced(prefix: &str, model: &Path) -> Proc {
-    Proc::spawn(
-        "glanced",
-        &[
-            "--prefix",
-            prefix,
-            "--model",
-            model.to_str().unwrap(),
-            "--no-rt",
-        ],
-    )
-}
-
 #[test]
 fn kill_9_of_glanced_is_seen_within_100_ms_cleaned_up_and_a_restart_is_picked_up() {
     let _serial = common::serial();
     let dir = tempfile::tempdir().unwrap();
     let prefix = unique_prefix("fault-glanced");
     let (model, _) = write_model(dir.path());
-    let mut daemon = start_glanced(&prefix, &model);
+    let mut daemon = spawn_glanced(&prefix, &model, &[]);
     let mut sim = Proc::spawn(
         "glance-sim",
         &["--prefix", &prefix, "--scenario", "hold", "--no-noise"],
@@ -104,7 +91,7 @@ fn kill_9_of_glanced_is_seen_within_100_ms_cleaned_up_and_a_restart_is_picked_up
     );
 
     // The replacement cleans up the dead nodes and is picked up by the same subscriptions.
-    let daemon = start_glanced(&prefix, &model);
+    let daemon = spawn_glanced(&prefix, &model, &[]);
     until_alive(&mut watch, true, Duration::from_secs(20)).expect("the restart reports health");
     let s = common::fresh_slip(&mut slip).expect("fresh slip states from the restarted daemon");
     assert!(s.status.is_fresh());
@@ -183,7 +170,7 @@ fn a_client_that_never_reads_slows_nothing_and_its_overflow_is_counted() {
     let dir = tempfile::tempdir().unwrap();
     let prefix = unique_prefix("fault-slow");
     let (model, _) = write_model(dir.path());
-    let _daemon = start_glanced(&prefix, &model);
+    let _daemon = spawn_glanced(&prefix, &model, &[]);
     let _sim = Proc::spawn(
         "glance-sim",
         &["--prefix", &prefix, "--scenario", "hold", "--no-noise"],

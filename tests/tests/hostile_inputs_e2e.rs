@@ -8,7 +8,7 @@ mod common;
 
 use std::time::Duration;
 
-use common::{Proc, unique_prefix, write_model};
+use common::{Proc, spawn_glanced, unique_prefix, write_model};
 use glance::node::Publication;
 use glance_client::{GateClient, Glance, ProcessWatch};
 use glance_ipc::qos::Qos;
@@ -72,17 +72,7 @@ fn bad_messages_of_every_input_type_are_rejected_counted_and_crash_nothing() {
     let (model, _) = write_model(dir.path());
     let gate_model =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/gate/gate-model.json");
-    let mut glanced = Proc::spawn(
-        "glanced",
-        &[
-            "--prefix",
-            &prefix,
-            "--model",
-            model.to_str().unwrap(),
-            "--no-rt",
-            "--pose",
-        ],
-    );
+    let mut glanced = spawn_glanced(&prefix, &model, &["--pose"]);
     let mut touchd = Proc::spawn("glance-touchd", &["--prefix", &prefix]);
     let mut gated = Proc::spawn(
         "glance-gated",

@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use common::{Proc, bin, run_glance, serial, unique_prefix, write_model};
+use common::{Proc, bin, run_glance, serial, spawn_glanced, unique_prefix, write_model};
 use glance::recording::{Message, RecordingReader, Stream};
 use glance_ipc::SlipStatus;
 use serde_json::Value;
@@ -33,11 +33,7 @@ fn counts(path: &Path) -> BTreeMap<Stream, u64> {
 /// Records a live run into `dir/live.mcap`; returns its path and the recorder's summary.
 fn record_live(dir: &Path, model: &Path) -> (PathBuf, Value) {
     let prefix = unique_prefix("record");
-    let model = model.to_str().unwrap();
-    let mut daemon = Proc::spawn(
-        "glanced",
-        &["--prefix", &prefix, "--model", model, "--pose", "--no-rt"],
-    );
+    let mut daemon = spawn_glanced(&prefix, model, &["--pose"]);
     let mut sim = Proc::spawn(
         "glance-sim",
         &["--prefix", &prefix, "--camera", "--duration", "20"],
@@ -271,16 +267,7 @@ fn record_read_independently_offline_twice_and_replay() {
 
     // Replay into a fresh glanced: it computes fresh margins from the recorded samples.
     let prefix = unique_prefix("replay");
-    let mut daemon = Proc::spawn(
-        "glanced",
-        &[
-            "--prefix",
-            &prefix,
-            "--model",
-            model.to_str().unwrap(),
-            "--no-rt",
-        ],
-    );
+    let mut daemon = spawn_glanced(&prefix, &model, &[]);
     std::thread::sleep(std::time::Duration::from_millis(300));
     let rerecorded = dir.path().join("replayed.mcap");
     let recorder = Command::new(bin("glance"))

@@ -9,7 +9,7 @@ use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use common::{Proc, unique_prefix, write_model};
+use common::{Proc, spawn_glanced, unique_prefix, write_model};
 use glance_client::Glance;
 
 /// Mode bits of every entry below `dir` (and `dir`), by path.
@@ -40,16 +40,7 @@ fn shared_memory_and_files_of_glance_are_owner_only() {
     let prefix = unique_prefix("perm");
     let (model, _) = write_model(dir.path());
     let before = snapshot();
-    let _daemon = Proc::spawn(
-        "glanced",
-        &[
-            "--prefix",
-            &prefix,
-            "--model",
-            model.to_str().unwrap(),
-            "--no-rt",
-        ],
-    );
+    let _daemon = spawn_glanced(&prefix, &model, &[]);
     let _sim = Proc::spawn("glance-sim", &["--prefix", &prefix, "--scenario", "hold"]);
     let glance = Glance::attach(&prefix).unwrap();
     let mut slip = glance.slip().unwrap();

@@ -5,29 +5,20 @@
 
 mod common;
 
-use std::process::Command;
-
 #[test]
 fn a_short_soak_with_restarts_and_churn_passes_and_leaves_nothing_behind() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("soak");
-    let child = Command::new(common::bin("glance"))
-        .args([
-            "soak",
-            "--minutes",
-            "0.4",
-            "--restart-every",
-            "4",
-            "--no-camera",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let pid = child.id();
-    let output = child.wait_with_output().unwrap();
+    let (pid, output) = common::run_glance_captured(&[
+        "soak",
+        "--minutes",
+        "0.4",
+        "--restart-every",
+        "4",
+        "--no-camera",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let report = String::from_utf8_lossy(&output.stdout);
     assert!(
         output.status.success(),

@@ -7,7 +7,7 @@ mod common;
 use std::process::Command;
 use std::time::Duration;
 
-use common::{Proc, bin, unique_prefix, write_model};
+use common::{Proc, bin, spawn_glanced, unique_prefix, write_model};
 use glance_client::Glance;
 use iceoryx2::prelude::{MessagingPattern, ServiceName, ipc};
 use iceoryx2::service::Service as _;
@@ -44,18 +44,7 @@ fn top_reports_rates_latencies_and_attached_ports_of_a_running_system() {
     let dir = tempfile::tempdir().unwrap();
     let prefix = unique_prefix("top");
     let (model, _) = write_model(dir.path());
-    let _glanced = Proc::spawn(
-        "glanced",
-        &[
-            "--prefix",
-            &prefix,
-            "--model",
-            model.to_str().unwrap(),
-            "--no-rt",
-            "--duration",
-            "60",
-        ],
-    );
+    let _glanced = spawn_glanced(&prefix, &model, &["--duration", "60"]);
     let _sim = Proc::spawn(
         "glance-sim",
         &[

@@ -43,6 +43,33 @@ pub fn run_glance(args: &[&str]) -> (bool, String) {
     )
 }
 
+/// `glanced` under `prefix` with the slip model `model`, no real-time set-up, and `extra`
+/// flags.
+pub fn spawn_glanced(prefix: &str, model: &Path, extra: &[&str]) -> Proc {
+    let mut args = vec![
+        "--prefix",
+        prefix,
+        "--model",
+        model.to_str().unwrap(),
+        "--no-rt",
+    ];
+    args.extend_from_slice(extra);
+    Proc::spawn("glanced", &args)
+}
+
+/// Runs the `glance` CLI to its end with its output captured: its pid (the name of the
+/// private prefix `demo` and `soak` run under) and its output.
+pub fn run_glance_captured(args: &[&str]) -> (u32, std::process::Output) {
+    let child = Command::new(bin("glance"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starting glance");
+    let pid = child.id();
+    (pid, child.wait_with_output().expect("waiting for glance"))
+}
+
 /// Serialises the end-to-end tests of one test binary: each starts a real 650 Hz system, and
 /// several at once on a two-core machine would starve each other's loops.
 pub fn serial() -> std::sync::MutexGuard<'static, ()> {

@@ -2,12 +2,15 @@
 //! tracker) over a recording, as fast as possible and deterministically.
 //!
 //! Time is the recording's: a slip tick every period from the first sensor message, each
-//! sample arriving at its recorded receive time (MCAP log time). The live loops' algorithms
+//! sample arriving when it was published (its `stamp_ns`, the MCAP publish time; the live
+//! loop receives it microseconds later). Not the recorder's receive time (MCAP log time):
+//! a recorder that polled late on a loaded machine logs samples in bursts, which would make
+//! the offline wrench look stale where the live loop's was not. The live loops' algorithms
 //! ([`SlipCore`], [`PoseCore`]) run unchanged, so two runs over one file write identical
 //! files, and an offline run shows what `glanced` would have computed from the same samples.
 //! Two differences from live, both for determinism: the tracker processes every recorded
 //! frame (live, a frame that arrives while one is processed replaces the waiting one), and a
-//! pose estimate's stamps are the frame's log time, so its `compute_ns` is 0.
+//! pose estimate's stamps are the frame's publish time, so its `compute_ns` is 0.
 
 use std::path::Path;
 
@@ -79,7 +82,7 @@ pub fn run_offline(
                 break;
             }
         };
-        let t = m.log_time_ns;
+        let t = m.publish_time_ns;
         if let Some(core) = &mut pose {
             match &m.message {
                 Message::Joints(j) => {

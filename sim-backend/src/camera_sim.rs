@@ -243,23 +243,39 @@ impl CameraSim {
     /// the clean depth of the neighbouring pixels.
     fn lambert(&self, u: u32, v: u32) -> f32 {
         let (w, h) = (self.camera.width, self.camera.height);
+        let link = self.target.link_at(u, v);
         let p = |uu: u32, vv: u32| {
             self.target
                 .depth(uu, vv)
                 .map(|z| self.camera.back_project(uu, vv, z))
         };
-        let (u0, u1, v0, v1) = (
-            u.saturating_sub(1),
-            (u + 1).min(w - 1),
-            v.saturating_sub(1),
-            (v + 1).min(h - 1),
-        );
-        let (Some(c), Some(l), Some(r), Some(t), Some(b)) =
-            (p(u, v), p(u0, v), p(u1, v), p(u, v0), p(u, v1))
-        else {
+        let Some(c) = p(u, v) else {
             return 0.75;
         };
-        let n = (r - l).cross(b - t);
+        // A neighbour on the same surface (same part, no depth step): the outline's pixels
+        // take one-sided differences instead of a flat fallback, which drew a bright
+        // one-pixel halo round the robot that real shading does not have.
+        let near = |uu: u32, vv: u32| {
+            p(uu, vv).filter(|x| self.target.link_at(uu, vv) == link && (x.z - c.z).abs() < 0.02)
+        };
+        let tangent = |a: Option<Vec3>, b: Option<Vec3>| match (a, b) {
+            (Some(a), Some(b)) => Some(b - a),
+            (Some(a), None) => Some(c - a),
+            (None, Some(b)) => Some(b - c),
+            (None, None) => None,
+        };
+        let tu = tangent(
+            (u > 0).then(|| near(u - 1, v)).flatten(),
+            (u + 1 < w).then(|| near(u + 1, v)).flatten(),
+        );
+        let tv = tangent(
+            (v > 0).then(|| near(u, v - 1)).flatten(),
+            (v + 1 < h).then(|| near(u, v + 1)).flatten(),
+        );
+        let (Some(tu), Some(tv)) = (tu, tv) else {
+            return 0.75;
+        };
+        let n = tu.cross(tv);
         if n.length_squared() < 1e-12 {
             return 0.75;
         }

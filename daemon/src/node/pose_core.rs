@@ -14,7 +14,7 @@ use super::config::PoseSection;
 use super::pose_loop::{PoseInputs, PoseLoopError, PoseLoopSummary};
 use crate::model::{RobotModel, embedded_robot, load_urdf};
 use crate::render::{PinholeCamera, RenderScene, look_at};
-use crate::vvs::{Estimate, ServoParams, Tracker, TrackerInput};
+use crate::vvs::{Estimate, ServoParams, StaticCameraFilter, Tracker, TrackerInput};
 
 /// Joint states kept for matching frames by time: at 650 Hz, about 400 ms.
 const JOINT_HISTORY: usize = 256;
@@ -44,6 +44,10 @@ pub struct PoseCore {
     /// The last frame's result (its joint vectors reused frame to frame).
     result: Estimate,
     pose: DAffine3,
+    /// The converged frames fused (camera fixed to the base).
+    filter: StaticCameraFilter,
+    /// Source stamp of the last fused frame, ns.
+    last_fused_ns: Option<u64>,
     misses: u32,
     summary: PoseLoopSummary,
     seq: u64,
@@ -94,6 +98,8 @@ impl PoseCore {
             tracker: None,
             result: Estimate::with_joints(dof),
             pose: guess,
+            filter: StaticCameraFilter::new(config.fusion_time_s),
+            last_fused_ns: None,
             misses: 0,
             summary: PoseLoopSummary::default(),
             seq: 0,
@@ -225,7 +231,12 @@ impl PoseCore {
                 }
                 if e.converged {
                     status |= PoseStatus::CONVERGED;
-                    self.pose = e.camera_from_base;
+                    let stamp = f.header.source_stamp_ns;
+                    let dt = self
+                        .last_fused_ns
+                        .map_or(0.0, |t| stamp.saturating_sub(t) as f64 * 1e-9);
+                    self.last_fused_ns = Some(stamp);
+                    self.pose = self.filter.update(e, dt);
                     msg.camera_in_base = to_pose(&self.pose);
                     self.misses = 0;
                     self.summary.converged += 1;
@@ -234,6 +245,8 @@ impl PoseCore {
                     self.misses += 1;
                     if self.misses >= self.reinit_after {
                         self.pose = self.guess;
+                        self.filter.reset();
+                        self.last_fused_ns = None;
                         self.misses = 0;
                         status |= PoseStatus::REINITIALISED;
                         self.summary.reinitialised += 1;

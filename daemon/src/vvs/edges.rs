@@ -63,6 +63,8 @@ pub struct EdgeMap {
     pub subpixel: Vec<[f32; 2]>,
     blurred: GrayImage,
     tmp: GrayImage,
+    /// The blurred colour channels of [`Self::detect_colour`].
+    blurred_rgb: [GrayImage; 3],
     magnitude: Vec<f32>,
     direction: Vec<u8>,
     stack: Vec<u32>,
@@ -79,6 +81,7 @@ impl EdgeMap {
             subpixel: vec![[0.0; 2]; n],
             blurred: GrayImage::new(width, height),
             tmp: GrayImage::new(width, height),
+            blurred_rgb: std::array::from_fn(|_| GrayImage::new(width, height)),
             magnitude: vec![0.0; n],
             direction: vec![0; n],
             stack: Vec::with_capacity(n),
@@ -107,6 +110,60 @@ impl EdgeMap {
                 }
             }
         }
+        self.suppress_and_link(params);
+    }
+
+    /// Canny on a colour image (the three channels, same size): the gradient is the
+    /// strongest direction of the channels' structure tensor (Di Zenzo, 1986), scaled so that
+    /// a grey image gives the same magnitudes as [`Self::detect`] on it.
+    ///
+    /// Why colour: a shaded cylinder's limb can have the luma of the background behind it
+    /// (a dark orange link against grey), and a luma detector then puts the edge on the
+    /// shading ramp pixels inside the outline, a bias every edge of the link shares. The
+    /// chroma step at the outline stays strong.
+    pub fn detect_colour(&mut self, channels: [&GrayImage; 3], params: CannyParams) {
+        for c in channels {
+            assert_eq!((c.width, c.height), (self.width, self.height));
+        }
+        for (c, out) in channels.iter().zip(self.blurred_rgb.iter_mut()) {
+            c.blur_into(&mut self.tmp, out);
+        }
+        let (w, h) = (self.width as i64, self.height as i64);
+        for v in 0..h {
+            for u in 0..w {
+                let (mut a, mut b, mut c) = (0.0f32, 0.0f32, 0.0f32);
+                for ch in &self.blurred_rgb {
+                    let (gx, gy) = ch.sobel(u, v);
+                    a += gx * gx;
+                    b += gy * gy;
+                    c += gx * gy;
+                }
+                // Mean over the channels: a grey image (three equal channels) gives |∇I|².
+                let (a, b, c) = (a / 3.0, b / 3.0, c / 3.0);
+                let half_diff = 0.5 * (a - b);
+                let root = (half_diff * half_diff + c * c).sqrt();
+                let lambda = 0.5 * (a + b) + root;
+                let i = (v * w + u) as usize;
+                let m = lambda.max(0.0).sqrt();
+                self.magnitude[i] = m;
+                if m >= params.low {
+                    // The eigenvector of λ, from the better conditioned of its two forms.
+                    let (ex, ey) = if a >= b {
+                        (lambda - b, c)
+                    } else {
+                        (c, lambda - a)
+                    };
+                    self.direction[i] = orientation_bin(ex, ey);
+                }
+            }
+        }
+        self.suppress_and_link(params);
+    }
+
+    /// Non-maximum suppression across the edge and hysteresis, from `magnitude` and
+    /// `direction`, into `bins` and `subpixel`.
+    fn suppress_and_link(&mut self, params: CannyParams) {
+        let (w, h) = (self.width as i64, self.height as i64);
         self.bins.fill(0);
         // Non-maximum suppression along the gradient, quantised to 4 directions; candidates
         // are marked 255 (weak) or 254 (strong) before hysteresis.
@@ -200,6 +257,61 @@ mod tests {
             // Horizontal gradient: bin 0.
             assert_eq!(e.bins[(v * 64 + row[0]) as usize], 1);
         }
+    }
+
+    #[test]
+    fn the_colour_detector_finds_a_step_of_equal_luma_and_agrees_with_luma_on_grey() {
+        // Orange against a grey of the same luma (Rec. 601): no luma edge, a colour one.
+        let (w, h) = (64u32, 48u32);
+        let (orange, grey) = ([200.0f32, 80.0, 30.0], [0.0f32; 3]);
+        let luma = |c: [f32; 3]| 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2];
+        let grey = grey.map(|_| luma(orange));
+        let mut channels = [0, 1, 2].map(|_| GrayImage::new(w, h));
+        for v in 0..h {
+            for u in 0..w {
+                let c = if u < 30 { orange } else { grey };
+                for (ch, x) in channels.iter_mut().zip(c) {
+                    ch.data[(v * w + u) as usize] = x;
+                }
+            }
+        }
+        let mut lum = GrayImage::new(w, h);
+        for (i, l) in lum.data.iter_mut().enumerate() {
+            *l = luma([0, 1, 2].map(|c| channels[c].data[i]));
+        }
+        let mut e = EdgeMap::new(w, h);
+        e.detect(&lum, CannyParams::default());
+        assert_eq!(e.count(), 0, "luma sees no edge");
+        let [r, g, b] = &channels;
+        e.detect_colour([r, g, b], CannyParams::default());
+        for v in 2..h - 2 {
+            let row: Vec<u32> = (0..w)
+                .filter(|&u| e.bins[(v * w + u) as usize] != 0)
+                .collect();
+            assert_eq!(row.len(), 1, "row {v}: {row:?}");
+            assert!((29..=30).contains(&row[0]));
+            assert_eq!(
+                e.bins[(v * w + row[0]) as usize],
+                1,
+                "a vertical edge: bin 0"
+            );
+        }
+        // Three equal channels: the same edges, positions and bins as luma.
+        let grey_step = step_image(w, h, 30.0);
+        let mut luma_edges = EdgeMap::new(w, h);
+        luma_edges.detect(&grey_step, CannyParams::default());
+        e.detect_colour([&grey_step, &grey_step, &grey_step], CannyParams::default());
+        assert!(e.bins == luma_edges.bins, "edge pixels or bins differ");
+        let at_edges = |m: &EdgeMap| -> Vec<[f32; 2]> {
+            (0..m.bins.len())
+                .filter(|&i| m.bins[i] != 0)
+                .map(|i| m.subpixel[i])
+                .collect()
+        };
+        assert!(
+            at_edges(&e) == at_edges(&luma_edges),
+            "sub-pixel positions differ"
+        );
     }
 
     #[test]

@@ -28,6 +28,14 @@ impl GrayImage {
         }
     }
 
+    /// Channel `c` (0 red, 1 green, 2 blue) of interleaved RGB bytes, into this image (same
+    /// size). Allocation-free.
+    pub fn set_channel_from_rgb(&mut self, rgb: &[u8], c: usize) {
+        for (g, p) in self.data.iter_mut().zip(rgb.chunks_exact(3)) {
+            *g = p[c] as f32;
+        }
+    }
+
     /// Luma of interleaved RGB bytes.
     pub fn from_rgb(width: u32, height: u32, rgb: &[u8]) -> Self {
         let mut g = Self::new(width, height);

@@ -11,6 +11,7 @@ mod distance;
 mod edges;
 mod error;
 mod features;
+mod fusion;
 mod image;
 mod servo;
 
@@ -19,5 +20,6 @@ pub use distance::OrientedDistance;
 pub use edges::{CannyParams, EdgeMap, ORIENTATION_BINS};
 pub use error::VvsError;
 pub use features::{ModelFeatures, ModelPoint};
+pub use fusion::StaticCameraFilter;
 pub use image::GrayImage;
-pub use servo::{Estimate, ServoParams, Solver, Tracker, TrackerInput};
+pub use servo::{Estimate, MatchResidual, ServoParams, Solver, Tracker, TrackerInput};

@@ -104,6 +104,11 @@ pub struct Estimate {
     pub inlier_ratio: f64,
     /// Edge and depth matches in the last iteration.
     pub matches: (usize, usize),
+    /// Information of the pose (JᵀWJ of the last iteration's matches for the six pose
+    /// parameters: rotation vector, then translation, a small motion left-multiplied in the
+    /// camera frame as the steps are; row-major, px² per unit²); zero unless converged. What
+    /// the frame says about each direction: near zero along a motion the image cannot see.
+    pub information: [f64; 36],
 }
 
 impl Estimate {
@@ -118,8 +123,21 @@ impl Estimate {
             converged: false,
             inlier_ratio: 0.0,
             matches: (0, 0),
+            information: [0.0; 36],
         }
     }
+}
+
+/// One match of [`Tracker::residuals_at`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MatchResidual {
+    /// An edge match (else a depth match).
+    pub edge: bool,
+    /// The residual, px: along the model edge's outward normal (positive: the model's
+    /// outline lies outside the image edge), or point to plane at the point's depth.
+    pub residual_px: f64,
+    /// Where the model point projects, px.
+    pub pixel: [f64; 2],
 }
 
 /// The estimator's working buffers, sized on the first frame and reused after it, so that a
@@ -170,7 +188,8 @@ pub struct Tracker {
     params: ServoParams,
     raster: Rasterizer,
     target: RenderTarget,
-    gray: GrayImage,
+    /// The real image's colour channels.
+    channels: [GrayImage; 3],
     edges: EdgeMap,
     distance: OrientedDistance,
     distance_valid: bool,
@@ -214,7 +233,7 @@ impl Tracker {
         let mut t = Self {
             raster: Rasterizer::new(&scene),
             target: RenderTarget::new(&camera),
-            gray: GrayImage::new(w, h),
+            channels: std::array::from_fn(|_| GrayImage::new(w, h)),
             edges: EdgeMap::new(w, h),
             distance: OrientedDistance::new(w, h),
             distance_valid: false,
@@ -310,8 +329,11 @@ impl Tracker {
                 want_h: self.camera.height,
             });
         }
-        self.gray.set_from_rgb(input.rgb);
-        self.edges.detect(&self.gray, self.params.canny);
+        for (c, image) in self.channels.iter_mut().enumerate() {
+            image.set_channel_from_rgb(input.rgb, c);
+        }
+        let [r, g, b] = &self.channels;
+        self.edges.detect_colour([r, g, b], self.params.canny);
         // The distance transforms wait for the first rendering, which says where to look.
         self.distance_valid = false;
         self.depth.copy_from_slice(input.depth);
@@ -380,6 +402,7 @@ impl Tracker {
         out.converged = false;
         out.inlier_ratio = 0.0;
         out.matches = (0, 0);
+        out.information = [0.0; 36];
         self.build_grid(pose, q);
         let mut lambda = 1e-3;
         // With noisy data the matches shift by a pixel from one rendering to the next, and the
@@ -502,6 +525,17 @@ impl Tracker {
         if !out.residual_px.is_finite() {
             out.converged = false;
         }
+        if out.converged && self.params.estimate_pose {
+            let m = s.weights.len();
+            for p in 0..6 {
+                for q in 0..=p {
+                    let (jp, jq) = (&s.jac[p * m..(p + 1) * m], &s.jac[q * m..(q + 1) * m]);
+                    let h = (0..m).map(|i| jp[i] * s.weights[i] * jq[i]).sum::<f64>();
+                    out.information[p * 6 + q] = h;
+                    out.information[q * 6 + p] = h;
+                }
+            }
+        }
     }
 
     /// The numeric Jacobian (central differences, paper C Section III-E) of the current
@@ -592,6 +626,32 @@ impl Tracker {
         let cost = s.r.iter().map(|&e| huber_rho(e, k)).sum::<f64>() / m as f64;
         self.scratch = s;
         Some(cost)
+    }
+
+    /// Every match's residual after rendering and matching afresh at `camera_from_base` with
+    /// joints `q` (no step): for checking a model and an image against each other, e.g. that
+    /// the edges at the true pose are unbiased. Allocates; not for the per-frame path.
+    pub fn residuals_at(&mut self, camera_from_base: DAffine3, q: &[f64]) -> Vec<MatchResidual> {
+        self.build_grid(camera_from_base, q);
+        self.render_and_match(camera_from_base, q);
+        let mut s = std::mem::take(&mut self.scratch);
+        self.uncorrected_residuals(camera_from_base, q, &mut s);
+        let out =
+            s.r.iter()
+                .zip(&self.matches)
+                .map(|(&residual_px, m)| {
+                    let f = &self.features.points[m.0];
+                    let x = self.camera_from_link[f.link].transform_point3(f.in_link.as_dvec3());
+                    let (u, v) = project(&self.camera, x);
+                    MatchResidual {
+                        edge: matches!(m.2, Target::Edge { .. }),
+                        residual_px,
+                        pixel: [u, v],
+                    }
+                })
+                .collect();
+        self.scratch = s;
+        out
     }
 
     /// The observed cloud around the robot as rendered at the starting estimate (its camera
@@ -815,7 +875,7 @@ fn project(c: &PinholeCamera, x: DVec3) -> (f64, f64) {
 
 /// Left-multiplies `pose` by the small motion (rotation vector, translation) `step[..6]`,
 /// expressed in the camera frame.
-fn apply_pose_step(step: &[f64], pose: DAffine3) -> DAffine3 {
+pub(super) fn apply_pose_step(step: &[f64], pose: DAffine3) -> DAffine3 {
     let r = DQuat::from_scaled_axis(DVec3::new(step[0], step[1], step[2]));
     DAffine3::from_rotation_translation(r, DVec3::new(step[3], step[4], step[5])) * pose
 }
@@ -899,7 +959,7 @@ fn solve_normal(
 /// solver: the system has at most 6 + 16 unknowns, and faer's factorisation allocates its
 /// factor on every call, which the tracker's per-frame path must not. False when `a` is not
 /// positive definite.
-fn cholesky_solve(a: &mut [f64], n: usize, x: &mut [f64]) -> bool {
+pub(super) fn cholesky_solve(a: &mut [f64], n: usize, x: &mut [f64]) -> bool {
     for k in 0..n {
         let d = a[k * n + k] - (0..k).map(|i| a[k * n + i].powi(2)).sum::<f64>();
         if d.is_nan() || d <= 0.0 {

@@ -208,6 +208,12 @@ const KEYS: &[KeyDoc] = &[
         "Frames in a row without convergence before the estimate is reset to the guess.",
     ),
     key(
+        "pose.fusion_time_s",
+        "Camera fixed to the robot base: converged frames are fused, each weighted by what it \
+         says about each direction, forgetting with this time constant, s (0: each frame's \
+         own estimate).",
+    ),
+    key(
         "pose.intrinsics",
         "Tracker intrinsics: \"frame\" (what each frame carries) or \"camera\" ([camera]'s).",
     ),

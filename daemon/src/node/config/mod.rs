@@ -280,6 +280,10 @@ pub struct PoseSection {
     pub estimate_joints: bool,
     /// Frames in a row without convergence before the estimate is reset to the guess.
     pub reinit_after: u32,
+    /// The camera is fixed to the robot base: converged frames are fused, weighted by what
+    /// each says about each direction, forgetting with this time constant, s (0: every frame's
+    /// own estimate).
+    pub fusion_time_s: f64,
     /// Camera intrinsics of the tracker: from each frame, or from `[camera]`.
     pub intrinsics: IntrinsicsSource,
 }
@@ -297,6 +301,7 @@ impl Default for PoseSection {
             use_depth: true,
             estimate_joints: false,
             reinit_after: 5,
+            fusion_time_s: 2.0,
             intrinsics: IntrinsicsSource::Frame,
         }
     }

@@ -198,6 +198,7 @@ impl GlanceConfig {
                 format!("must be 1..=500, found {}", p.max_iterations),
             );
         }
+        r.non_negative("pose.fusion_time_s", p.fusion_time_s);
         if p.reinit_after == 0 {
             r.bad("pose.reinit_after", "must be ≥ 1, found 0");
         }

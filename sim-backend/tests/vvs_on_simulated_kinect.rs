@@ -1,0 +1,158 @@
+//! The pose tracker on the simulated Kinect's frames of the moving arm (the stream
+//! `glance-sim --camera` publishes): the image edges agree with the model's outline at the
+//! true pose, and `glanced`'s tracker ([`PoseCore`], the code the live loop and
+//! `glanced --offline --pose` run) stays on the true camera pose while the arm moves.
+
+use glam::{DAffine3, DQuat, DVec3};
+use glance::model::embedded_robot;
+use glance::node::config::PoseSection;
+use glance::node::pose_core::PoseCore;
+use glance::node::pose_loop::PoseInputs;
+use glance::render::{PinholeCamera, RenderScene, look_at};
+use glance::vvs::{ServoParams, Tracker, TrackerInput};
+use glance_ipc::{Header, JointState, PoseStatus, RgbdFrame};
+use glance_sim::camera_sim::{ArmTrajectory, CameraSim};
+
+const EYE: DVec3 = DVec3::new(1.5, 0.9, 1.1);
+const TARGET: DVec3 = DVec3::new(0.1, 0.0, 0.55);
+
+fn camera() -> CameraSim {
+    CameraSim::with_mount(PinholeCamera::kinect_640x480(), EYE, TARGET, 7).unwrap()
+}
+
+/// Edge residuals at the true pose are centred on zero: the image edge detector finds the
+/// robot's outline where the model draws it. With a luma detector the shaded links' limbs
+/// (dark orange against grey, about the same luma) put the image edges 3–4 px inside the
+/// outline on whole links: a mean of +2.1 px that pulled the estimate 2–5 cm off.
+#[test]
+fn edges_at_the_true_pose_are_unbiased_on_the_simulated_kinect() {
+    let mut cam = camera();
+    let robot = embedded_robot();
+    let scene = RenderScene::from_robot(&robot).simplified(1e-3).0;
+    let mut tracker = Tracker::new(
+        robot.clone(),
+        scene,
+        PinholeCamera::kinect_640x480(),
+        ServoParams::default(),
+    );
+    let trajectory = ArmTrajectory::for_robot(cam.robot());
+    let truth = look_at(EYE, TARGET).unwrap();
+    let mut q = vec![0.0; robot.dof()];
+    let mut frame = RgbdFrame::boxed_zeroed();
+    let n = 640 * 480;
+    for t in [0.5, 2.0, 3.5, 6.0, 10.0] {
+        trajectory.position(t, &mut q);
+        cam.render_into(&q, &mut frame);
+        tracker
+            .set_image(TrackerInput {
+                rgb: &frame.rgb[..3 * n],
+                depth: &frame.depth[..n],
+                depth_scale: 0.001,
+            })
+            .unwrap();
+        let mut edges: Vec<f64> = tracker
+            .residuals_at(truth, &q)
+            .into_iter()
+            .filter(|m| m.edge)
+            .map(|m| m.residual_px)
+            .collect();
+        assert!(edges.len() > 200, "t = {t}: {} edge matches", edges.len());
+        let mean = edges.iter().sum::<f64>() / edges.len() as f64;
+        edges.iter_mut().for_each(|e| *e = e.abs());
+        edges.sort_by(f64::total_cmp);
+        let median = edges[edges.len() / 2];
+        // Measured: means 0.1–0.3 px, medians 0.2–0.3 px.
+        assert!(mean.abs() < 0.6, "t = {t}: mean edge residual {mean:.2} px");
+        assert!(
+            median < 0.6,
+            "t = {t}: median |edge residual| {median:.2} px"
+        );
+    }
+}
+
+/// Position (m) and rotation (°) error of an estimated camera pose in the base frame.
+fn error(estimate: &glance_ipc::Pose, truth: DAffine3) -> (f64, f64) {
+    let t = truth.inverse();
+    let (_, r, p) = t.to_scale_rotation_translation();
+    let q = DQuat::from_array(estimate.orientation);
+    (
+        (DVec3::from_array(estimate.position) - p).length(),
+        (q.inverse() * r).to_axis_angle().1.abs().to_degrees(),
+    )
+}
+
+/// Tracks `seconds` of the moving arm at `rate` (Hz) from the start of its trajectory with the
+/// joint states the simulator publishes; the error of every published estimate.
+fn track(config: &PoseSection, rate: f64, seconds: f64) -> Vec<(f64, f64)> {
+    let mut cam = camera();
+    let trajectory = ArmTrajectory::for_robot(cam.robot());
+    let truth = look_at(EYE, TARGET).unwrap();
+    let mut core = PoseCore::new(config, None, PoseInputs::default()).unwrap();
+    let dof = core.robot().dof();
+    let mut frame = RgbdFrame::boxed_zeroed();
+    let mut joints = JointState {
+        n: dof as u32,
+        ..Default::default()
+    };
+    let mut errors = Vec::new();
+    let frames = (seconds * rate) as u64;
+    for k in 0..frames {
+        let t = k as f64 / rate;
+        let stamp = (t * 1e9) as u64;
+        trajectory.position(t, &mut joints.position[..dof]);
+        joints.header = Header::new(k, stamp, stamp);
+        assert!(core.offer_joints(&joints));
+        cam.render_into(&joints.position[..dof], &mut frame);
+        frame.header = Header::new(k, stamp, stamp);
+        let mut now = stamp;
+        let e = core.process_frame(&frame, &mut || {
+            now += 1;
+            now
+        });
+        assert_eq!(e.status & PoseStatus::BAD_FRAME, 0);
+        errors.push(error(&e.camera_in_base, truth));
+    }
+    errors
+}
+
+fn percentile(v: &[(f64, f64)], p: f64, pick: impl Fn(&(f64, f64)) -> f64) -> f64 {
+    let mut x: Vec<f64> = v.iter().map(pick).collect();
+    x.sort_by(f64::total_cmp);
+    x[((x.len() - 1) as f64 * p) as usize]
+}
+
+/// From the true pose, through 11 s of the arm's trajectory (which from about 9 s passes
+/// configurations where single frames constrain the camera least: an orbit of a few degrees
+/// about the robot barely changes the image), the published estimates stay close; fusing the
+/// frames of the fixed camera keeps them closer than every frame's own estimate. 15 Hz, half
+/// the camera's rate, to keep the test short.
+#[test]
+fn the_tracker_stays_on_the_true_pose_while_the_arm_moves() {
+    let fused = track(&PoseSection::default(), 15.0, 11.0);
+    let single = track(
+        &PoseSection {
+            fusion_time_s: 0.0,
+            ..PoseSection::default()
+        },
+        15.0,
+        11.0,
+    );
+    let (fm, fr) = (
+        percentile(&fused, 0.5, |e| e.0),
+        percentile(&fused, 0.5, |e| e.1),
+    );
+    let (f90, s90) = (
+        percentile(&fused, 0.9, |e| e.0),
+        percentile(&single, 0.9, |e| e.0),
+    );
+    eprintln!(
+        "fused: median {:.1} mm {fr:.2}°, p90 {:.1} mm; single frames: median {:.1} mm, p90 {:.1} mm",
+        fm * 1e3,
+        f90 * 1e3,
+        percentile(&single, 0.5, |e| e.0) * 1e3,
+        s90 * 1e3
+    );
+    assert!(fm < 0.006 && fr < 0.3, "fused median {fm} m, {fr}°");
+    assert!(f90 < 0.015, "fused p90 {f90} m");
+    assert!(f90 < s90, "fusion p90 {f90} m, single frames {s90} m");
+}

@@ -140,13 +140,14 @@ fn glanced_tracks_the_simulated_arm_against_ground_truth() {
         q(&dts, 1.0) * 1e3,
         q(&drs, 1.0),
     );
-    // Bounds of what the tracker achieves today on the moving arm (median ≈ 5 mm and 1–1.5°,
-    // the rotation mostly about the vertical); the targets are tighter.
+    // The accuracy targets (5 mm, 0.5°) on the median; measured 2.0 mm 0.18°, p90
+    // 3.2 mm 0.54° (colour edges and the fusion of the fixed camera's frames; before them
+    // about 5 mm and 1–1.5°, the rotation mostly about the vertical).
     assert!(
-        q(&dts, 0.5) < 0.01 && q(&drs, 0.5) < 2.0,
+        q(&dts, 0.5) < 0.005 && q(&drs, 0.5) < 0.5,
         "median error {:.1} mm {:.2}°",
         q(&dts, 0.5) * 1e3,
         q(&drs, 0.5)
     );
-    assert!(q(&dts, 0.9) < 0.02 && q(&drs, 0.9) < 3.5, "p90 error");
+    assert!(q(&dts, 0.9) < 0.01 && q(&drs, 0.9) < 1.5, "p90 error");
 }

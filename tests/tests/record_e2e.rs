@@ -266,9 +266,16 @@ fn record_read_independently_offline_twice_and_replay() {
         e[e.len() / 2]
     };
     let (off, live) = (median(&offline_poses), median(&live_poses));
-    // Measured: 9 mm offline, 10 mm live (which skipped half the frames in a debug build).
+    eprintln!(
+        "median position error: offline {:.1} mm, live {:.1} mm",
+        off * 1e3,
+        live * 1e3
+    );
+    // Measured (camera position, the 5 s from the tracker's start): 5.7 mm offline, 7.3 mm
+    // live; before the colour edges and the fusion of frames 9–28 mm offline and 8–10 mm
+    // live, varying from recording to recording.
     assert!(
-        off < 0.03 && off < 1.5 * live + 0.005,
+        off < 0.015 && off < 1.5 * live + 0.005,
         "median position error offline {off} m, live {live} m"
     );
 

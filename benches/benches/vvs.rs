@@ -1,4 +1,5 @@
-//! Virtual visual servoing, one core, 640×480 (paper C): the real image's features (Canny),
+//! Virtual visual servoing, one core, 640×480 (paper C): the real image's features (colour
+//! Canny; luma Canny as the baseline in the same run),
 //! one servoing iteration (render, match, numeric Jacobian, step; the first of a frame also
 //! builds the distance transforms and the point grid), and a whole frame from a 2 cm / 1°
 //! offset, on frames of the simulated Kinect (noise, missing depth, table, object): the
@@ -14,7 +15,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use glam::{DAffine3, DQuat, DVec3};
 use glance::model::{RobotModel, embedded_robot, embedded_robot_fine, load_urdf};
 use glance::render::{RenderScene, look_at};
-use glance::vvs::{ServoParams, Tracker, TrackerInput};
+use glance::vvs::{CannyParams, EdgeMap, GrayImage, ServoParams, Tracker, TrackerInput};
 use glance_ipc::RgbdFrame;
 use glance_sim::camera_sim::CameraSim;
 
@@ -66,6 +67,16 @@ fn bench(c: &mut Criterion) {
         let mut tracker = Tracker::new(case.model.clone(), scene, camera, ServoParams::default());
         group.bench_function(format!("image_features_640x480/{}", case.name), |b| {
             b.iter(|| tracker.set_image(input).unwrap())
+        });
+        // Baseline in the same run: Canny on the luma image, what the tracker did before it
+        // took the colour gradient (paper C's detector works on grey levels).
+        let mut gray = GrayImage::new(camera.width, camera.height);
+        let mut edges = EdgeMap::new(camera.width, camera.height);
+        group.bench_function(format!("luma_canny_640x480/{}", case.name), |b| {
+            b.iter(|| {
+                gray.set_from_rgb(input.rgb);
+                edges.detect(&gray, CannyParams::default());
+            })
         });
         let start = DAffine3::from_rotation_translation(
             DQuat::from_scaled_axis(DVec3::new(0.01, -0.01, 0.005)),

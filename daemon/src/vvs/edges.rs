@@ -49,6 +49,42 @@ pub fn orientation_bin(gx: f32, gy: f32) -> u8 {
     if x > 0.0 { k } else { 7 - k }
 }
 
+/// The channels' mean structure tensor (Σgx², Σgy², Σgx·gy)/3 of Sobel gradients at interior
+/// pixel `i` of row-major images `w` wide.
+#[inline(always)]
+fn interior_tensor(channels: &[&[f32]; 3], i: usize, w: usize) -> (f32, f32, f32) {
+    let (mut a, mut b, mut c) = (0.0f32, 0.0f32, 0.0f32);
+    for d in channels {
+        let gx = (d[i + 1 - w] + 2.0 * d[i + 1] + d[i + 1 + w])
+            - (d[i - 1 - w] + 2.0 * d[i - 1] + d[i - 1 + w]);
+        let gy = (d[i + w - 1] + 2.0 * d[i + w] + d[i + w + 1])
+            - (d[i - w - 1] + 2.0 * d[i - w] + d[i - w + 1]);
+        a += gx * gx;
+        b += gy * gy;
+        c += gx * gy;
+    }
+    (a / 3.0, b / 3.0, c / 3.0)
+}
+
+/// [`interior_tensor`] at any pixel, the border clamped.
+fn border_tensor(channels: &[GrayImage; 3], u: i64, v: i64) -> (f32, f32, f32) {
+    let (mut a, mut b, mut c) = (0.0f32, 0.0f32, 0.0f32);
+    for ch in channels {
+        let (gx, gy) = ch.sobel(u, v);
+        a += gx * gx;
+        b += gy * gy;
+        c += gx * gy;
+    }
+    (a / 3.0, b / 3.0, c / 3.0)
+}
+
+/// The larger eigenvalue of the symmetric 2×2 tensor [[a, c], [c, b]].
+#[inline(always)]
+fn largest_eigenvalue((a, b, c): (f32, f32, f32)) -> f32 {
+    let half_diff = 0.5 * (a - b);
+    0.5 * (a + b) + (half_diff * half_diff + c * c).sqrt()
+}
+
 /// Edge pixels with orientation bins, and the scratch buffers of the detector.
 #[derive(Debug, Clone)]
 pub struct EdgeMap {
@@ -65,6 +101,8 @@ pub struct EdgeMap {
     tmp: GrayImage,
     /// The blurred colour channels of [`Self::detect_colour`].
     blurred_rgb: [GrayImage; 3],
+    /// One row of the structure tensor's three entries.
+    tensor_rows: [Vec<f32>; 3],
     magnitude: Vec<f32>,
     direction: Vec<u8>,
     stack: Vec<u32>,
@@ -82,6 +120,7 @@ impl EdgeMap {
             blurred: GrayImage::new(width, height),
             tmp: GrayImage::new(width, height),
             blurred_rgb: std::array::from_fn(|_| GrayImage::new(width, height)),
+            tensor_rows: std::array::from_fn(|_| vec![0.0; width as usize]),
             magnitude: vec![0.0; n],
             direction: vec![0; n],
             stack: Vec::with_capacity(n),
@@ -128,33 +167,71 @@ impl EdgeMap {
         for (c, out) in channels.iter().zip(self.blurred_rgb.iter_mut()) {
             c.blur_into(&mut self.tmp, out);
         }
-        let (w, h) = (self.width as i64, self.height as i64);
+        let (w, h) = (self.width as usize, self.height as usize);
+        let [r, g, b] = &self.blurred_rgb;
+        let data = [r.data.as_slice(), g.data.as_slice(), b.data.as_slice()];
+        // Magnitudes first, a row at a time through the three-pixel windows of the rows above,
+        // at and below (bounds-check free, so the compiler vectorises it: most of the time is
+        // here); orientations after, for the few pixels that can be edges.
+        let rows = &mut self.tensor_rows;
+        for v in 1..h.saturating_sub(1) {
+            for row in rows.iter_mut() {
+                row.fill(0.0);
+            }
+            let [ra, rb, rc] = rows;
+            for d in data {
+                let (up, mid, down) = (
+                    &d[(v - 1) * w..v * w],
+                    &d[v * w..(v + 1) * w],
+                    &d[(v + 1) * w..(v + 2) * w],
+                );
+                let windows = up.windows(3).zip(mid.windows(3)).zip(down.windows(3));
+                let outs = ra[1..]
+                    .iter_mut()
+                    .zip(rb[1..].iter_mut())
+                    .zip(rc[1..].iter_mut());
+                for (((t, m), b), ((a, bb), c)) in windows.zip(outs) {
+                    let gx = (t[2] + 2.0 * m[2] + b[2]) - (t[0] + 2.0 * m[0] + b[0]);
+                    let gy = (b[0] + 2.0 * b[1] + b[2]) - (t[0] + 2.0 * t[1] + t[2]);
+                    *a += gx * gx;
+                    *bb += gy * gy;
+                    *c += gx * gy;
+                }
+            }
+            let out = &mut self.magnitude[v * w..(v + 1) * w];
+            for (((o, a), b), c) in out.iter_mut().zip(ra.iter()).zip(rb.iter()).zip(rc.iter()) {
+                *o = largest_eigenvalue((a / 3.0, b / 3.0, c / 3.0))
+                    .max(0.0)
+                    .sqrt();
+            }
+        }
+        // The border pixels, clamped.
         for v in 0..h {
             for u in 0..w {
-                let (mut a, mut b, mut c) = (0.0f32, 0.0f32, 0.0f32);
-                for ch in &self.blurred_rgb {
-                    let (gx, gy) = ch.sobel(u, v);
-                    a += gx * gx;
-                    b += gy * gy;
-                    c += gx * gy;
+                if v == 0 || v + 1 == h || u == 0 || u + 1 == w {
+                    let t = border_tensor(&self.blurred_rgb, u as i64, v as i64);
+                    self.magnitude[v * w + u] = largest_eigenvalue(t).max(0.0).sqrt();
                 }
-                // Mean over the channels: a grey image (three equal channels) gives |∇I|².
-                let (a, b, c) = (a / 3.0, b / 3.0, c / 3.0);
-                let half_diff = 0.5 * (a - b);
-                let root = (half_diff * half_diff + c * c).sqrt();
-                let lambda = 0.5 * (a + b) + root;
-                let i = (v * w + u) as usize;
-                let m = lambda.max(0.0).sqrt();
-                self.magnitude[i] = m;
-                if m >= params.low {
-                    // The eigenvector of λ, from the better conditioned of its two forms.
-                    let (ex, ey) = if a >= b {
-                        (lambda - b, c)
-                    } else {
-                        (c, lambda - a)
-                    };
-                    self.direction[i] = orientation_bin(ex, ey);
-                }
+            }
+        }
+        let low = params.low;
+        for i in 0..w * h {
+            if self.magnitude[i] >= low {
+                let (u, v) = (i % w, i / w);
+                let t = if v == 0 || v + 1 == h || u == 0 || u + 1 == w {
+                    border_tensor(&self.blurred_rgb, u as i64, v as i64)
+                } else {
+                    interior_tensor(&data, i, w)
+                };
+                let (a, b, c) = t;
+                let lambda = largest_eigenvalue(t);
+                // The eigenvector of λ, from the better conditioned of its two forms.
+                let (ex, ey) = if a >= b {
+                    (lambda - b, c)
+                } else {
+                    (c, lambda - a)
+                };
+                self.direction[i] = orientation_bin(ex, ey);
             }
         }
         self.suppress_and_link(params);

@@ -94,6 +94,55 @@ fn from_a_small_offset_the_pose_converges_to_the_truth() {
     }
 }
 
+/// A 10° start (the image of the robot moved by up to 90 px, beyond the 40 px edge search)
+/// in several directions: the coarse-to-fine search converges from more of them than the
+/// fixed radius does, and to the truth.
+#[test]
+fn the_coarse_to_fine_search_converges_from_farther() {
+    let camera = PinholeCamera::kinect_640x480();
+    let (cam, q) = truth();
+    let (rgb, depth) = synthetic_frame(&embedded_robot_fine(), &q, cam, &camera);
+    let axes = [
+        DVec3::new(1.0, 0.0, 0.0),
+        DVec3::new(0.0, 1.0, 0.0),
+        DVec3::new(0.0, 0.0, 1.0),
+        DVec3::new(1.0, 1.0, 0.0),
+        DVec3::new(-1.0, 0.5, 1.0),
+        DVec3::new(0.5, -1.0, -0.5),
+    ];
+    let mut converged = Vec::new();
+    for coarse in [1.0, glance::vvs::COARSE_SEARCH_FROM_GUESS] {
+        let mut tracker = tracker_on(
+            ServoParams {
+                coarse_search: coarse,
+                ..ServoParams::default()
+            },
+            &rgb,
+            &depth,
+        );
+        let ok = axes
+            .iter()
+            .filter(|a| {
+                let start = DAffine3::from_quat(DQuat::from_scaled_axis(
+                    a.normalize() * 10f64.to_radians(),
+                )) * cam;
+                let est = tracker.estimate(start, &q).unwrap();
+                let (t, r) = pose_error(est.camera_from_base, cam);
+                t < 0.01 && r < 0.5
+            })
+            .count();
+        converged.push(ok);
+    }
+    eprintln!(
+        "from 10°: {} of 6 fixed, {} of 6 coarse to fine",
+        converged[0], converged[1]
+    );
+    assert!(
+        converged[1] > converged[0] && converged[1] >= 4,
+        "{converged:?}"
+    );
+}
+
 #[test]
 fn bad_frames_are_errors_or_flagged_estimates() {
     let camera = PinholeCamera::kinect_640x480();

@@ -49,6 +49,11 @@ pub struct ExperimentVvsArgs {
     /// arm joint off by up to ±5°, the joints estimated); 0 skips it.
     #[arg(long, default_value_t = 4)]
     pub joint_runs: usize,
+    /// Coarse to fine: the first iteration searches this many times farther for matches,
+    /// shrinking by 0.6 per iteration (1: the fixed search radius), as `glanced` does when it
+    /// starts from its guess.
+    #[arg(long, default_value_t = glance::vvs::COARSE_SEARCH_FROM_GUESS)]
+    pub coarse_search: f32,
 }
 
 /// One run of the joint study.
@@ -272,6 +277,7 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
             .map(|(label, surface)| {
                 let params = ServoParams {
                     surface_points: surface,
+                    coarse_search: args.coarse_search,
                     ..ServoParams::default()
                 };
                 (

@@ -14,7 +14,9 @@ use super::config::PoseSection;
 use super::pose_loop::{PoseInputs, PoseLoopError, PoseLoopSummary};
 use crate::model::{RobotModel, embedded_robot, load_urdf};
 use crate::render::{PinholeCamera, RenderScene, look_at};
-use crate::vvs::{Estimate, ServoParams, StaticCameraFilter, Tracker, TrackerInput};
+use crate::vvs::{
+    COARSE_SEARCH_FROM_GUESS, Estimate, ServoParams, StaticCameraFilter, Tracker, TrackerInput,
+};
 
 /// Joint states kept for matching frames by time: at 650 Hz, about 400 ms.
 const JOINT_HISTORY: usize = 256;
@@ -49,6 +51,9 @@ pub struct PoseCore {
     /// Source stamp of the last fused frame, ns.
     last_fused_ns: Option<u64>,
     misses: u32,
+    /// No frame has converged since the start or the last reset: the estimate is the guess,
+    /// and the tracker searches coarse to fine.
+    from_guess: bool,
     summary: PoseLoopSummary,
     seq: u64,
     size_warned: bool,
@@ -101,6 +106,7 @@ impl PoseCore {
             filter: StaticCameraFilter::new(config.fusion_time_s),
             last_fused_ns: None,
             misses: 0,
+            from_guess: true,
             summary: PoseLoopSummary::default(),
             seq: 0,
             size_warned: false,
@@ -181,6 +187,17 @@ impl PoseCore {
                     self.params,
                 )),
             };
+            let coarse = if self.from_guess {
+                COARSE_SEARCH_FROM_GUESS
+            } else {
+                1.0
+            };
+            if t.params().coarse_search != coarse {
+                t.set_params(ServoParams {
+                    coarse_search: coarse,
+                    ..self.params
+                });
+            }
             let n = (k.width * k.height) as usize;
             // Joints nearest in time to the frame.
             match self
@@ -237,6 +254,7 @@ impl PoseCore {
                         .map_or(0.0, |t| stamp.saturating_sub(t) as f64 * 1e-9);
                     self.last_fused_ns = Some(stamp);
                     self.pose = self.filter.update(e, dt);
+                    self.from_guess = false;
                     msg.camera_in_base = to_pose(&self.pose);
                     self.misses = 0;
                     self.summary.converged += 1;
@@ -246,6 +264,7 @@ impl PoseCore {
                     if self.misses >= self.reinit_after {
                         self.pose = self.guess;
                         self.filter.reset();
+                        self.from_guess = true;
                         self.last_fused_ns = None;
                         self.misses = 0;
                         status |= PoseStatus::REINITIALISED;

@@ -22,4 +22,6 @@ pub use error::VvsError;
 pub use features::{ModelFeatures, ModelPoint};
 pub use fusion::StaticCameraFilter;
 pub use image::GrayImage;
-pub use servo::{Estimate, MatchResidual, ServoParams, Solver, Tracker, TrackerInput};
+pub use servo::{
+    COARSE_SEARCH_FROM_GUESS, Estimate, MatchResidual, ServoParams, Solver, Tracker, TrackerInput,
+};

@@ -24,6 +24,11 @@ pub enum Solver {
     LevenbergMarquardt,
 }
 
+/// [`ServoParams::coarse_search`] for a start from a guess rather than from the last frame's
+/// estimate (`glanced` after start-up and after a reset, `glance experiment vvs`): in the
+/// convergence study it took 10° starts from 3–4 in 10 runs to 5–7.
+pub const COARSE_SEARCH_FROM_GUESS: f32 = 5.0;
+
 /// Settings of the estimator.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ServoParams {
@@ -49,6 +54,11 @@ pub struct ServoParams {
     pub edge_search_px: f32,
     /// Depth matches farther than this are ignored, m.
     pub depth_search_m: f32,
+    /// Coarse to fine: the first iteration searches this many times farther for edge and
+    /// depth matches, the factor shrinking by 0.6 per iteration down to 1 (1: off). For a
+    /// start far from the truth, e.g. the configured guess: a rotation of 10° moves the image
+    /// of a robot 1.7 m away by up to 90 px, beyond the normal search.
+    pub coarse_search: f32,
     /// Weight of a 3-D residual (converted to pixels at its depth) against a 2-D one.
     pub depth_weight: f64,
     /// Huber threshold, px: larger residuals are down-weighted.
@@ -75,6 +85,7 @@ impl Default for ServoParams {
             joint_prior_deg: 10.0,
             edge_search_px: 40.0,
             depth_search_m: 0.08,
+            coarse_search: 1.0,
             depth_weight: 1.0,
             huber_px: 3.0,
             tol_rotation: 5e-4,
@@ -186,6 +197,8 @@ pub struct Tracker {
     scene: RenderScene,
     camera: PinholeCamera,
     params: ServoParams,
+    /// This iteration's factor on the search radii ([`ServoParams::coarse_search`]).
+    search_scale: f32,
     raster: Rasterizer,
     target: RenderTarget,
     /// The real image's colour channels.
@@ -249,6 +262,7 @@ impl Tracker {
             moved_links: vec![DAffine3::IDENTITY; n],
             fk_joints: Vec::with_capacity(robot.dof()),
             scratch: Scratch::default(),
+            search_scale: 1.0,
             robot,
             scene,
             camera,
@@ -413,6 +427,7 @@ impl Tracker {
         let cost = |res: &[f64]| -> f64 { res.iter().map(|&e| huber_rho(e, k_huber)).sum() };
         for it in 0..self.params.max_iterations {
             out.iterations = it + 1;
+            self.search_scale = (self.params.coarse_search * 0.6f32.powi(it as i32)).max(1.0);
             for (j, d) in out.joints.iter_mut().zip(q.iter().zip(&s.dq)) {
                 *j = d.0 + d.1;
             }
@@ -519,6 +534,7 @@ impl Tracker {
         for (j, d) in out.joints.iter_mut().zip(q.iter().zip(&s.dq)) {
             *j = d.0 + d.1;
         }
+        self.search_scale = 1.0;
         out.camera_from_base = pose;
         out.joint_corrections.clear();
         out.joint_corrections.extend_from_slice(&s.dq);
@@ -677,7 +693,10 @@ impl Tracker {
                 }
             }
         }
-        let margin = Vec3::splat(0.12);
+        // Room for the widest depth search of the frame.
+        let margin = Vec3::splat(
+            0.12f32.max(self.params.depth_search_m * self.params.coarse_search.max(1.0) + 0.04),
+        );
         self.grid.build(
             &self.camera,
             &self.depth,
@@ -737,7 +756,7 @@ impl Tracker {
                             ev as f64 + 0.5 + sp[1] as f64,
                         ];
                         let d = ((at[0] - u).powi(2) + (at[1] - v).powi(2)).sqrt();
-                        if d <= self.params.edge_search_px as f64 {
+                        if d <= (self.params.edge_search_px * self.search_scale) as f64 {
                             let normal = [normal.x as f64, normal.y as f64];
                             let offset = [offset.x as f64, offset.y as f64];
                             self.matches
@@ -749,7 +768,8 @@ impl Tracker {
                     if surface == 0 {
                         continue;
                     }
-                    if let Some(p) = self.grid.nearest(x.as_vec3(), self.params.depth_search_m) {
+                    let radius = self.params.depth_search_m * self.search_scale;
+                    if let Some(p) = self.grid.nearest(x.as_vec3(), radius) {
                         let n = normal.as_dvec3();
                         self.matches.push((k, 1, Target::Point(p.as_dvec3(), n)));
                     }
@@ -764,7 +784,7 @@ impl Tracker {
         let Some([u0, u1, v0, v1]) = self.target.drawn_bounds() else {
             return;
         };
-        let r = self.params.edge_search_px.ceil() as u32 + 2;
+        let r = (self.params.edge_search_px * self.search_scale).ceil() as u32 + 2;
         let (w, h) = (self.camera.width - 1, self.camera.height - 1);
         let [a0, a1, b0, b1] = self.distance.region();
         // Whether the region already holds the box grown by the search radius (clamped to

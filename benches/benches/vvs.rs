@@ -1,5 +1,6 @@
-//! Virtual visual servoing, one core, 640×480 (paper C): the real image's features (colour
-//! Canny; luma Canny as the baseline in the same run),
+//! Virtual visual servoing, one core, 640×480 (paper C): the real image's features (taking
+//! the frame; colour Canny round the robot and over the frame; luma Canny over the frame as
+//! the baseline in the same run),
 //! one servoing iteration (render, match, numeric Jacobian, step; the first of a frame also
 //! builds the distance transforms and the point grid), and a whole frame from a 2 cm / 1°
 //! offset, on frames of the simulated Kinect (noise, missing depth, table, object): the
@@ -65,15 +66,37 @@ fn bench(c: &mut Criterion) {
             scene = scene.simplified(e).0;
         }
         let mut tracker = Tracker::new(case.model.clone(), scene, camera, ServoParams::default());
-        group.bench_function(format!("image_features_640x480/{}", case.name), |b| {
+        group.bench_function(format!("set_image_640x480/{}", case.name), |b| {
             b.iter(|| tracker.set_image(input).unwrap())
         });
-        // Baseline in the same run: Canny on the luma image, what the tracker did before it
-        // took the colour gradient (paper C's detector works on grey levels).
-        let mut gray = GrayImage::new(camera.width, camera.height);
+        // The edges: colour Canny over the region round the rendered robot that the
+        // tracker's first iteration computes them in (its drawn box grown by the search
+        // radius and a margin, 58 px), and over the whole frame; the baseline in the same run
+        // is Canny on the luma image of the whole frame, what the tracker did before it took
+        // the colour gradient and looked only round the robot.
+        tracker.estimate(cam, &q).unwrap();
+        let [u0, u1, v0, v1] = tracker.rendering().drawn_bounds().unwrap();
+        let region = [
+            u0.saturating_sub(58),
+            u1 + 58,
+            v0.saturating_sub(58),
+            v1 + 58,
+        ];
+        let mut channels = [0, 1, 2].map(|_| GrayImage::new(camera.width, camera.height));
+        for (c, image) in channels.iter_mut().enumerate() {
+            image.set_channel_from_rgb(input.rgb, c);
+        }
         let mut edges = EdgeMap::new(camera.width, camera.height);
-        group.bench_function(format!("luma_canny_640x480/{}", case.name), |b| {
-            b.iter(|| {
+        let [r, g, b] = &channels;
+        group.bench_function(format!("colour_canny_robot_region/{}", case.name), |bn| {
+            bn.iter(|| edges.detect_colour_in([r, g, b], CannyParams::default(), region))
+        });
+        group.bench_function(format!("colour_canny_640x480/{}", case.name), |bn| {
+            bn.iter(|| edges.detect_colour([r, g, b], CannyParams::default()))
+        });
+        let mut gray = GrayImage::new(camera.width, camera.height);
+        group.bench_function(format!("luma_canny_640x480/{}", case.name), |bn| {
+            bn.iter(|| {
                 gray.set_from_rgb(input.rgb);
                 edges.detect(&gray, CannyParams::default());
             })

@@ -149,7 +149,8 @@ impl EdgeMap {
                 }
             }
         }
-        self.suppress_and_link(params);
+        let full = [0, self.width as usize - 1, 0, self.height as usize - 1];
+        self.suppress_and_link(params, full);
     }
 
     /// Canny on a colour image (the three channels, same size): the gradient is the
@@ -161,35 +162,71 @@ impl EdgeMap {
     /// shading ramp pixels inside the outline, a bias every edge of the link shares. The
     /// chroma step at the outline stays strong.
     pub fn detect_colour(&mut self, channels: [&GrayImage; 3], params: CannyParams) {
+        let full = [0, self.width - 1, 0, self.height - 1];
+        self.detect_colour_in(channels, params, full);
+    }
+
+    /// [`Self::detect_colour`] within `region` only (`[u0, u1, v0, v1]`, inclusive, clamped to
+    /// the image); no edges outside it. The tracker looks for edges only round the rendered
+    /// robot (where its distance transforms are), a fraction of the frame.
+    pub fn detect_colour_in(
+        &mut self,
+        channels: [&GrayImage; 3],
+        params: CannyParams,
+        region: [u32; 4],
+    ) {
         for c in channels {
             assert_eq!((c.width, c.height), (self.width, self.height));
         }
-        for (c, out) in channels.iter().zip(self.blurred_rgb.iter_mut()) {
-            c.blur_into(&mut self.tmp, out);
-        }
         let (w, h) = (self.width as usize, self.height as usize);
+        let [u0, u1, v0, v1] = [
+            (region[0] as usize).min(w - 1),
+            (region[1] as usize).min(w - 1),
+            (region[2] as usize).min(h - 1),
+            (region[3] as usize).min(h - 1),
+        ];
+        if u0 > u1 || v0 > v1 {
+            self.bins.fill(0);
+            return;
+        }
+        // Non-maximum suppression reads the magnitudes one pixel round the region, their
+        // Sobel gradients the blurred image one more.
+        let grow =
+            |a: usize, b: usize, k: usize, n: usize| (a.saturating_sub(k), (b + k).min(n - 1));
+        let (mu0, mu1) = grow(u0, u1, 1, w);
+        let (mv0, mv1) = grow(v0, v1, 1, h);
+        let (bu0, bu1) = grow(u0, u1, 2, w);
+        let (bv0, bv1) = grow(v0, v1, 2, h);
+        for (c, out) in channels.iter().zip(self.blurred_rgb.iter_mut()) {
+            c.blur_region_into(&mut self.tmp, out, [bu0, bu1, bv0, bv1]);
+        }
         let [r, g, b] = &self.blurred_rgb;
         let data = [r.data.as_slice(), g.data.as_slice(), b.data.as_slice()];
         // Magnitudes first, a row at a time through the three-pixel windows of the rows above,
         // at and below (bounds-check free, so the compiler vectorises it: most of the time is
         // here); orientations after, for the few pixels that can be edges.
+        let (iu0, iu1) = (mu0.max(1), mu1.min(w.saturating_sub(2)));
         let rows = &mut self.tensor_rows;
-        for v in 1..h.saturating_sub(1) {
+        for v in mv0.max(1)..=mv1.min(h.saturating_sub(2)) {
+            if iu0 > iu1 {
+                break;
+            }
             for row in rows.iter_mut() {
-                row.fill(0.0);
+                row[iu0..=iu1].fill(0.0);
             }
             let [ra, rb, rc] = rows;
             for d in data {
+                let span = iu0 - 1..iu1 + 2;
                 let (up, mid, down) = (
-                    &d[(v - 1) * w..v * w],
-                    &d[v * w..(v + 1) * w],
-                    &d[(v + 1) * w..(v + 2) * w],
+                    &d[(v - 1) * w..v * w][span.clone()],
+                    &d[v * w..(v + 1) * w][span.clone()],
+                    &d[(v + 1) * w..(v + 2) * w][span],
                 );
                 let windows = up.windows(3).zip(mid.windows(3)).zip(down.windows(3));
-                let outs = ra[1..]
+                let outs = ra[iu0..=iu1]
                     .iter_mut()
-                    .zip(rb[1..].iter_mut())
-                    .zip(rc[1..].iter_mut());
+                    .zip(rb[iu0..=iu1].iter_mut())
+                    .zip(rc[iu0..=iu1].iter_mut());
                 for (((t, m), b), ((a, bb), c)) in windows.zip(outs) {
                     let gx = (t[2] + 2.0 * m[2] + b[2]) - (t[0] + 2.0 * m[0] + b[0]);
                     let gy = (b[0] + 2.0 * b[1] + b[2]) - (t[0] + 2.0 * t[1] + t[2]);
@@ -198,16 +235,21 @@ impl EdgeMap {
                     *c += gx * gy;
                 }
             }
-            let out = &mut self.magnitude[v * w..(v + 1) * w];
-            for (((o, a), b), c) in out.iter_mut().zip(ra.iter()).zip(rb.iter()).zip(rc.iter()) {
+            let out = &mut self.magnitude[v * w + iu0..=v * w + iu1];
+            for (((o, a), b), c) in out
+                .iter_mut()
+                .zip(&ra[iu0..=iu1])
+                .zip(&rb[iu0..=iu1])
+                .zip(&rc[iu0..=iu1])
+            {
                 *o = largest_eigenvalue((a / 3.0, b / 3.0, c / 3.0))
                     .max(0.0)
                     .sqrt();
             }
         }
-        // The border pixels, clamped.
-        for v in 0..h {
-            for u in 0..w {
+        // The image's border pixels in the region, clamped.
+        for v in mv0..=mv1 {
+            for u in mu0..=mu1 {
                 if v == 0 || v + 1 == h || u == 0 || u + 1 == w {
                     let t = border_tensor(&self.blurred_rgb, u as i64, v as i64);
                     self.magnitude[v * w + u] = largest_eigenvalue(t).max(0.0).sqrt();
@@ -215,9 +257,12 @@ impl EdgeMap {
             }
         }
         let low = params.low;
-        for i in 0..w * h {
-            if self.magnitude[i] >= low {
-                let (u, v) = (i % w, i / w);
+        for v in mv0..=mv1 {
+            for u in mu0..=mu1 {
+                let i = v * w + u;
+                if self.magnitude[i] < low {
+                    continue;
+                }
                 let t = if v == 0 || v + 1 == h || u == 0 || u + 1 == w {
                     border_tensor(&self.blurred_rgb, u as i64, v as i64)
                 } else {
@@ -234,21 +279,22 @@ impl EdgeMap {
                 self.direction[i] = orientation_bin(ex, ey);
             }
         }
-        self.suppress_and_link(params);
+        self.suppress_and_link(params, [u0, u1, v0, v1]);
     }
 
     /// Non-maximum suppression across the edge and hysteresis, from `magnitude` and
     /// `direction`, into `bins` and `subpixel`.
-    fn suppress_and_link(&mut self, params: CannyParams) {
+    fn suppress_and_link(&mut self, params: CannyParams, region: [usize; 4]) {
         let (w, h) = (self.width as i64, self.height as i64);
+        let [u0, u1, v0, v1] = region.map(|x| x as i64);
         self.bins.fill(0);
         // Non-maximum suppression along the gradient, quantised to 4 directions; candidates
         // are marked 255 (weak) or 254 (strong) before hysteresis.
         const WEAK: u8 = 255;
         const STRONG: u8 = 254;
         self.stack.clear();
-        for v in 1..h - 1 {
-            for u in 1..w - 1 {
+        for v in v0.max(1)..=v1.min(h - 2) {
+            for u in u0.max(1)..=u1.min(w - 2) {
                 let i = (v * w + u) as usize;
                 let m = self.magnitude[i];
                 if m < params.low {
@@ -389,6 +435,43 @@ mod tests {
             at_edges(&e) == at_edges(&luma_edges),
             "sub-pixel positions differ"
         );
+    }
+
+    #[test]
+    fn the_colour_detector_in_a_region_finds_the_same_edges_there_and_none_elsewhere() {
+        let (w, h) = (64u32, 48u32);
+        let mut img = GrayImage::new(w, h);
+        for v in 0..h {
+            for u in 0..w {
+                // A tilted step and a vertical one: edges in several bins.
+                let a = (u as f32) < 20.0 + 0.4 * v as f32;
+                let b = u > 50;
+                img.data[(v * w + u) as usize] = if a || b { 40.0 } else { 200.0 };
+            }
+        }
+        let mut full = EdgeMap::new(w, h);
+        full.detect_colour([&img, &img, &img], CannyParams::default());
+        let mut part = EdgeMap::new(w, h);
+        part.detect_colour_in([&img, &img, &img], CannyParams::default(), [10, 40, 5, 30]);
+        let mut inside = 0;
+        for v in 0..h {
+            for u in 0..w {
+                let i = (v * w + u) as usize;
+                if (10..=40).contains(&u) && (5..=30).contains(&v) {
+                    assert_eq!(part.bins[i], full.bins[i], "({u}, {v})");
+                    if part.bins[i] != 0 {
+                        assert_eq!(part.subpixel[i], full.subpixel[i]);
+                        inside += 1;
+                    }
+                } else {
+                    assert_eq!(part.bins[i], 0, "({u}, {v}) is outside the region");
+                }
+            }
+        }
+        assert!(inside > 20, "{inside} edge pixels in the region");
+        // The whole image as the region is the same as the full detector.
+        part.detect_colour_in([&img, &img, &img], CannyParams::default(), [0, 999, 0, 999]);
+        assert!(part.bins == full.bins);
     }
 
     #[test]

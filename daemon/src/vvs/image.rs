@@ -87,6 +87,43 @@ impl GrayImage {
         }
     }
 
+    /// [`Self::blur_into`] for the pixels of `region` only (`[u0, u1, v0, v1]`, inclusive,
+    /// within the image); `out` elsewhere is left as it was.
+    pub fn blur_region_into(&self, tmp: &mut GrayImage, out: &mut GrayImage, region: [usize; 4]) {
+        const K: [f32; 5] = [0.054_488, 0.244_201, 0.402_620, 0.244_201, 0.054_488];
+        let (w, h) = (self.width as usize, self.height as usize);
+        let [u0, u1, v0, v1] = region;
+        // Rows two beyond the region for the vertical pass.
+        for v in v0.saturating_sub(2)..=(v1 + 2).min(h - 1) {
+            let row = &self.data[v * w..(v + 1) * w];
+            let dst = &mut tmp.data[v * w..(v + 1) * w];
+            for u in u0..=u1 {
+                dst[u] = if u >= 2 && u + 2 < w {
+                    K[0] * row[u - 2]
+                        + K[1] * row[u - 1]
+                        + K[2] * row[u]
+                        + K[3] * row[u + 1]
+                        + K[4] * row[u + 2]
+                } else {
+                    (0..5)
+                        .map(|k| K[k] * row[(u + k).saturating_sub(2).min(w - 1)])
+                        .sum()
+                };
+            }
+        }
+        for v in v0..=v1 {
+            let r = |k: usize| (v + k).saturating_sub(2).min(h - 1) * w;
+            let rows = [r(0), r(1), r(2), r(3), r(4)];
+            for u in u0..=u1 {
+                out.data[v * w + u] = K[0] * tmp.data[rows[0] + u]
+                    + K[1] * tmp.data[rows[1] + u]
+                    + K[2] * tmp.data[rows[2] + u]
+                    + K[3] * tmp.data[rows[3] + u]
+                    + K[4] * tmp.data[rows[4] + u];
+            }
+        }
+    }
+
     /// Sobel gradient (gx, gy) at (u, v), clamped at the border.
     #[inline]
     pub fn sobel(&self, u: i64, v: i64) -> (f32, f32) {

@@ -308,7 +308,8 @@ impl Tracker {
         self.reserve();
     }
 
-    /// The image edges of the last frame.
+    /// The image edges of the last frame, in the region round the robot of its last
+    /// estimate (none before its first estimate).
     pub fn edge_map(&self) -> &EdgeMap {
         &self.edges
     }
@@ -328,8 +329,9 @@ impl Tracker {
         &self.robot
     }
 
-    /// Extracts the real image's features: Canny edges, the eight distance transforms, and
-    /// keeps the depth image for the 3-D matches.
+    /// Takes the real image: its colour channels (whose Canny edges and eight distance
+    /// transforms the first rendering computes, over the region round the robot) and the
+    /// depth image for the 3-D matches.
     pub fn set_image(&mut self, input: TrackerInput<'_>) -> Result<(), VvsError> {
         let n = (self.camera.width * self.camera.height) as usize;
         if input.rgb.len() != 3 * n || input.depth.len() != n {
@@ -346,9 +348,8 @@ impl Tracker {
         for (c, image) in self.channels.iter_mut().enumerate() {
             image.set_channel_from_rgb(input.rgb, c);
         }
-        let [r, g, b] = &self.channels;
-        self.edges.detect_colour([r, g, b], self.params.canny);
-        // The distance transforms wait for the first rendering, which says where to look.
+        // The edges and their distance transforms wait for the first rendering, which says
+        // where to look: only round the robot, a fraction of the frame.
         self.distance_valid = false;
         self.depth.copy_from_slice(input.depth);
         self.depth_scale = input.depth_scale;
@@ -798,10 +799,16 @@ impl Tracker {
             return;
         }
         let m = r + 16; // room for the estimate to move before recomputing
-        self.distance.compute_in(
-            &self.edges,
-            [u0.saturating_sub(m), u1 + m, v0.saturating_sub(m), v1 + m],
-        );
+        let region = [
+            u0.saturating_sub(m),
+            (u1 + m).min(w),
+            v0.saturating_sub(m),
+            (v1 + m).min(h),
+        ];
+        let [cr, cg, cb] = &self.channels;
+        self.edges
+            .detect_colour_in([cr, cg, cb], self.params.canny, region);
+        self.distance.compute_in(&self.edges, region);
         self.distance_valid = true;
     }
 

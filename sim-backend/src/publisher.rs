@@ -103,6 +103,9 @@ fn camera_loop(
     done: Arc<AtomicBool>,
 ) -> Result<u64, SimError> {
     let (model, eye, target) = camera;
+    // Rendering yields to the simulator's and glanced's 650 Hz loops when they share the
+    // default scheduler.
+    glance::rt::lower_thread_priority(10);
     let mut cam = CameraSim::with_mount(model, DVec3::from(eye), DVec3::from(target), seed)
         .ok_or_else(|| ipc_err("camera mount")("eye and target coincide".into()))?;
     let node = NodeBuilder::new()

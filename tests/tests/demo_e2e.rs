@@ -25,10 +25,14 @@ fn demo_runs_and_leaves_nothing_behind() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["leftover_services"], 0);
-    // Every process of the system shares two cores here; the demo (a normal-priority client)
-    // may miss a few states, never more than 1 %.
+    // Every process of the system (simulator with its renderer, glanced with the slip loop
+    // and the pose tracker, touchd, gated, the recorder, the demo) shares two cores here, in
+    // debug builds and without real-time privileges: the slip loop then gets 65–90 % of its
+    // 650 ticks a second (measured 2450–3900 states in the 6.2 s); a stalled or slow loop
+    // gives far fewer. The demo (a normal-priority client) may miss a few states, never more
+    // than 1 %.
     let states = summary["states"].as_u64().unwrap();
-    assert!(states > 3000, "{summary}");
+    assert!(states > 2000, "{summary}");
     assert!(
         summary["sequence_gaps"].as_u64().unwrap() * 100 <= states,
         "{summary}"

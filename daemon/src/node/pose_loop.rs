@@ -75,6 +75,11 @@ pub fn run_pose_loop(
     inputs: PoseInputs,
     stop: Arc<AtomicBool>,
 ) -> Result<PoseLoopSummary, PoseLoopError> {
+    // The tracker may use what the 650 Hz loop leaves: on the default scheduler (no RT
+    // privileges) a busy tracker thread otherwise takes CPU time the loop needs.
+    if !crate::rt::lower_thread_priority(10) {
+        tracing::debug!("pose tracker thread: nice 10 refused");
+    }
     let mut core = PoseCore::new(&config, intrinsics, inputs)?;
     let node = NodeBuilder::new()
         .name(&NodeName::new("glanced-pose").map_err(|e| ipc_err("node name")(format!("{e:?}")))?)

@@ -6,5 +6,5 @@ mod setup;
 mod stats;
 
 pub use clock::{FixedRate, Tick, monotonic_ns, sleep_until_ns};
-pub use setup::{RtOutcome, RtRequest, apply_rt};
+pub use setup::{RtOutcome, RtRequest, apply_rt, lower_thread_priority};
 pub use stats::{LoopRecorder, LoopSummary};

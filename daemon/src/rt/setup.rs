@@ -97,3 +97,17 @@ pub fn apply_rt(request: &RtRequest) -> RtOutcome {
         notes,
     }
 }
+
+/// Lowers the calling thread's scheduling weight to `nice` (0–19; 10 gets about a tenth of
+/// the CPU of a nice-0 thread when both want it): for work that must yield to the 650 Hz loops
+/// when they run on the default scheduler (no real-time privileges), such as the 30 Hz pose
+/// tracker or the simulator's renderer. Returns whether the kernel accepted it.
+pub fn lower_thread_priority(nice: i32) -> bool {
+    // SAFETY: gettid has no preconditions; setpriority with PRIO_PROCESS and a thread id
+    // changes only that thread on Linux.
+    let rc = unsafe {
+        let tid = libc::gettid();
+        libc::setpriority(libc::PRIO_PROCESS, tid as libc::id_t, nice.clamp(0, 19))
+    };
+    rc == 0
+}

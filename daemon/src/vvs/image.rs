@@ -54,37 +54,8 @@ impl GrayImage {
     /// Separable Gaussian blur with σ = 1 px (5 taps), into `out` using `tmp` as scratch.
     /// Borders are clamped; the interior is indexed directly.
     pub fn blur_into(&self, tmp: &mut GrayImage, out: &mut GrayImage) {
-        const K: [f32; 5] = [0.054_488, 0.244_201, 0.402_620, 0.244_201, 0.054_488];
-        let (w, h) = (self.width as usize, self.height as usize);
-        for v in 0..h {
-            let row = &self.data[v * w..(v + 1) * w];
-            let dst = &mut tmp.data[v * w..(v + 1) * w];
-            for u in 0..w {
-                dst[u] = if u >= 2 && u + 2 < w {
-                    K[0] * row[u - 2]
-                        + K[1] * row[u - 1]
-                        + K[2] * row[u]
-                        + K[3] * row[u + 1]
-                        + K[4] * row[u + 2]
-                } else {
-                    (0..5)
-                        .map(|k| K[k] * row[(u + k).saturating_sub(2).min(w - 1)])
-                        .sum()
-                };
-            }
-        }
-        for v in 0..h {
-            let r = |k: usize| (v + k).saturating_sub(2).min(h - 1) * w;
-            let rows = [r(0), r(1), r(2), r(3), r(4)];
-            let dst = &mut out.data[v * w..(v + 1) * w];
-            for (u, d) in dst.iter_mut().enumerate() {
-                *d = K[0] * tmp.data[rows[0] + u]
-                    + K[1] * tmp.data[rows[1] + u]
-                    + K[2] * tmp.data[rows[2] + u]
-                    + K[3] * tmp.data[rows[3] + u]
-                    + K[4] * tmp.data[rows[4] + u];
-            }
-        }
+        let full = [0, self.width as usize - 1, 0, self.height as usize - 1];
+        self.blur_region_into(tmp, out, full);
     }
 
     /// [`Self::blur_into`] for the pixels of `region` only (`[u0, u1, v0, v1]`, inclusive,

@@ -154,6 +154,8 @@ pub struct Manipulate {
     pub slipped_at: Option<f64>,
     /// Torque at the moment of slip, N·m.
     torque_at_slip: f64,
+    /// Which repetition of the scenario the last frame belonged to.
+    run: Option<u64>,
 }
 
 /// Phase boundaries of [`Scenario::Manipulate`], s.
@@ -176,14 +178,20 @@ impl Manipulate {
             f_n: 12.0,
             slipped_at: None,
             torque_at_slip: 0.0,
+            run: None,
         }
     }
 
     fn frame(&mut self, t: f64) -> Frame {
-        let t = t % MANIPULATE_DURATION_S;
-        if t < 0.05 {
+        // Each repetition starts unslipped. Keyed on the repetition, not on a frame early in
+        // it: a simulator stalled across the wrap-around (a loaded machine) skips those
+        // frames, and the last run's slip would carry over into the next pour.
+        let run = (t / MANIPULATE_DURATION_S).floor().max(0.0) as u64;
+        if self.run != Some(run) {
+            self.run = Some(run);
             self.slipped_at = None;
         }
+        let t = t % MANIPULATE_DURATION_S;
         let phase = MANIPULATE_PHASES
             .iter()
             .rev()
@@ -323,6 +331,33 @@ mod tests {
         let (t, phase) = first.expect("the pour crosses the boundary");
         assert_eq!(phase, "pour");
         assert!(t > 3.5 && t < 5.6, "slip at {t}");
+    }
+
+    #[test]
+    fn every_repetition_slips_at_the_same_time_even_if_its_start_is_skipped() {
+        let mut s = Scenario::Manipulate(Manipulate::new());
+        let first_slip = |s: &mut Scenario, from: f64| {
+            let mut t = from;
+            while t < from + MANIPULATE_DURATION_S {
+                if s.frame(t).slipped {
+                    return Some(t - from);
+                }
+                t += 1.0 / 650.0;
+            }
+            None
+        };
+        let a = first_slip(&mut s, 0.0).expect("first run slips");
+        // Finish the first run (slipped through the release), then stall across the
+        // wrap-around: the second run's first 0.3 s are never simulated.
+        let mut t = a;
+        while t < MANIPULATE_DURATION_S - 0.01 {
+            assert!(s.frame(t).slipped || t < a);
+            t += 1.0 / 650.0;
+        }
+        let skipped = MANIPULATE_DURATION_S + 0.3;
+        assert!(!s.frame(skipped).slipped, "the old slip carried over");
+        let b = first_slip(&mut s, skipped).expect("second run slips") + 0.3;
+        assert!((a - b).abs() < 2.0 / 650.0, "first run {a} s, second {b} s");
     }
 
     #[test]

@@ -4,7 +4,7 @@
 use glam::DVec3;
 use glance::touch::exploration::{Exploration, ExplorationParams};
 use glance::touch::hand::HandModel;
-use glance::touch::metrics::{chamfer_distance, sample_surface};
+use glance::touch::metrics::{chamfer_distance, sample_surface_above_table};
 use glance::touch::planner::Strategy;
 use glance_sim::touch::objects::paper_object;
 use glance_sim::touch::world::{SceneLayout, TouchWorld};
@@ -13,7 +13,7 @@ use rand::SeedableRng;
 fn truth_points(world: &TouchWorld) -> Vec<DVec3> {
     let m = world.object.world_mesh();
     let v: Vec<DVec3> = m.positions.iter().map(|p| p.as_dvec3()).collect();
-    sample_surface(&v, &m.triangles, 0.003)
+    sample_surface_above_table(&v, &m.triangles, 0.003)
 }
 
 fn explore(name: &str, touches: usize, strategy: Strategy) -> Vec<(f64, f64, usize)> {
@@ -38,11 +38,11 @@ fn explore_with(
         let state = ex.state().unwrap();
         let mesh = &state.descriptor.mesh;
         // Above the table only: the object cannot be below it (the paper's model ignores it).
-        let model_pts: Vec<DVec3> = sample_surface(&mesh.vertices, &mesh.triangles, 0.003)
-            .into_iter()
-            .filter(|p| p.z >= 0.002)
-            .map(|v| ex.to_world_frame(v))
-            .collect();
+        let model_pts: Vec<DVec3> =
+            sample_surface_above_table(&mesh.vertices, &mesh.triangles, 0.003)
+                .into_iter()
+                .map(|v| ex.to_world_frame(v))
+                .collect();
         let chamfer = chamfer_distance(&model_pts, &truth_points(&world));
         out.push((state.max_variance, chamfer, 0));
         eprintln!(

@@ -16,8 +16,8 @@ use glance::touch::descriptor::similarity_matrix;
 use glance::touch::exploration::{Exploration, ExplorationParams};
 use glance::touch::hand::HandModel;
 use glance::touch::marching::ScalarGrid;
-use glance::touch::metrics::{ChamferTarget, sample_surface, voxel_iou};
-use glance::touch::mmd::mmd_squared;
+use glance::touch::metrics::{ChamferTarget, sample_surface_above_table, voxel_iou};
+use glance::touch::mmd::{mmd_squared_with, within_sum};
 use glance::touch::planner::Strategy;
 use glance::touch::references::ReferenceLibrary;
 use glance::touch::spectral::{
@@ -64,6 +64,9 @@ pub struct Checkpoint {
     pub touches: usize,
     /// Curvature sample, 1/cm.
     pub curvatures: Vec<[f64; 2]>,
+    /// The curvature sample's own kernel sum for the two-sample test (computed once, used
+    /// in every comparison).
+    pub curvature_within: f64,
     /// Zernike norms.
     pub zernike: Vec<f64>,
     /// Chamfer distance to the true surface above the table, mm.
@@ -146,7 +149,7 @@ impl Truth {
             })
             .collect();
         Self {
-            surface: ChamferTarget::new(sample_surface(&v, &m.triangles, 0.003)),
+            surface: ChamferTarget::new(sample_surface_above_table(&v, &m.triangles, 0.003)),
             above,
             inside,
         }
@@ -162,16 +165,14 @@ fn checkpoint(ex: &Exploration, touches: usize, truth: &Truth, full: bool) -> Ch
         return Checkpoint {
             touches,
             curvatures: d.curvatures.clone(),
+            curvature_within: within_sum(&d.curvatures, CURVATURE_SIGMA),
             zernike: d.zernike.norms.clone(),
             chamfer_mm: f64::NAN,
             iou: f64::NAN,
             max_variance: state.max_variance,
         };
     }
-    let model: Vec<DVec3> = sample_surface(&d.mesh.vertices, &d.mesh.triangles, 0.003)
-        .into_iter()
-        .filter(|p| p.z >= 0.002)
-        .collect();
+    let model = sample_surface_above_table(&d.mesh.vertices, &d.mesh.triangles, 0.003);
     let occupied: Vec<bool> = truth
         .above
         .iter()
@@ -180,6 +181,7 @@ fn checkpoint(ex: &Exploration, touches: usize, truth: &Truth, full: bool) -> Ch
     Checkpoint {
         touches,
         curvatures: d.curvatures.clone(),
+        curvature_within: within_sum(&d.curvatures, CURVATURE_SIGMA),
         zernike: d.zernike.norms.clone(),
         chamfer_mm: truth.surface.distance(&model) * 1e3,
         iou: voxel_iou(&occupied, &truth.inside),
@@ -285,11 +287,20 @@ pub fn run_one(
     })
 }
 
-/// √MMD² between two curvature samples (σ = 0.25 /cm, paper A).
+/// Kernel width of the curvature two-sample test, 1/cm (paper A: σ = 0.25).
+const CURVATURE_SIGMA: f64 = 0.25;
+
+/// √MMD² between two curvature samples.
 fn curvature_distance(a: &Checkpoint, b: &Checkpoint) -> f64 {
-    mmd_squared(&a.curvatures, &b.curvatures, 0.25)
-        .max(0.0)
-        .sqrt()
+    mmd_squared_with(
+        &a.curvatures,
+        a.curvature_within,
+        &b.curvatures,
+        b.curvature_within,
+        CURVATURE_SIGMA,
+    )
+    .max(0.0)
+    .sqrt()
 }
 
 fn zernike_distance(a: &Checkpoint, b: &Checkpoint) -> f64 {
@@ -611,13 +622,13 @@ fn analyse(
     plots::similarity(&args.out.join("similarity.png"), &sim_c, &sim_z)?;
 
     // Fig. 7: within/between quotient against touches.
-    let quotient =
-        |set: &[&Run], t: usize| within_between_quotient(&distances(set, t, false), &classes);
-    let q_ordered: Vec<(usize, f64)> = ts.iter().map(|&t| (t, quotient(&ordered, t))).collect();
+    // Set 0 of the cache is the ordered runs, set k + 1 random run k.
+    let quotient = |set: usize, t: usize| within_between_quotient(curv.get(set, t), &classes);
+    let q_ordered: Vec<(usize, f64)> = ts.iter().map(|&t| (t, quotient(0, t))).collect();
     let q_random: Vec<(usize, f64)> = ts
         .iter()
         .map(|&t| {
-            let v: Vec<f64> = random.iter().map(|s| quotient(s, t)).collect();
+            let v: Vec<f64> = (1..=random.len()).map(|s| quotient(s, t)).collect();
             (t, v.iter().sum::<f64>() / v.len().max(1) as f64)
         })
         .collect();
@@ -671,7 +682,7 @@ fn analyse(
                 zernike: r.last().zernike.clone(),
             })
             .collect(),
-        mmd_sigma: 0.25,
+        mmd_sigma: CURVATURE_SIGMA,
         scale: {
             let d = curv.get(0, final_t);
             let mut off: Vec<f64> = (0..n_obj)

@@ -10,7 +10,7 @@ use std::time::Duration;
 use anyhow::{Context, bail};
 use glam::DVec3;
 use glance::touch::export::{read_ply, write_obj, write_points_csv};
-use glance::touch::metrics::{ChamferTarget, sample_surface};
+use glance::touch::metrics::{ChamferTarget, sample_surface_above_table};
 use glance::touch::planner::Strategy;
 use glance_ipc::{ShapeSummary, TouchAction, TouchActionStatus};
 use glance_sim::touch::objects::{PAPER_OBJECTS, TouchObjectShape, paper_object};
@@ -118,7 +118,7 @@ pub fn run(prefix: &str, args: &ExploreArgs) -> anyhow::Result<()> {
     let truth = {
         let m = session.world.object.world_mesh();
         let v: Vec<DVec3> = m.positions.iter().map(|p| p.as_dvec3()).collect();
-        ChamferTarget::new(sample_surface(&v, &m.triangles, 0.003))
+        ChamferTarget::new(sample_surface_above_table(&v, &m.triangles, 0.003))
     };
     let mut table = std::fs::File::create(args.out.join("touches.csv"))?;
     writeln!(
@@ -130,10 +130,7 @@ pub fn run(prefix: &str, args: &ExploreArgs) -> anyhow::Result<()> {
     let chamfer_now = || -> f64 {
         match read_ply(&snapshot.join("model.ply")) {
             Ok((m, _)) => {
-                let pts: Vec<DVec3> = sample_surface(&m.vertices, &m.triangles, 0.003)
-                    .into_iter()
-                    .filter(|p| p.z >= 0.002)
-                    .collect();
+                let pts = sample_surface_above_table(&m.vertices, &m.triangles, 0.003);
                 truth.distance(&pts) * 1e3
             }
             Err(_) => f64::NAN,

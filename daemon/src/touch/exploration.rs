@@ -9,7 +9,7 @@ use rand::Rng;
 use super::TouchError;
 use super::descriptor::{Describer, DescriptorParams, ShapeDescriptor};
 use super::hand::{HandModel, TouchAction};
-use super::icp::{IcpParams, IcpResult, icp};
+use super::icp::{IcpParams, IcpResult, KdTree, icp_to_tree};
 use super::marching::ScalarGrid;
 use super::planner::{ActionPrediction, Planner, PlannerParams, Strategy};
 use super::surface::{ImplicitSurface, SurfaceParams};
@@ -82,7 +82,8 @@ pub struct Exploration {
     model: ImplicitSurface,
     planner: Planner,
     describer: Describer,
-    first_view: Vec<DVec3>,
+    /// The first view's points, searched by every registration (built once).
+    first_view_tree: KdTree,
     /// Maps the newest view's frame to the first view's: p₀ = q·p + t.
     registration: (DQuat, DVec3),
     last_registration: Option<IcpResult>,
@@ -107,7 +108,7 @@ impl Exploration {
             planner: Planner::new(hand, params.planner.clone()),
             describer: Describer::new(params.descriptor.clone()),
             model,
-            first_view: finite,
+            first_view_tree: KdTree::new(&finite),
             registration: (DQuat::IDENTITY, DVec3::ZERO),
             last_registration: None,
             state: None,
@@ -155,9 +156,9 @@ impl Exploration {
         // subsample of the source keeps ICP's cost per view small.
         let stride = finite.len().div_ceil(ICP_SOURCE_POINTS).max(1);
         let source: Vec<DVec3> = finite.iter().step_by(stride).copied().collect();
-        let result = icp(
+        let result = icp_to_tree(
             &source,
-            &self.first_view,
+            &self.first_view_tree,
             self.registration,
             &self.params.icp,
         )

@@ -97,6 +97,18 @@ pub fn icp(
     initial: (DQuat, DVec3),
     params: &IcpParams,
 ) -> Result<IcpResult, IcpError> {
+    icp_to_tree(source, &KdTree::new(target), initial, params)
+}
+
+/// [`icp`] against a target whose kd-tree is built once, for a fixed target (the first
+/// view) that many sources are registered to.
+pub fn icp_to_tree(
+    source: &[DVec3],
+    tree: &KdTree,
+    initial: (DQuat, DVec3),
+    params: &IcpParams,
+) -> Result<IcpResult, IcpError> {
+    let target = tree.points();
     if source.len() < 3 || target.len() < 3 {
         return Err(IcpError::TooFewPoints {
             source_len: source.len(),
@@ -122,7 +134,6 @@ pub fn icp(
         return Err(IcpError::InvalidParams("tolerance must be >= 0"));
     }
 
-    let tree = KdTree::new(target);
     // Source extent bounds how far a rotation change can move any point (convergence test).
     let centroid = source.iter().copied().sum::<DVec3>() / source.len() as f64;
     let radius = source
@@ -248,6 +259,11 @@ impl KdTree {
         let (left, right) = pts.split_at_mut(mid);
         Self::build(left, depth + 1);
         Self::build(&mut right[1..], depth + 1);
+    }
+
+    /// The stored points (in tree order).
+    pub fn points(&self) -> &[DVec3] {
+        &self.pts
     }
 
     /// Nearest stored point to `q` and its squared distance; `None` for an empty tree.

@@ -17,22 +17,44 @@ fn cross_sum(a: &[[f64; 2]], b: &[[f64; 2]], inv: f64) -> f64 {
         .sum()
 }
 
+/// `Σ_{i≠j} k(x_i, x_j)` within one sample (each pair once, doubled): the part of
+/// [`mmd_squared`] that depends on one sample only, so a sample compared with many others
+/// computes it once ([`mmd_squared_with`]). NaN if `sigma` is not positive.
+pub fn within_sum(a: &[[f64; 2]], sigma: f64) -> f64 {
+    if sigma.is_nan() || sigma <= 0.0 {
+        return f64::NAN;
+    }
+    let inv = 1.0 / (2.0 * sigma * sigma);
+    let upper: f64 = (0..a.len())
+        .map(|i| {
+            a[i + 1..]
+                .iter()
+                .map(|y| kernel(&a[i], y, inv))
+                .sum::<f64>()
+        })
+        .sum();
+    2.0 * upper
+}
+
 /// Unbiased MMD² (Gretton et al. 2012, Eq. 3):
 /// `1/(m(m−1)) Σ_{i≠j} k(x_i,x_j) + 1/(n(n−1)) Σ_{i≠j} k(y_i,y_j) − 2/(mn) Σ_{i,j} k(x_i,y_j)`.
 ///
 /// Can be slightly negative when both sets come from the same distribution. Returns NaN if
 /// either set has fewer than two samples or `sigma` is not positive. Cost O((m+n)²).
 pub fn mmd_squared(a: &[[f64; 2]], b: &[[f64; 2]], sigma: f64) -> f64 {
+    mmd_squared_with(a, within_sum(a, sigma), b, within_sum(b, sigma), sigma)
+}
+
+/// [`mmd_squared`] with each sample's [`within_sum`] given (`kaa` for `a`, `kbb` for `b`):
+/// only the cross term is computed, O(mn).
+pub fn mmd_squared_with(a: &[[f64; 2]], kaa: f64, b: &[[f64; 2]], kbb: f64, sigma: f64) -> f64 {
     let (m, n) = (a.len() as f64, b.len() as f64);
     if a.len() < 2 || b.len() < 2 || sigma.is_nan() || sigma <= 0.0 {
         return f64::NAN;
     }
     let inv = 1.0 / (2.0 * sigma * sigma);
-    // k(x,x) = 1 for the Gaussian kernel, so removing the diagonal subtracts m (resp. n).
-    let kxx = cross_sum(a, a, inv) - m;
-    let kyy = cross_sum(b, b, inv) - n;
     let kxy = cross_sum(a, b, inv);
-    kxx / (m * (m - 1.0)) + kyy / (n * (n - 1.0)) - 2.0 * kxy / (m * n)
+    kaa / (m * (m - 1.0)) + kbb / (n * (n - 1.0)) - 2.0 * kxy / (m * n)
 }
 
 /// Soft similarity in `[0, 1]`: the approximate p-value of the kernel two-sample test.
@@ -144,6 +166,40 @@ mod tests {
         let mut rng = Rng::new(1);
         let (a, b) = (rng.set(300, 0.0), rng.set(250, 0.0));
         assert!(mmd_squared(&a, &b, SIGMA).abs() < 5e-3);
+    }
+
+    #[test]
+    fn mmd_equals_the_three_double_sums_of_its_definition() {
+        let mut rng = Rng::new(3);
+        let (a, b) = (rng.set(40, 0.0), rng.set(30, 0.4));
+        let k = |x: &[f64; 2], y: &[f64; 2]| {
+            (-((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2)) / (2.0 * SIGMA * SIGMA)).exp()
+        };
+        let off_diagonal = |s: &[[f64; 2]]| -> f64 {
+            let mut sum = 0.0;
+            for (i, x) in s.iter().enumerate() {
+                for (j, y) in s.iter().enumerate() {
+                    if i != j {
+                        sum += k(x, y);
+                    }
+                }
+            }
+            sum
+        };
+        let cross: f64 = a
+            .iter()
+            .map(|x| b.iter().map(|y| k(x, y)).sum::<f64>())
+            .sum();
+        let (m, n) = (40.0, 30.0);
+        let direct = off_diagonal(&a) / (m * (m - 1.0)) + off_diagonal(&b) / (n * (n - 1.0))
+            - 2.0 * cross / (m * n);
+        assert!((within_sum(&a, SIGMA) - off_diagonal(&a)).abs() < 1e-10);
+        assert!((mmd_squared(&a, &b, SIGMA) - direct).abs() < 1e-12);
+        let (kaa, kbb) = (within_sum(&a, SIGMA), within_sum(&b, SIGMA));
+        assert_eq!(
+            mmd_squared_with(&a, kaa, &b, kbb, SIGMA),
+            mmd_squared(&a, &b, SIGMA)
+        );
     }
 
     #[test]

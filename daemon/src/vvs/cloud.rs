@@ -26,6 +26,39 @@ impl Default for PointGrid {
     }
 }
 
+/// The pixels (first and last column, first and last row) whose rays can meet the box
+/// `region` (camera frame) at a positive depth: the projections of its corners, a pixel
+/// wider on each side; the whole image when the box reaches the camera's plane.
+fn image_bounds(camera: &PinholeCamera, region: (Vec3, Vec3)) -> [u32; 4] {
+    let (lo, hi) = region;
+    let full = [0, camera.width - 1, 0, camera.height - 1];
+    if lo.z <= 1e-3 || hi.z < lo.z {
+        return full;
+    }
+    // u = fx·x/z + cx is monotonic in x and in z on the box, so the corners bound it.
+    let (mut a, mut b) = (
+        glam::Vec2::splat(f32::INFINITY),
+        glam::Vec2::splat(f32::NEG_INFINITY),
+    );
+    for x in [lo.x, hi.x] {
+        for y in [lo.y, hi.y] {
+            for z in [lo.z, hi.z] {
+                let p =
+                    glam::Vec2::new(camera.fx * x / z + camera.cx, camera.fy * y / z + camera.cy);
+                a = a.min(p);
+                b = b.max(p);
+            }
+        }
+    }
+    let clamp = |v: f32, n: u32| (v.max(0.0) as u32).min(n - 1);
+    [
+        clamp(a.x.floor() - 1.0, camera.width),
+        clamp(b.x.ceil() + 1.0, camera.width),
+        clamp(a.y.floor() - 1.0, camera.height),
+        clamp(b.y.ceil() + 1.0, camera.height),
+    ]
+}
+
 impl PointGrid {
     /// An empty grid.
     pub fn new() -> Self {
@@ -75,8 +108,9 @@ impl PointGrid {
         self.points.clear();
         let (lo, hi) = region;
         let stride = stride.max(1);
-        for v in (0..camera.height).step_by(stride as usize) {
-            for u in (0..camera.width).step_by(stride as usize) {
+        let [u0, u1, v0, v1] = image_bounds(camera, region);
+        for v in (v0..=v1).filter(|v| v % stride == 0) {
+            for u in (u0..=u1).filter(|u| u % stride == 0) {
                 let d = depth[(v * camera.width + u) as usize];
                 if d == 0 {
                     continue;
@@ -235,5 +269,31 @@ mod tests {
             }
         }
         assert_eq!(g.nearest(Vec3::new(0.0, 0.0, 3.0), 0.05), None);
+    }
+
+    #[test]
+    fn a_region_keeps_exactly_the_points_inside_it() {
+        let camera = PinholeCamera::kinect_640x480().scaled(160, 120);
+        let depth: Vec<u16> = (0..120u32)
+            .flat_map(|v| (0..160u32).map(move |u| (900 + 7 * u + 2 * v + (u * v) % 13) as u16))
+            .collect();
+        let all: Vec<Vec3> = (0..120u32)
+            .flat_map(|v| (0..160u32).map(move |u| (u, v)))
+            .map(|(u, v)| camera.back_project(u, v, depth[(v * 160 + u) as usize] as f32 * 0.001))
+            .collect();
+        for region in [
+            (Vec3::new(-0.1, -0.05, 1.0), Vec3::new(0.2, 0.1, 1.6)),
+            (Vec3::new(0.15, 0.1, 1.2), Vec3::new(0.6, 0.5, 2.5)),
+            (Vec3::new(-5.0, -5.0, -1.0), Vec3::new(5.0, 5.0, 5.0)),
+        ] {
+            let mut g = PointGrid::new();
+            g.build(&camera, &depth, 0.001, 1, region, 0.02);
+            let inside = all
+                .iter()
+                .filter(|p| p.cmpge(region.0).all() && p.cmple(region.1).all())
+                .count();
+            assert!(inside > 0);
+            assert_eq!(g.len(), inside, "{region:?}");
+        }
     }
 }

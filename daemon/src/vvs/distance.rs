@@ -8,7 +8,8 @@
 use super::{EdgeMap, ORIENTATION_BINS};
 
 const NONE: u32 = u32::MAX;
-const FAR: i64 = 1 << 40;
+/// Larger than any squared distance in an image (at most 2¹⁵ pixels a side).
+const FAR: i32 = 1 << 30;
 
 /// The nearest image edge pixel of each orientation bin, for every pixel.
 #[derive(Debug, Clone)]
@@ -21,11 +22,13 @@ pub struct OrientedDistance {
     /// empty).
     nearest: Vec<u32>,
     seeds: Vec<bool>,
-    col_d: Vec<i64>,
+    col_d: Vec<i32>,
     col_arg: Vec<u32>,
     env_q: Vec<usize>,
     last_seed: Vec<u32>,
     env_z: Vec<f64>,
+    /// `1 / (2d)` for column gaps d (index d), so the envelope's intersections multiply.
+    half_inverse: Vec<f64>,
 }
 
 impl OrientedDistance {
@@ -44,6 +47,9 @@ impl OrientedDistance {
             env_q: vec![0; m],
             last_seed: vec![NONE; width as usize],
             env_z: vec![0.0; m + 1],
+            half_inverse: (0..=width as usize)
+                .map(|d| if d == 0 { 0.0 } else { 0.5 / d as f64 })
+                .collect(),
         }
     }
 
@@ -107,7 +113,7 @@ impl OrientedDistance {
                 (self.col_d[i], self.col_arg[i]) = if *l == NONE {
                     (FAR, NONE)
                 } else {
-                    let d = (v - *l as usize) as i64;
+                    let d = (v - *l as usize) as i32;
                     (d * d, *l)
                 };
             }
@@ -121,7 +127,7 @@ impl OrientedDistance {
                     *l = v as u32;
                 }
                 if *l != NONE {
-                    let d = (*l as usize - v) as i64;
+                    let d = (*l as usize - v) as i32;
                     if d * d < self.col_d[i] {
                         self.col_d[i] = d * d;
                         self.col_arg[i] = *l;
@@ -149,7 +155,7 @@ impl OrientedDistance {
                 loop {
                     let p = self.env_q[k];
                     let s = ((f(q) + (q * q) as f64) - (f(p) + (p * p) as f64))
-                        / (2.0 * (q as f64 - p as f64));
+                        * self.half_inverse[q - p];
                     // z[0] = −∞, so k never goes below 0.
                     if s <= self.env_z[k] {
                         k -= 1;

@@ -46,16 +46,20 @@ pub struct ModelFeatures {
     /// Points.
     pub points: Vec<ModelPoint>,
     candidates: Vec<u32>,
+    /// Link-from-camera transforms of the rendering, inverted once per link.
+    link_from_camera: Vec<DAffine3>,
 }
 
 impl ModelFeatures {
-    /// Makes room for a rendering of `pixels` pixels and `points` sampled points, so that
-    /// sampling allocates nothing.
-    pub fn reserve(&mut self, pixels: usize, points: usize) {
+    /// Makes room for a rendering of `pixels` pixels, `points` sampled points and `links`
+    /// links, so that sampling allocates nothing.
+    pub fn reserve(&mut self, pixels: usize, points: usize, links: usize) {
         self.candidates
             .reserve(pixels.saturating_sub(self.candidates.len()));
         self.points
             .reserve(points.saturating_sub(self.points.len()));
+        self.link_from_camera
+            .reserve(links.saturating_sub(self.link_from_camera.len()));
     }
 
     /// Samples up to `max_edges` edge points and `max_surface` surface points from `target`
@@ -75,13 +79,17 @@ impl ModelFeatures {
             return;
         };
         let (u0, u1, v0, v1) = (u0 as usize, u1 as usize, v0 as usize, v1 as usize);
+        self.link_from_camera.clear();
+        self.link_from_camera
+            .extend(camera_from_link.iter().map(|l| l.inverse()));
+        let link_from_camera = &self.link_from_camera;
         let back = |i: usize| -> Option<(usize, Vec3)> {
             let link = target.link[i].checked_sub(1)? as usize;
             let z = 1.0 / target.inv_depth[i];
             let (u, v) = ((i % w) as u32, (i / w) as u32);
             let p = camera.back_project(u, v, z).as_dvec3();
-            let l = camera_from_link.get(link)?;
-            Some((link, l.inverse().transform_point3(p).as_vec3()))
+            let l = link_from_camera.get(link)?;
+            Some((link, l.transform_point3(p).as_vec3()))
         };
         // Occluding contours: pixels of a surface whose 4-neighbour is background or farther
         // by more than `CONTOUR_STEP`, away from the image border, evenly thinned to the
@@ -95,10 +103,10 @@ impl ModelFeatures {
                 if target.link[i] == 0 {
                     continue;
                 }
-                let z = 1.0 / d;
+                // 1/dj − 1/d > step, without the divisions (both reciprocal depths > 0).
                 let contour = [i - 1, i + 1, i - w, i + w].into_iter().any(|j| {
                     let dj = target.inv_depth[j];
-                    target.link[j] == 0 || 1.0 / dj - z > CONTOUR_STEP
+                    target.link[j] == 0 || d - dj > CONTOUR_STEP * d * dj
                 });
                 if contour {
                     self.candidates.push(i as u32);
@@ -172,7 +180,7 @@ impl ModelFeatures {
                     continue;
                 }
                 if let Some((link, in_link)) = back(i) {
-                    let l = camera_from_link[link].inverse();
+                    let l = link_from_camera[link];
                     let normal = l.transform_vector3(n.normalize().as_dvec3()).as_vec3();
                     self.points.push(ModelPoint {
                         link,

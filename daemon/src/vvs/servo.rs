@@ -207,6 +207,8 @@ pub struct Tracker {
     distance: OrientedDistance,
     distance_valid: bool,
     grid: PointGrid,
+    /// The region `grid` holds this image's points for (camera frame), if it is current.
+    grid_region: Option<(Vec3, Vec3)>,
     depth: Vec<u16>,
     depth_scale: f32,
     features: ModelFeatures,
@@ -251,6 +253,7 @@ impl Tracker {
             distance: OrientedDistance::new(w, h),
             distance_valid: false,
             grid: PointGrid::new(),
+            grid_region: None,
             depth: vec![0; (w * h) as usize],
             depth_scale: 0.001,
             features: ModelFeatures::default(),
@@ -280,7 +283,7 @@ impl Tracker {
         let m = self.params.edge_points + self.params.surface_points;
         let np = 6 + self.robot.dof();
         self.grid.reserve(pixels);
-        self.features.reserve(pixels, m);
+        self.features.reserve(pixels, m, self.robot.links.len());
         let grow = |v: &mut Vec<f64>, n: usize| v.reserve(n.saturating_sub(v.len()));
         let s = &mut self.scratch;
         for v in [&mut s.r, &mut s.trial, &mut s.minus, &mut s.weights] {
@@ -351,6 +354,7 @@ impl Tracker {
         // The edges and their distance transforms wait for the first rendering, which says
         // where to look: only round the robot, a fraction of the frame.
         self.distance_valid = false;
+        self.grid_region = None;
         self.depth.copy_from_slice(input.depth);
         self.depth_scale = input.depth_scale;
         Ok(())
@@ -672,7 +676,10 @@ impl Tracker {
     }
 
     /// The observed cloud around the robot as rendered at the starting estimate (its camera
-    /// frame bounding box grown by 12 cm; every second pixel of every second row).
+    /// frame bounding box grown by the widest depth search plus 4 cm, at least 12 cm). Kept
+    /// for further estimates on the same image whose region it covers (a retry, a cost
+    /// probe): points outside a region are farther from the robot than any depth search
+    /// reaches, so the matches are the same as with a grid built afresh.
     fn build_grid(&mut self, pose: DAffine3, q: &[f64]) {
         self.robot
             .forward_kinematics_into(q, DAffine3::IDENTITY, &mut self.poses);
@@ -698,14 +705,25 @@ impl Tracker {
         let margin = Vec3::splat(
             0.12f32.max(self.params.depth_search_m * self.params.coarse_search.max(1.0) + 0.04),
         );
+        let needed = (lo - margin, hi + margin);
+        if let Some((a, b)) = self.grid_region
+            && needed.0.cmpge(a).all()
+            && needed.1.cmple(b).all()
+        {
+            return;
+        }
+        // A little more than needed, so that an estimate starting a few centimetres away
+        // on the same image finds its region covered.
+        let region = (needed.0 - Vec3::splat(0.03), needed.1 + Vec3::splat(0.03));
         self.grid.build(
             &self.camera,
             &self.depth,
             self.depth_scale,
             1,
-            (lo - margin, hi + margin),
+            region,
             0.015,
         );
+        self.grid_region = Some(region);
     }
 
     fn render_and_match(&mut self, pose: DAffine3, q: &[f64]) {

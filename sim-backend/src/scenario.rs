@@ -351,7 +351,7 @@ mod tests {
         // wrap-around: the second run's first 0.3 s are never simulated.
         let mut t = a;
         while t < MANIPULATE_DURATION_S - 0.01 {
-            assert!(s.frame(t).slipped || t < a);
+            assert!(s.frame(t).slipped, "unslipped at {t} s");
             t += 1.0 / 650.0;
         }
         let skipped = MANIPULATE_DURATION_S + 0.3;

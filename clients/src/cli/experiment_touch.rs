@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::Context;
 use glam::{DVec3, Vec3};
-use glance::touch::descriptor::similarity_matrix;
+use glance::touch::descriptor::{PAPER_MMD_SIGMA, similarity_matrix};
 use glance::touch::exploration::{Exploration, ExplorationParams};
 use glance::touch::hand::HandModel;
 use glance::touch::marching::ScalarGrid;
@@ -165,7 +165,7 @@ fn checkpoint(ex: &Exploration, touches: usize, truth: &Truth, full: bool) -> Ch
         return Checkpoint {
             touches,
             curvatures: d.curvatures.clone(),
-            curvature_within: within_sum(&d.curvatures, CURVATURE_SIGMA),
+            curvature_within: within_sum(&d.curvatures, PAPER_MMD_SIGMA),
             zernike: d.zernike.norms.clone(),
             chamfer_mm: f64::NAN,
             iou: f64::NAN,
@@ -181,7 +181,7 @@ fn checkpoint(ex: &Exploration, touches: usize, truth: &Truth, full: bool) -> Ch
     Checkpoint {
         touches,
         curvatures: d.curvatures.clone(),
-        curvature_within: within_sum(&d.curvatures, CURVATURE_SIGMA),
+        curvature_within: within_sum(&d.curvatures, PAPER_MMD_SIGMA),
         zernike: d.zernike.norms.clone(),
         chamfer_mm: truth.surface.distance(&model) * 1e3,
         iou: voxel_iou(&occupied, &truth.inside),
@@ -287,17 +287,14 @@ pub fn run_one(
     })
 }
 
-/// Kernel width of the curvature two-sample test, 1/cm (paper A: σ = 0.25).
-const CURVATURE_SIGMA: f64 = 0.25;
-
-/// √MMD² between two curvature samples.
+/// √MMD² between two curvature samples (the explorations' default kernel width).
 fn curvature_distance(a: &Checkpoint, b: &Checkpoint) -> f64 {
     mmd_squared_with(
         &a.curvatures,
         a.curvature_within,
         &b.curvatures,
         b.curvature_within,
-        CURVATURE_SIGMA,
+        PAPER_MMD_SIGMA,
     )
     .max(0.0)
     .sqrt()
@@ -682,7 +679,7 @@ fn analyse(
                 zernike: r.last().zernike.clone(),
             })
             .collect(),
-        mmd_sigma: CURVATURE_SIGMA,
+        mmd_sigma: PAPER_MMD_SIGMA,
         scale: {
             let d = curv.get(0, final_t);
             let mut off: Vec<f64> = (0..n_obj)

@@ -34,12 +34,16 @@ pub struct DescriptorParams {
     pub min_vertex_z: Option<f64>,
 }
 
+/// Gaussian kernel standard deviation of the curvature two-sample test, 1/cm (paper A,
+/// Section III-D: 0.25): the default of [`DescriptorParams::mmd_sigma`].
+pub const PAPER_MMD_SIGMA: f64 = 0.25;
+
 impl Default for DescriptorParams {
     fn default() -> Self {
         Self {
             curvature_samples: 500,
             sample_seed: 1,
-            mmd_sigma: 0.25,
+            mmd_sigma: PAPER_MMD_SIGMA,
             zernike_order: 10,
             min_vertex_z: Some(0.01),
         }

@@ -55,11 +55,9 @@ pub fn sample_surface(vertices: &[DVec3], triangles: &[[u32; 3]], spacing: f64) 
                 out.push(o + u * (p - o) + v * (q - o));
             }
         }
-        if n > 0 && m > 0 {
-            // The far edge p–q itself (the rows above stop short of it for most u).
-            let k = divisions(p.distance(q));
-            out.extend((1..k).map(|i| p + (i as f64 / k as f64) * (q - p)));
-        }
+        // The far edge p–q itself (the rows above stop short of it for most u).
+        let k = divisions(p.distance(q));
+        out.extend((1..k).map(|i| p + (i as f64 / k as f64) * (q - p)));
     }
     out
 }

@@ -69,14 +69,16 @@ fn slip_states_stream_at_650_hz_with_consecutive_sequence_numbers_and_the_right_
     );
     let expected = monitor.evaluate(&fs, &ts, &boundary);
 
-    // The rate over 2-s windows, the best of up to three: a stall of this shared VM's
-    // scheduler (seen once in CI: 560/s) spoils one window, a loop that runs slow spoils all.
+    // Rate and staleness over 2-s windows, up to three until one is steady: a stall of this
+    // shared VM's scheduler (seen in CI: 560 states/s once; 66 of 1250 stale once, the
+    // unprivileged simulator paused ~100 ms) spoils one window, a loop that runs slow or a
+    // simulator that keeps missing periods spoils all.
     let mut last = first.header.seq;
-    let (mut n, mut stale, mut rate) = (0u64, 0u64, 0.0f64);
-    let mut rates = Vec::new();
+    let mut windows = Vec::new();
+    let mut steady = false;
     for _window in 0..3 {
         let start = Instant::now();
-        let mut in_window = 0u64;
+        let (mut in_window, mut stale) = (0u64, 0u64);
         while start.elapsed() < Duration::from_secs(2) {
             let s = slip
                 .next(Duration::from_millis(100))
@@ -84,7 +86,6 @@ fn slip_states_stream_at_650_hz_with_consecutive_sequence_numbers_and_the_right_
                 .expect("a state every tick");
             assert_eq!(s.header.seq, last + 1, "consecutive sequence numbers");
             last = s.header.seq;
-            n += 1;
             in_window += 1;
             // The simulator runs without real-time priority: on a loaded machine it can miss
             // two periods, and then the state must say STALE (and carry no margin), not look
@@ -105,19 +106,17 @@ fn slip_states_stream_at_650_hz_with_consecutive_sequence_numbers_and_the_right_
             assert!((s.f_slip_lower - boundary.f_lower).abs() < 1e-9);
             assert_eq!(s.mode, expected.mode as u32);
         }
-        rate = in_window as f64 / start.elapsed().as_secs_f64();
-        rates.push(rate.round());
-        if rate >= 600.0 {
+        let rate = in_window as f64 / start.elapsed().as_secs_f64();
+        windows.push((rate.round(), stale, in_window));
+        // At least 600 states a second, fewer than 2 % of them stale.
+        if rate >= 600.0 && stale * 50 < in_window {
+            steady = true;
             break;
         }
     }
     assert!(
-        rate >= 600.0,
-        "slip states per second in 2-s windows: {rates:?}"
-    );
-    assert!(
-        stale * 50 < n,
-        "{stale} of {n} states stale on a steady stream"
+        steady,
+        "no steady 2-s window: (states/s, stale, states) {windows:?}"
     );
 }
 

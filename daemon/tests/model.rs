@@ -286,3 +286,36 @@ fn package_paths_resolve_against_the_urdf_folder_and_the_search_path() {
     let m = parse_urdf(urdf, Path::new("r.urdf"), &r).unwrap();
     assert_eq!(m.meshes[0].positions[1], glam::Vec3::new(2.0, 0.0, 0.0));
 }
+
+/// Link colours come from the URDF's materials: named top-level ones (the KUKA iiwa's Grey,
+/// Blue, Orange) and the embedded robot's own (orange arm, dark grey hand).
+#[test]
+fn link_colours_come_from_the_urdf_materials() {
+    let robot = glance::model::embedded_robot();
+    let hand = robot.links.iter().position(|l| l.name == "hand").unwrap();
+    let link1 = robot.links.iter().position(|l| l.name == "link_1").unwrap();
+    assert_eq!(robot.link_colour(hand), Some(glance::model::HAND_COLOUR));
+    assert_eq!(robot.link_colour(link1), Some(glance::model::ARM_COLOUR));
+    let inline = r#"<robot name="r"><link name="a"><visual><geometry><box size="1 1 1"/></geometry>
+        <material name="m"><color rgba="0.1 0.2 0.3 1"/></material></visual></link>
+        <link name="b"><visual><geometry><box size="1 1 1"/></geometry></visual></link>
+        <joint name="j" type="fixed"><parent link="a"/><child link="b"/></joint></robot>"#;
+    let r = glance::model::parse_urdf(
+        inline,
+        Path::new("inline.urdf"),
+        &glance::model::MeshResolver::default(),
+    )
+    .unwrap();
+    assert_eq!(r.link_colour(0), Some([0.1, 0.2, 0.3]));
+    assert_eq!(r.link_colour(1), None, "no material, no colour");
+    let Some(dir) = shared_robots() else { return };
+    let iiwa = glance::model::load_urdf(&dir.join("kuka_iiwa/model.urdf"), &[]).unwrap();
+    let colour = |name: &str| {
+        let l = iiwa.links.iter().position(|l| l.name == name).unwrap();
+        iiwa.link_colour(l)
+    };
+    assert_eq!(colour("lbr_iiwa_link_0"), Some([0.2, 0.2, 0.2]));
+    assert_eq!(colour("lbr_iiwa_link_1"), Some([0.5, 0.7, 1.0]));
+    let orange = colour("lbr_iiwa_link_3").unwrap();
+    assert!((orange[1] - 0.4235).abs() < 1e-3, "{orange:?}");
+}

@@ -4,7 +4,9 @@
 
 use glam::{DAffine3, DQuat, DVec3, Vec3};
 use glance::model::{RobotModel, box_mesh, embedded_robot_fine};
-use glance::render::{Part, PinholeCamera, Rasterizer, RenderScene, RenderTarget, look_at};
+use glance::render::{
+    Part, PinholeCamera, Rasterizer, RenderScene, RenderTarget, lambert_shade, look_at,
+};
 use glance_ipc::{Pose, RgbdFrame};
 use rand::{Rng, SeedableRng, rngs::SmallRng};
 
@@ -84,7 +86,8 @@ pub struct CameraSim {
     poses: Vec<DAffine3>,
     sensor: DepthSensor,
     rng: SmallRng,
-    hand_links: Vec<bool>,
+    /// Each robot link's colour: its URDF material's, else orange (a hand's dark grey).
+    link_rgb: Vec<[f32; 3]>,
 }
 
 impl CameraSim {
@@ -155,10 +158,18 @@ impl CameraSim {
             DQuat::from_rotation_z(0.4),
             DVec3::new(0.55, -0.25, 0.11),
         );
-        let hand_links = robot
-            .links
-            .iter()
-            .map(|l| l.name == "hand" || l.name.contains("finger") || l.name.contains("thumb"))
+        let link_rgb = (0..n)
+            .map(|l| match robot.link_colour(l) {
+                Some(c) => c.map(|x| 255.0 * x),
+                None => {
+                    let name = &robot.links[l].name;
+                    if name == "hand" || name.contains("finger") || name.contains("thumb") {
+                        HAND_RGB
+                    } else {
+                        ROBOT_RGB
+                    }
+                }
+            })
             .collect();
         Self {
             raster: Rasterizer::new(&scene),
@@ -170,7 +181,7 @@ impl CameraSim {
             poses,
             sensor: DepthSensor::new(DepthNoiseModel::KINECT, seed),
             rng: SmallRng::seed_from_u64(seed ^ 0x5eed),
-            hand_links,
+            link_rgb,
         }
     }
 
@@ -223,12 +234,10 @@ impl CameraSim {
                             TABLE_RGB
                         } else if l == n + 1 {
                             OBJECT_RGB
-                        } else if self.hand_links[l] {
-                            HAND_RGB
                         } else {
-                            ROBOT_RGB
+                            self.link_rgb[l]
                         };
-                        let shade = self.lambert(u, v);
+                        let shade = lambert_shade(&self.target, &self.camera, u, v);
                         base.map(|x| x * shade)
                     }
                 };
@@ -237,49 +246,5 @@ impl CameraSim {
                 }
             }
         }
-    }
-
-    /// Lambert shading with the light at the camera, from the surface normal estimated from
-    /// the clean depth of the neighbouring pixels.
-    fn lambert(&self, u: u32, v: u32) -> f32 {
-        let (w, h) = (self.camera.width, self.camera.height);
-        let link = self.target.link_at(u, v);
-        let p = |uu: u32, vv: u32| {
-            self.target
-                .depth(uu, vv)
-                .map(|z| self.camera.back_project(uu, vv, z))
-        };
-        let Some(c) = p(u, v) else {
-            return 0.75;
-        };
-        // A neighbour on the same surface (same part, no depth step): the outline's pixels
-        // take one-sided differences instead of a flat fallback, which drew a bright
-        // one-pixel halo round the robot that real shading does not have.
-        let near = |uu: u32, vv: u32| {
-            p(uu, vv).filter(|x| self.target.link_at(uu, vv) == link && (x.z - c.z).abs() < 0.02)
-        };
-        let tangent = |a: Option<Vec3>, b: Option<Vec3>| match (a, b) {
-            (Some(a), Some(b)) => Some(b - a),
-            (Some(a), None) => Some(c - a),
-            (None, Some(b)) => Some(b - c),
-            (None, None) => None,
-        };
-        let tu = tangent(
-            (u > 0).then(|| near(u - 1, v)).flatten(),
-            (u + 1 < w).then(|| near(u + 1, v)).flatten(),
-        );
-        let tv = tangent(
-            (v > 0).then(|| near(u, v - 1)).flatten(),
-            (v + 1 < h).then(|| near(u, v + 1)).flatten(),
-        );
-        let (Some(tu), Some(tv)) = (tu, tv) else {
-            return 0.75;
-        };
-        let n = tu.cross(tv);
-        if n.length_squared() < 1e-12 {
-            return 0.75;
-        }
-        let cos = n.normalize().dot(-c.normalize()).abs();
-        0.3 + 0.7 * cos
     }
 }

@@ -14,6 +14,9 @@ use anyhow::Context;
 use glam::{DAffine3, DQuat, DVec3};
 use glance::model::{RobotModel, embedded_robot, embedded_robot_fine, load_urdf};
 use glance::render::{Rasterizer, RenderScene, RenderTarget, look_at};
+use glance::vvs::keypoints::{
+    DatabaseParams, KeypointDatabase, KeypointParams, sample_configurations,
+};
 use glance::vvs::{ServoParams, Tracker, TrackerInput};
 use glance_ipc::RgbdFrame;
 use glance_sim::camera_sim::CameraSim;
@@ -54,6 +57,34 @@ pub struct ExperimentVvsArgs {
     /// starts from its guess.
     #[arg(long, default_value_t = glance::vvs::COARSE_SEARCH_FROM_GUESS)]
     pub coarse_search: f32,
+    /// Without keypoints (paper C, III-C.3): start every run from its initial offset rather
+    /// than from the keypoints' pose.
+    #[arg(long)]
+    pub no_keypoints: bool,
+    /// Keypoint database: joint configurations rendered (random, not the test ones).
+    #[arg(long, default_value_t = 8)]
+    pub keypoint_configurations: usize,
+    /// Keypoint database: views rendered per configuration.
+    #[arg(long, default_value_t = 48)]
+    pub keypoint_views: usize,
+}
+
+/// Where a run starts: the keypoints' pose found from the initial estimate `start` when the
+/// tracker has keypoints and they agree on one, else `start`.
+fn keypoint_start(tracker: &mut Tracker, start: DAffine3, q: &[f64]) -> DAffine3 {
+    match tracker.locate_from_keypoints(start, q) {
+        Some(k) => {
+            tracing::debug!(
+                detected = k.detected,
+                matches = k.matches,
+                inliers = k.inliers,
+                rms_px = k.rms_px,
+                "keypoint start"
+            );
+            k.camera_from_base
+        }
+        None => start,
+    }
 }
 
 /// One run of the joint study.
@@ -272,6 +303,23 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
             scene = scene.simplified(0.001).0;
         }
         let camera = *sim.camera();
+        let database = (!args.no_keypoints).then(|| {
+            let configs =
+                sample_configurations(model, args.keypoint_configurations, args.seed ^ 0x6b70);
+            let params = DatabaseParams {
+                views: args.keypoint_views,
+                ..DatabaseParams::default()
+            };
+            let t0 = std::time::Instant::now();
+            let db = KeypointDatabase::build(model, &scene, &camera, &configs, &params, |_, _| {});
+            eprintln!(
+                "{name}: keypoint database of {} keypoints from {} renders in {:.1} s",
+                db.keypoints.len(),
+                configs.len() * params.views,
+                t0.elapsed().as_secs_f64()
+            );
+            db
+        });
         let mut trackers: Vec<(&'static str, Tracker)> = [("2-D", 0usize), ("2-D + 3-D", 400)]
             .into_iter()
             .map(|(label, surface)| {
@@ -280,12 +328,14 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                     coarse_search: args.coarse_search,
                     ..ServoParams::default()
                 };
-                (
-                    label,
-                    Tracker::new(model.clone(), scene.clone(), camera, params),
-                )
+                let mut t = Tracker::new(model.clone(), scene.clone(), camera, params);
+                if let Some(db) = &database {
+                    t.set_keypoints(db.clone(), KeypointParams::default())
+                        .context("keypoint database")?;
+                }
+                Ok((label, t))
             })
-            .collect();
+            .collect::<anyhow::Result<_>>()?;
         let mut configs = Vec::new();
         for c in 0..5 {
             let q = configuration(model, &mut rng, *arm);
@@ -308,7 +358,8 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                 ) * cam;
                 let (p0, z0, r0) = errors(&start, &cam);
                 for (label, t) in &mut trackers {
-                    let e = t.estimate(start, &q)?;
+                    let from = keypoint_start(t, start, &q);
+                    let e = t.estimate(from, &q)?;
                     let (par, perp, rot) = errors(&e.camera_from_base, &cam);
                     if c == 0 && o == 0 && *label == "2-D + 3-D" {
                         write_outlines(
@@ -378,7 +429,8 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                             DQuat::from_axis_angle(dir(&mut rng), r.to_radians()),
                             dir(&mut rng) * t * 1e-3,
                         ) * cam;
-                        let e = tracker.estimate(start, q)?;
+                        let from = keypoint_start(tracker, start, q);
+                        let e = tracker.estimate(from, q)?;
                         let (par, perp, rot) = errors(&e.camera_from_base, &cam);
                         ok += usize::from((par * par + perp * perp).sqrt() < 0.02 && rot < 2.0);
                     }

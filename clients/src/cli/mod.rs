@@ -30,6 +30,7 @@ pub mod soak;
 pub mod top;
 pub mod touch_explore;
 pub mod touch_session;
+pub mod vvs_keypoints;
 pub mod vvs_track;
 
 use clap::{Parser, Subcommand};
@@ -135,6 +136,9 @@ pub enum Command {
 pub enum VvsCommand {
     /// Track a recorded RGB-D folder offline; one pose per frame as CSV and JSON.
     Track(vvs_track::TrackArgs),
+    /// Build a robot's model keypoint database (ORB on renders from many viewpoints) for
+    /// starts far from the truth.
+    Keypoints(vvs_keypoints::KeypointsArgs),
 }
 
 /// `glance touch …`.
@@ -200,6 +204,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Vvs {
             command: VvsCommand::Track(a),
         } => vvs_track::run(&a),
+        Command::Vvs {
+            command: VvsCommand::Keypoints(a),
+        } => vvs_keypoints::run(&a),
         Command::Touch {
             command: TouchCommand::Explore(a),
         } => touch_explore::run(&cli.prefix, &a),

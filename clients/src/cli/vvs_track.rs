@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use glam::{DQuat, DVec3};
 use glance::render::{PinholeCamera, RenderScene};
+use glance::vvs::keypoints::{KeypointDatabase, KeypointParams};
 use glance::vvs::{ServoParams, Tracker, TrackerInput};
 use serde::{Deserialize, Serialize};
 
@@ -56,6 +57,10 @@ pub struct TrackArgs {
     /// Output CSV (a JSON file with the same stem is written beside it).
     #[arg(long, short, default_value = "poses.csv")]
     pub out: PathBuf,
+    /// Model keypoint database (`glance vvs keypoints`): the first frame, and each after a
+    /// lost one, starts from the keypoints' pose instead of `--eye`/`--target` or the last.
+    #[arg(long)]
+    pub keypoints: Option<PathBuf>,
 }
 
 /// `camera.toml` of an RGB-D folder.
@@ -276,12 +281,23 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     } else {
         folder_frames(&args.input)?
     };
+    let database = match &args.keypoints {
+        Some(p) => Some(KeypointDatabase::load_for(p, &robot)?),
+        None => None,
+    };
     let mut tracker: Option<Tracker> = None;
     let mut out = Vec::new();
+    let mut lost = true;
     for f in frames {
         let t = match &mut tracker {
             Some(t) if *t.camera() == f.camera => t,
-            _ => tracker.insert(Tracker::new(robot.clone(), scene.clone(), f.camera, params)),
+            _ => {
+                let mut t = Tracker::new(robot.clone(), scene.clone(), f.camera, params);
+                if let Some(db) = &database {
+                    t.set_keypoints(db.clone(), KeypointParams::default())?;
+                }
+                tracker.insert(t)
+            }
         };
         t.set_image(TrackerInput {
             rgb: &f.rgb,
@@ -289,8 +305,15 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
             depth_scale: f.depth_scale as f32,
         })?;
         let joints = f.joints.as_deref().unwrap_or(&q[..]);
-        let est = t.estimate(pose, joints)?;
+        let start = match lost {
+            true => t
+                .locate_from_keypoints(pose, joints)
+                .map_or(pose, |k| k.camera_from_base),
+            false => pose,
+        };
+        let est = t.estimate(start, joints)?;
         // Each frame starts from the last estimate, unless it was lost.
+        lost = !est.converged;
         if est.converged {
             pose = est.camera_from_base;
         }

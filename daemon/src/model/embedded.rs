@@ -81,10 +81,20 @@ const FINGERS: [(&str, [f64; 3], f64); 3] = [
     ("finger_b", [-0.03, -0.025, 0.04], 0.0),
 ];
 
+/// Colours of the arm (a KUKA-like orange) and of the hand (dark grey), linear RGB.
+pub const ARM_COLOUR: [f32; 3] = [0.882, 0.51, 0.176];
+/// See [`ARM_COLOUR`].
+pub const HAND_COLOUR: [f32; 3] = [0.275, 0.275, 0.306];
+
 fn visual(out: &mut String, xyz: [f64; 3], geometry: &str) {
+    visual_of(out, xyz, geometry, "arm");
+}
+
+fn visual_of(out: &mut String, xyz: [f64; 3], geometry: &str, material: &str) {
     let _ = writeln!(
         out,
-        "    <visual><origin xyz=\"{} {} {}\" rpy=\"0 0 0\"/><geometry>{geometry}</geometry></visual>",
+        "    <visual><origin xyz=\"{} {} {}\" rpy=\"0 0 0\"/><geometry>{geometry}</geometry>\
+         <material name=\"{material}\"/></visual>",
         xyz[0], xyz[1], xyz[2]
     );
 }
@@ -92,6 +102,13 @@ fn visual(out: &mut String, xyz: [f64; 3], geometry: &str) {
 /// The embedded robot's URDF text.
 pub fn embedded_urdf() -> String {
     let mut s = format!("<?xml version=\"1.0\"?>\n<robot name=\"{EMBEDDED_ROBOT_NAME}\">\n");
+    for (name, c) in [("arm", ARM_COLOUR), ("hand", HAND_COLOUR)] {
+        let _ = writeln!(
+            s,
+            "  <material name=\"{name}\"><color rgba=\"{} {} {} 1\"/></material>",
+            c[0], c[1], c[2]
+        );
+    }
     s += "  <link name=\"base_link\">\n";
     visual(
         &mut s,
@@ -138,7 +155,12 @@ pub fn embedded_urdf() -> String {
         "  <joint name=\"hand_mount\" type=\"fixed\"><parent link=\"{parent}\"/><child link=\"hand\"/><origin xyz=\"0 0 0.04\" rpy=\"0 0 0\"/></joint>"
     );
     s += "  <link name=\"hand\">\n";
-    visual(&mut s, [0.0, 0.0, 0.02], "<box size=\"0.09 0.09 0.04\"/>");
+    visual_of(
+        &mut s,
+        [0.0, 0.0, 0.02],
+        "<box size=\"0.09 0.09 0.04\"/>",
+        "hand",
+    );
     s += "  </link>\n";
     for (name, p, yaw) in FINGERS {
         let _ = writeln!(
@@ -149,7 +171,12 @@ pub fn embedded_urdf() -> String {
             p[0], p[1], p[2]
         );
         let _ = writeln!(s, "  <link name=\"{name}_1\">");
-        visual(&mut s, [0.0, 0.0, 0.025], "<box size=\"0.02 0.02 0.05\"/>");
+        visual_of(
+            &mut s,
+            [0.0, 0.0, 0.025],
+            "<box size=\"0.02 0.02 0.05\"/>",
+            "hand",
+        );
         s += "  </link>\n";
         let _ = writeln!(
             s,
@@ -158,7 +185,12 @@ pub fn embedded_urdf() -> String {
              <limit lower=\"0\" upper=\"1.6\" effort=\"5\" velocity=\"2\"/></joint>"
         );
         let _ = writeln!(s, "  <link name=\"{name}_2\">");
-        visual(&mut s, [0.0, 0.0, 0.02], "<box size=\"0.018 0.018 0.04\"/>");
+        visual_of(
+            &mut s,
+            [0.0, 0.0, 0.02],
+            "<box size=\"0.018 0.018 0.04\"/>",
+            "hand",
+        );
         s += "  </link>\n";
     }
     s += "</robot>\n";

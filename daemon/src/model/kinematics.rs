@@ -47,6 +47,8 @@ pub struct Visual {
     pub origin: DAffine3,
     /// Index into [`RobotModel::meshes`].
     pub mesh: usize,
+    /// Colour of its URDF material (linear RGB, 0–1), if it names one.
+    pub colour: Option<[f32; 3]>,
 }
 
 /// A rigid link.
@@ -158,6 +160,11 @@ impl RobotModel {
             order,
             dof_joints,
         })
+    }
+
+    /// Colour of link `l`: its first visual's material colour (linear RGB, 0–1), if any.
+    pub fn link_colour(&self, l: usize) -> Option<[f32; 3]> {
+        self.links.get(l)?.visuals.iter().find_map(|v| v.colour)
     }
 
     /// Number of joint values (movable joints).

@@ -12,7 +12,10 @@ mod resolve;
 mod simplify;
 mod urdf;
 
-pub use embedded::{EMBEDDED_ROBOT_NAME, embedded_robot, embedded_robot_fine, embedded_urdf};
+pub use embedded::{
+    ARM_COLOUR, EMBEDDED_ROBOT_NAME, HAND_COLOUR, embedded_robot, embedded_robot_fine,
+    embedded_urdf,
+};
 pub use error::ModelError;
 pub use kinematics::{Joint, JointKind, Link, RobotModel, Visual};
 pub use mesh::{TriMesh, load_mesh, parse_mesh};

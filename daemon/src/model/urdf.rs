@@ -92,9 +92,26 @@ pub fn parse_urdf_tessellated(
     let mut meshes: Vec<TriMesh> = Vec::new();
     let mut by_file: HashMap<(PathBuf, [u32; 3]), usize> = HashMap::new();
     let mut links = Vec::with_capacity(robot.links.len());
+    // A visual's material may only name one of the robot's top-level materials.
+    let rgb = |m: &urdf_rs::Material| {
+        m.color
+            .as_ref()
+            .map(|c| [c.rgba[0] as f32, c.rgba[1] as f32, c.rgba[2] as f32])
+    };
+    let named: HashMap<&str, [f32; 3]> = robot
+        .materials
+        .iter()
+        .filter_map(|m| Some((m.name.as_str(), rgb(m)?)))
+        .collect();
     for l in &robot.links {
         let mut visuals = Vec::new();
         for v in &l.visual {
+            let colour = v.material.as_ref().and_then(|m| {
+                rgb(m)
+                    .or_else(|| named.get(m.name.as_str()).copied())
+                    .filter(|c| c.iter().all(|x| x.is_finite()))
+                    .map(|c| c.map(|x| x.clamp(0.0, 1.0)))
+            });
             let bad = |message: String| ModelError::BadGeometry {
                 link: l.name.clone(),
                 message,
@@ -122,6 +139,7 @@ pub fn parse_urdf_tessellated(
                         visuals.push(Visual {
                             origin: pose(&v.origin),
                             mesh: i,
+                            colour,
                         });
                         continue;
                     }
@@ -152,6 +170,7 @@ pub fn parse_urdf_tessellated(
             visuals.push(Visual {
                 origin: pose(&v.origin),
                 mesh: meshes.len() - 1,
+                colour,
             });
         }
         links.push(Link {

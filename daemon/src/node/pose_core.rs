@@ -14,9 +14,22 @@ use super::config::PoseSection;
 use super::pose_loop::{PoseInputs, PoseLoopError, PoseLoopSummary};
 use crate::model::{RobotModel, embedded_robot, load_urdf};
 use crate::render::{PinholeCamera, RenderScene, look_at};
+use crate::vvs::keypoints::{
+    DatabaseParams, KeypointDatabase, KeypointParams, sample_configurations,
+};
 use crate::vvs::{
     COARSE_SEARCH_FROM_GUESS, Estimate, ServoParams, StaticCameraFilter, Tracker, TrackerInput,
 };
+
+/// The keypoint database: loaded, being built, or none.
+enum Keypoints {
+    Off,
+    Building(std::thread::JoinHandle<KeypointDatabase>),
+    Ready(KeypointDatabase),
+}
+
+/// Joint configurations and views of a database built at start-up.
+const STARTUP_DATABASE: (usize, usize) = (8, 48);
 
 /// Joint states kept for matching frames by time: at 650 Hz, about 400 ms.
 const JOINT_HISTORY: usize = 256;
@@ -57,6 +70,7 @@ pub struct PoseCore {
     summary: PoseLoopSummary,
     seq: u64,
     size_warned: bool,
+    keypoints: Keypoints,
 }
 
 impl PoseCore {
@@ -87,6 +101,51 @@ impl PoseCore {
             estimate_joints: config.estimate_joints,
             ..ServoParams::default()
         };
+        let keypoints = match (&config.keypoint_database, config.keypoints) {
+            (_, false) => Keypoints::Off,
+            (Some(p), true) => Keypoints::Ready(KeypointDatabase::load_for(p, &robot)?),
+            (None, true) => {
+                // The database's renders need a camera, not this one: the keypoints are
+                // stored in the links' frames with their metric size.
+                let camera = intrinsics.as_ref().map_or_else(
+                    PinholeCamera::kinect_640x480,
+                    PinholeCamera::from_intrinsics,
+                );
+                let (robot, scene) = (robot.clone(), scene.clone());
+                let spawned = std::thread::Builder::new()
+                    .name("glance-keypoints".into())
+                    .spawn(move || {
+                        let t0 = std::time::Instant::now();
+                        let (configs, views) = STARTUP_DATABASE;
+                        let params = DatabaseParams {
+                            views,
+                            ..DatabaseParams::default()
+                        };
+                        let q = sample_configurations(&robot, configs, params.seed);
+                        let db = KeypointDatabase::build(
+                            &robot,
+                            &scene,
+                            &camera,
+                            &q,
+                            &params,
+                            |_, _| {},
+                        );
+                        tracing::info!(
+                            keypoints = db.keypoints.len(),
+                            seconds = t0.elapsed().as_secs_f64(),
+                            "keypoint database built"
+                        );
+                        db
+                    });
+                match spawned {
+                    Ok(h) => Keypoints::Building(h),
+                    Err(e) => {
+                        tracing::warn!(error = %e, "no keypoint database: thread not started");
+                        Keypoints::Off
+                    }
+                }
+            }
+        };
         tracing::info!(robot = %robot.name, dof = robot.dof(), "pose tracker ready");
         let dof = robot.dof();
         Ok(Self {
@@ -110,6 +169,7 @@ impl PoseCore {
             summary: PoseLoopSummary::default(),
             seq: 0,
             size_warned: false,
+            keypoints,
         })
     }
 
@@ -187,6 +247,25 @@ impl PoseCore {
                     self.params,
                 )),
             };
+            if let Keypoints::Building(h) = &self.keypoints
+                && h.is_finished()
+            {
+                let Keypoints::Building(h) = std::mem::replace(&mut self.keypoints, Keypoints::Off)
+                else {
+                    unreachable!()
+                };
+                match h.join() {
+                    Ok(db) => self.keypoints = Keypoints::Ready(db),
+                    Err(_) => tracing::warn!("keypoint database: its build panicked; none used"),
+                }
+            }
+            if let Keypoints::Ready(db) = &self.keypoints
+                && !t.has_keypoints()
+                && let Err(e) = t.set_keypoints(db.clone(), KeypointParams::default())
+            {
+                tracing::warn!(error = %e, "keypoints not used");
+                self.keypoints = Keypoints::Off;
+            }
             let coarse = if self.from_guess {
                 COARSE_SEARCH_FROM_GUESS
             } else {
@@ -216,9 +295,19 @@ impl PoseCore {
                 depth: &f.depth[..n],
                 depth_scale: f.depth_scale as f32,
             };
-            estimated = t.set_image(input).is_ok()
-                && t.estimate_into(self.pose, &self.q, &mut self.result)
-                    .is_ok();
+            estimated = t.set_image(input).is_ok() && {
+                // From the guess (start-up, a lost track): the keypoints' pose if they agree
+                // on one (paper C, III-C.3: keypoints for large initial errors).
+                let start = match self.from_guess {
+                    true => t.locate_from_keypoints(self.pose, &self.q).map(|k| {
+                        tracing::debug!(inliers = k.inliers, matches = k.matches, "keypoint start");
+                        k.camera_from_base
+                    }),
+                    false => None,
+                };
+                t.estimate_into(start.unwrap_or(self.pose), &self.q, &mut self.result)
+                    .is_ok()
+            };
         }
         let estimate = estimated.then_some(&self.result);
         let frame_seq = f.header.seq;

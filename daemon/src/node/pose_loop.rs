@@ -32,6 +32,9 @@ pub enum PoseLoopError {
         /// The error.
         message: String,
     },
+    /// The configured keypoint database could not be used.
+    #[error("pose.keypoint_database: {0}")]
+    Keypoints(#[from] crate::vvs::keypoints::DatabaseError),
     /// The configured camera guess is degenerate.
     #[error("pose.camera_eye and pose.camera_target coincide")]
     BadGuess,

@@ -10,9 +10,11 @@
 mod camera;
 mod raster;
 mod scene;
+mod shade;
 mod target;
 
 pub use camera::{CameraError, PinholeCamera, look_at};
 pub use raster::Rasterizer;
 pub use scene::{Part, RenderScene};
+pub use shade::lambert_shade;
 pub use target::RenderTarget;

@@ -13,6 +13,7 @@ mod error;
 mod features;
 mod fusion;
 mod image;
+pub mod keypoints;
 mod servo;
 
 pub use cloud::PointGrid;

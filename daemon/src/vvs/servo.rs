@@ -5,6 +5,9 @@
 use glam::{DAffine3, DQuat, DVec3, Vec3};
 
 use super::features::PointKind;
+use super::keypoints::{
+    DatabaseError, KeypointDatabase, KeypointLocaliser, KeypointParams, KeypointPose,
+};
 use super::{
     CannyParams, EdgeMap, GrayImage, ModelFeatures, OrientedDistance, PointGrid, VvsError,
 };
@@ -222,6 +225,12 @@ pub struct Tracker {
     /// The joint angles `poses` was computed for (empty: unknown).
     fk_joints: Vec<f64>,
     scratch: Scratch,
+    /// Model keypoints, if a database was given ([`Self::set_keypoints`]).
+    keypoints: Option<Box<KeypointLocaliser>>,
+    /// The real image's grey levels, for keypoints.
+    luma: GrayImage,
+    /// This iteration's weight of the keypoint residuals (0: none).
+    keypoint_weight: f64,
 }
 
 /// The real image a frame is matched against.
@@ -265,6 +274,9 @@ impl Tracker {
             moved_links: vec![DAffine3::IDENTITY; n],
             fk_joints: Vec::with_capacity(robot.dof()),
             scratch: Scratch::default(),
+            keypoints: None,
+            luma: GrayImage::new(1, 1),
+            keypoint_weight: 0.0,
             search_scale: 1.0,
             robot,
             scene,
@@ -298,6 +310,53 @@ impl Tracker {
         self.moved.reserve(m.saturating_sub(self.moved.len()));
         self.moved_normals
             .reserve(m.saturating_sub(self.moved_normals.len()));
+    }
+
+    /// Gives the tracker a keypoint database of its robot: [`Self::locate_from_keypoints`]
+    /// then finds the pose far from the truth, and the next estimate on the same image
+    /// uses the keypoint matches as residuals too.
+    /// An error when the database's descriptors are not those of `params`' detector.
+    pub fn set_keypoints(
+        &mut self,
+        db: KeypointDatabase,
+        params: KeypointParams,
+    ) -> Result<(), DatabaseError> {
+        let loc = KeypointLocaliser::new(db, &self.camera, params)?;
+        self.luma = GrayImage::new(self.camera.width, self.camera.height);
+        self.keypoints = Some(Box::new(loc));
+        Ok(())
+    }
+
+    /// Whether a keypoint database was given.
+    pub fn has_keypoints(&self) -> bool {
+        self.keypoints.is_some()
+    }
+
+    /// The camera pose from the image's keypoints matched at the rough estimate `guess`
+    /// with joints `q` (RANSAC PnP; paper C, Section III-C.3); its inlier matches become
+    /// residuals of the next [`Self::estimate`] on this image. `None` without a database or
+    /// when too few matches agree.
+    pub fn locate_from_keypoints(&mut self, guess: DAffine3, q: &[f64]) -> Option<KeypointPose> {
+        let loc = self.keypoints.as_mut()?;
+        if q.len() != self.robot.dof() {
+            return None;
+        }
+        let [r, g, b] = &self.channels;
+        for (((y, r), g), b) in self
+            .luma
+            .data
+            .iter_mut()
+            .zip(&r.data)
+            .zip(&g.data)
+            .zip(&b.data)
+        {
+            *y = 0.299 * r + 0.587 * g + 0.114 * b;
+        }
+        self.robot
+            .forward_kinematics_into(q, DAffine3::IDENTITY, &mut self.poses);
+        self.fk_joints.clear();
+        self.fk_joints.extend_from_slice(q);
+        loc.locate(&self.luma, None, &self.poses, guess, &self.camera)
     }
 
     /// The settings.
@@ -355,6 +414,9 @@ impl Tracker {
         // where to look: only round the robot, a fraction of the frame.
         self.distance_valid = false;
         self.grid_region = None;
+        if let Some(k) = &mut self.keypoints {
+            k.clear();
+        }
         self.depth.copy_from_slice(input.depth);
         self.depth_scale = input.depth_scale;
         Ok(())
@@ -433,6 +495,13 @@ impl Tracker {
         for it in 0..self.params.max_iterations {
             out.iterations = it + 1;
             self.search_scale = (self.params.coarse_search * 0.6f32.powi(it as i32)).max(1.0);
+            self.keypoint_weight = match &self.keypoints {
+                Some(k) if !k.correspondences().is_empty() => {
+                    let w = k.params().weight * 0.5f64.powi(it as i32);
+                    if w >= 0.1 { w } else { 0.0 }
+                }
+                _ => 0.0,
+            };
             for (j, d) in out.joints.iter_mut().zip(q.iter().zip(&s.dq)) {
                 *j = d.0 + d.1;
             }
@@ -540,6 +609,7 @@ impl Tracker {
             *j = d.0 + d.1;
         }
         self.search_scale = 1.0;
+        self.keypoint_weight = 0.0;
         out.camera_from_base = pose;
         out.joint_corrections.clear();
         out.joint_corrections.extend_from_slice(&s.dq);
@@ -831,7 +901,15 @@ impl Tracker {
     }
 
     fn residual_count(&self) -> usize {
-        self.matches.iter().map(|m| m.1).sum()
+        self.matches.iter().map(|m| m.1).sum::<usize>() + 2 * self.keypoint_count()
+    }
+
+    /// Keypoint correspondences in this iteration's residuals.
+    fn keypoint_count(&self) -> usize {
+        match &self.keypoints {
+            Some(k) if self.keypoint_weight > 0.0 => k.correspondences().len(),
+            _ => 0,
+        }
     }
 
     fn match_counts(&self) -> (usize, usize) {
@@ -884,6 +962,23 @@ impl Tracker {
         let moved = std::mem::take(&mut self.moved);
         self.push_residuals(&moved, out);
         self.moved = moved;
+        // Keypoints (paper C, III-C.3): the detection's distance to the projection of its
+        // model point, weighted by this iteration's keypoint weight.
+        if let Some(k) = &self.keypoints
+            && self.keypoint_weight > 0.0
+        {
+            let w = self.keypoint_weight.sqrt();
+            for c in k.correspondences() {
+                let x = self.moved_links[c.link].transform_point3(c.in_link);
+                if x.z <= self.camera.near as f64 {
+                    out.extend([0.0, 0.0]); // behind the camera: no information
+                    continue;
+                }
+                let (u, v) = project(&self.camera, x);
+                out.push(w * (u - c.pixel[0]));
+                out.push(w * (v - c.pixel[1]));
+            }
+        }
     }
 
     fn push_residuals(&self, points: &[DVec3], out: &mut Vec<f64>) {

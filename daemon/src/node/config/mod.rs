@@ -286,6 +286,13 @@ pub struct PoseSection {
     pub fusion_time_s: f64,
     /// Camera intrinsics of the tracker: from each frame, or from `[camera]`.
     pub intrinsics: IntrinsicsSource,
+    /// Start from keypoints (paper C, III-C.3) after start-up and after a lost track: the
+    /// pose found by matching the image's ORB keypoints against the model's, not the guess.
+    pub keypoints: bool,
+    /// The model keypoint database (`glance vvs keypoints`); relative to the config file.
+    /// None: built from the robot at start-up, in the background (a few seconds; frames are
+    /// tracked without keypoints until it is ready).
+    pub keypoint_database: Option<PathBuf>,
 }
 
 impl Default for PoseSection {
@@ -303,6 +310,8 @@ impl Default for PoseSection {
             reinit_after: 5,
             fusion_time_s: 2.0,
             intrinsics: IntrinsicsSource::Frame,
+            keypoints: true,
+            keypoint_database: None,
         }
     }
 }
@@ -651,6 +660,7 @@ impl GlanceConfig {
         self.slip.model.iter_mut().for_each(fix);
         self.pose.urdf.iter_mut().for_each(fix);
         self.pose.package_path.iter_mut().for_each(fix);
+        self.pose.keypoint_database.iter_mut().for_each(fix);
         self.touch.references.iter_mut().for_each(fix);
         self.touch.snapshot_dir.iter_mut().for_each(fix);
         self.gate.model.iter_mut().for_each(fix);

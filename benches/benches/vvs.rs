@@ -4,7 +4,9 @@
 //! one servoing iteration (render, match, numeric Jacobian, step; the first of a frame also
 //! builds the distance transforms and the point grid), and a whole frame from a 2 cm / 1°
 //! offset, on frames of the simulated Kinect (noise, missing depth, table, object): the
-//! embedded robot and, when `../shared` is present, the KUKA iiwa (tracking mesh, 1 mm).
+//! embedded robot and, when `../shared` is present, the KUKA iiwa (tracking mesh, 1 mm);
+//! keypoints: ORB detection on the frame, localisation from a 10 cm / 10° guess, and a whole
+//! start from that guess.
 //!
 //! `cargo bench -p glance-benches --bench vvs`
 
@@ -16,7 +18,13 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use glam::{DAffine3, DQuat, DVec3};
 use glance::model::{RobotModel, embedded_robot, embedded_robot_fine, load_urdf};
 use glance::render::{RenderScene, look_at};
-use glance::vvs::{CannyParams, EdgeMap, GrayImage, ServoParams, Tracker, TrackerInput};
+use glance::vvs::keypoints::{
+    DatabaseParams, KeypointDatabase, KeypointParams, OrbDetector, sample_configurations,
+};
+use glance::vvs::{
+    COARSE_SEARCH_FROM_GUESS, CannyParams, EdgeMap, Estimate, GrayImage, ServoParams, Tracker,
+    TrackerInput,
+};
 use glance_ipc::RgbdFrame;
 use glance_sim::camera_sim::CameraSim;
 
@@ -132,6 +140,59 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 tracker.set_image(input).unwrap();
                 tracker.estimate(start, &q).unwrap()
+            })
+        });
+        // Keypoints (paper C, III-C.3), for starts far from the truth: the database is built
+        // outside the timing (random views and configurations), then detection on the frame,
+        // localisation (detection, matching, RANSAC PnP), and a whole start from a 10 cm /
+        // 10° guess (servoing from the guess and from the keypoints' pose, the better kept).
+        let t0 = std::time::Instant::now();
+        let mut scene = RenderScene::from_robot(&case.model);
+        if let Some(e) = case.simplify {
+            scene = scene.simplified(e).0;
+        }
+        let db_params = DatabaseParams::default();
+        let configs = sample_configurations(&case.model, 8, db_params.seed);
+        let db = KeypointDatabase::build(
+            &case.model,
+            &scene,
+            &camera,
+            &configs,
+            &db_params,
+            |_, _| {},
+        );
+        eprintln!(
+            "{}: keypoint database of {} keypoints from {} renders in {:.1} s",
+            case.name,
+            db.keypoints.len(),
+            configs.len() * db_params.views,
+            t0.elapsed().as_secs_f64()
+        );
+        let kp = KeypointParams::default();
+        let mut detector = OrbDetector::new(camera.width, camera.height, kp.orb);
+        let mut found = Vec::new();
+        gray.set_from_rgb(input.rgb);
+        group.bench_function(format!("keypoints_detect_640x480/{}", case.name), |b| {
+            b.iter(|| detector.detect(&gray, None, &mut found))
+        });
+        tracker.set_keypoints(db, kp).unwrap();
+        tracker.set_params(ServoParams {
+            coarse_search: COARSE_SEARCH_FROM_GUESS,
+            ..ServoParams::default()
+        });
+        tracker.set_image(input).unwrap();
+        let far = DAffine3::from_rotation_translation(
+            DQuat::from_axis_angle(DVec3::new(0.3, -0.8, 0.5).normalize(), 10f64.to_radians()),
+            DVec3::new(0.06, 0.05, -0.06),
+        ) * cam;
+        group.bench_function(format!("keypoints_locate/{}", case.name), |b| {
+            b.iter(|| tracker.locate_from_keypoints(far, &q))
+        });
+        let mut e = Estimate::with_joints(q.len());
+        group.bench_function(format!("from_guess_10cm_10deg/{}", case.name), |b| {
+            b.iter(|| {
+                tracker.set_image(input).unwrap();
+                tracker.estimate_from_guess(far, &q, &mut e).unwrap()
             })
         });
     }

@@ -99,9 +99,8 @@ fn keypoints_bring_starts_10_cm_and_10_degrees_off_into_convergence() {
         without.set_image(input).unwrap();
         for _ in 0..4 {
             let start = offset(&mut rng, 0.1, 10.0) * truth;
-            let located = with.locate_from_keypoints(start, &q);
-            let from = located.map_or(start, |k| k.camera_from_base);
-            let e = with.estimate(from, &q).unwrap();
+            let mut e = glance::vvs::Estimate::with_joints(q.len());
+            let located = with.estimate_from_guess(start, &q, &mut e).unwrap();
             let (d, r) = error(&e.camera_from_base, &truth);
             ok_with += usize::from(d < 0.02 && r < 2.0);
             let e = without.estimate(start, &q).unwrap();
@@ -110,7 +109,7 @@ fn keypoints_bring_starts_10_cm_and_10_degrees_off_into_convergence() {
             runs += 1;
             eprintln!(
                 "t {t}: keypoints {:?} → {:.1} mm {r:.2}°; without {:.1} mm {r0:.2}°",
-                located.map(|k| (k.matches, k.inliers)),
+                located.map(|(k, chosen)| (k.matches, k.inliers, chosen)),
                 d * 1e3,
                 d0 * 1e3
             );

@@ -17,7 +17,7 @@ use glance::render::{Rasterizer, RenderScene, RenderTarget, look_at};
 use glance::vvs::keypoints::{
     DatabaseParams, KeypointDatabase, KeypointParams, sample_configurations,
 };
-use glance::vvs::{ServoParams, Tracker, TrackerInput};
+use glance::vvs::{Estimate, ServoParams, Tracker, TrackerInput};
 use glance_ipc::RgbdFrame;
 use glance_sim::camera_sim::CameraSim;
 use rand::{Rng, SeedableRng, rngs::SmallRng};
@@ -69,22 +69,21 @@ pub struct ExperimentVvsArgs {
     pub keypoint_views: usize,
 }
 
-/// Where a run starts: the keypoints' pose found from the initial estimate `start` when the
-/// tracker has keypoints and they agree on one, else `start`.
-fn keypoint_start(tracker: &mut Tracker, start: DAffine3, q: &[f64]) -> DAffine3 {
-    match tracker.locate_from_keypoints(start, q) {
-        Some(k) => {
-            tracing::debug!(
-                detected = k.detected,
-                matches = k.matches,
-                inliers = k.inliers,
-                rms_px = k.rms_px,
-                "keypoint start"
-            );
-            k.camera_from_base
-        }
-        None => start,
+/// A run from the initial estimate `start`: from it and, with keypoints, from their pose
+/// too, keeping the better end (what `glanced` does from its guess).
+fn estimate_from(tracker: &mut Tracker, start: DAffine3, q: &[f64]) -> anyhow::Result<Estimate> {
+    let mut e = Estimate::with_joints(q.len());
+    if let Some((k, chosen)) = tracker.estimate_from_guess(start, q, &mut e)? {
+        tracing::debug!(
+            detected = k.detected,
+            matches = k.matches,
+            inliers = k.inliers,
+            rms_px = k.rms_px,
+            chosen,
+            "keypoint start"
+        );
     }
+    Ok(e)
 }
 
 /// One run of the joint study.
@@ -358,8 +357,7 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                 ) * cam;
                 let (p0, z0, r0) = errors(&start, &cam);
                 for (label, t) in &mut trackers {
-                    let from = keypoint_start(t, start, &q);
-                    let e = t.estimate(from, &q)?;
+                    let e = estimate_from(t, start, &q)?;
                     let (par, perp, rot) = errors(&e.camera_from_base, &cam);
                     if c == 0 && o == 0 && *label == "2-D + 3-D" {
                         write_outlines(
@@ -429,8 +427,7 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                             DQuat::from_axis_angle(dir(&mut rng), r.to_radians()),
                             dir(&mut rng) * t * 1e-3,
                         ) * cam;
-                        let from = keypoint_start(tracker, start, q);
-                        let e = tracker.estimate(from, q)?;
+                        let e = estimate_from(tracker, start, q)?;
                         let (par, perp, rot) = errors(&e.camera_from_base, &cam);
                         ok += usize::from((par * par + perp * perp).sqrt() < 0.02 && rot < 2.0);
                     }

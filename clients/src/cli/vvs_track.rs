@@ -305,13 +305,13 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
             depth_scale: f.depth_scale as f32,
         })?;
         let joints = f.joints.as_deref().unwrap_or(&q[..]);
-        let start = match lost {
-            true => t
-                .locate_from_keypoints(pose, joints)
-                .map_or(pose, |k| k.camera_from_base),
-            false => pose,
+        let est = if lost && t.has_keypoints() {
+            let mut e = glance::vvs::Estimate::with_joints(joints.len());
+            t.estimate_from_guess(pose, joints, &mut e)?;
+            e
+        } else {
+            t.estimate(pose, joints)?
         };
-        let est = t.estimate(start, joints)?;
         // Each frame starts from the last estimate, unless it was lost.
         lost = !est.converged;
         if est.converged {

@@ -103,6 +103,12 @@ fn real_main() -> anyhow::Result<()> {
                     glance::node::daemon::pose_intrinsics(&config),
                     Default::default(),
                 )
+                .map(|mut core| {
+                    // Offline runs are deterministic: the keypoint database is ready before
+                    // the first frame, not whenever its background build ends.
+                    core.wait_for_keypoints();
+                    core
+                })
             })
             .transpose()
             .context("the pose tracker")?;

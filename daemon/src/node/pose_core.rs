@@ -173,6 +173,17 @@ impl PoseCore {
         })
     }
 
+    /// Waits for the keypoint database being built at start-up, so that every frame sees
+    /// the same database (offline runs: two runs over one recording give identical estimates).
+    pub fn wait_for_keypoints(&mut self) {
+        if let Keypoints::Building(h) = std::mem::replace(&mut self.keypoints, Keypoints::Off) {
+            match h.join() {
+                Ok(db) => self.keypoints = Keypoints::Ready(db),
+                Err(_) => tracing::warn!("keypoint database: its build panicked; none used"),
+            }
+        }
+    }
+
     /// The tracked robot.
     pub fn robot(&self) -> &RobotModel {
         &self.robot
@@ -238,6 +249,11 @@ impl PoseCore {
         let camera = PinholeCamera::from_intrinsics(self.intrinsics.as_ref().unwrap_or(&k));
         let mut estimated = false;
         if usable && camera.validate().is_ok() {
+            if let Keypoints::Building(h) = &self.keypoints
+                && h.is_finished()
+            {
+                self.wait_for_keypoints();
+            }
             let t = match &mut self.tracker {
                 Some(t) if *t.camera() == camera => t,
                 _ => self.tracker.insert(Tracker::new(
@@ -247,18 +263,6 @@ impl PoseCore {
                     self.params,
                 )),
             };
-            if let Keypoints::Building(h) = &self.keypoints
-                && h.is_finished()
-            {
-                let Keypoints::Building(h) = std::mem::replace(&mut self.keypoints, Keypoints::Off)
-                else {
-                    unreachable!()
-                };
-                match h.join() {
-                    Ok(db) => self.keypoints = Keypoints::Ready(db),
-                    Err(_) => tracing::warn!("keypoint database: its build panicked; none used"),
-                }
-            }
             if let Keypoints::Ready(db) = &self.keypoints
                 && !t.has_keypoints()
                 && let Err(e) = t.set_keypoints(db.clone(), KeypointParams::default())
@@ -295,19 +299,22 @@ impl PoseCore {
                 depth: &f.depth[..n],
                 depth_scale: f.depth_scale as f32,
             };
-            estimated = t.set_image(input).is_ok() && {
-                // From the guess (start-up, a lost track): the keypoints' pose if they agree
-                // on one (paper C, III-C.3: keypoints for large initial errors).
-                let start = match self.from_guess {
-                    true => t.locate_from_keypoints(self.pose, &self.q).map(|k| {
-                        tracing::debug!(inliers = k.inliers, matches = k.matches, "keypoint start");
-                        k.camera_from_base
-                    }),
-                    false => None,
+            estimated = t.set_image(input).is_ok()
+                && if self.from_guess {
+                    // From the guess (start-up, a lost track), and from the keypoints' pose if
+                    // they agree on one (paper C, III-C.3: keypoints for large errors).
+                    match t.estimate_from_guess(self.pose, &self.q, &mut self.result) {
+                        Ok(Some((k, chosen))) => {
+                            tracing::debug!(inliers = k.inliers, chosen, "keypoint start");
+                            true
+                        }
+                        Ok(None) => true,
+                        Err(_) => false,
+                    }
+                } else {
+                    t.estimate_into(self.pose, &self.q, &mut self.result)
+                        .is_ok()
                 };
-                t.estimate_into(start.unwrap_or(self.pose), &self.q, &mut self.result)
-                    .is_ok()
-            };
         }
         let estimate = estimated.then_some(&self.result);
         let frame_seq = f.header.seq;

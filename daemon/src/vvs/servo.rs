@@ -231,6 +231,8 @@ pub struct Tracker {
     luma: GrayImage,
     /// This iteration's weight of the keypoint residuals (0: none).
     keypoint_weight: f64,
+    /// The second estimate of [`Self::estimate_from_guess`].
+    alternative: Estimate,
 }
 
 /// The real image a frame is matched against.
@@ -277,6 +279,7 @@ impl Tracker {
             keypoints: None,
             luma: GrayImage::new(1, 1),
             keypoint_weight: 0.0,
+            alternative: Estimate::with_joints(0),
             search_scale: 1.0,
             robot,
             scene,
@@ -357,6 +360,42 @@ impl Tracker {
         self.fk_joints.clear();
         self.fk_joints.extend_from_slice(q);
         loc.locate(&self.luma, None, &self.poses, guess, &self.camera)
+    }
+
+    /// An estimate from a rough guess (start-up, a lost track): servoing from `guess`, and,
+    /// with a keypoint database, from the keypoints' pose too ([`Self::locate_from_keypoints`]);
+    /// the better of the two ends in `out` (converged first, then the lower residual with at
+    /// least 80 % of the other's matches). Returns the keypoints' pose if there was one, and
+    /// whether the estimate came from it.
+    pub fn estimate_from_guess(
+        &mut self,
+        guess: DAffine3,
+        q: &[f64],
+        out: &mut Estimate,
+    ) -> Result<Option<(KeypointPose, bool)>, VvsError> {
+        if let Some(k) = &mut self.keypoints {
+            k.clear();
+        }
+        self.estimate_into(guess, q, out)?;
+        let Some(kp) = self.locate_from_keypoints(guess, q) else {
+            return Ok(None);
+        };
+        let mut other = std::mem::replace(&mut self.alternative, Estimate::with_joints(0));
+        if other.joints.len() != q.len() {
+            other = Estimate::with_joints(q.len());
+        }
+        self.estimate_into(kp.camera_from_base, q, &mut other)?;
+        let matches = |e: &Estimate| (e.matches.0 + e.matches.1) as f64;
+        let better = match (other.converged, out.converged) {
+            (true, false) => true,
+            (false, true) => false,
+            _ => other.residual_px < out.residual_px && matches(&other) >= 0.8 * matches(out),
+        };
+        if better {
+            std::mem::swap(out, &mut other);
+        }
+        self.alternative = other;
+        Ok(Some((kp, better)))
     }
 
     /// The settings.
@@ -489,6 +528,9 @@ impl Tracker {
         // With noisy data the matches shift by a pixel from one rendering to the next, and the
         // steps stay small without falling below tolerance: count such iterations.
         let mut stalled = 0;
+        // Keypoints guide the first iterations only: once the estimate settles with them, it
+        // goes on without (their model positions, from renders, are less exact than edges).
+        let mut keypoints_done = false;
         let mut last_residual = f64::INFINITY;
         let k_huber = self.params.huber_px;
         let cost = |res: &[f64]| -> f64 { res.iter().map(|&e| huber_rho(e, k_huber)).sum() };
@@ -496,7 +538,7 @@ impl Tracker {
             out.iterations = it + 1;
             self.search_scale = (self.params.coarse_search * 0.6f32.powi(it as i32)).max(1.0);
             self.keypoint_weight = match &self.keypoints {
-                Some(k) if !k.correspondences().is_empty() => {
+                Some(k) if !keypoints_done && !k.correspondences().is_empty() => {
                     let w = k.params().weight * 0.5f64.powi(it as i32);
                     if w >= 0.1 { w } else { 0.0 }
                 }
@@ -563,6 +605,10 @@ impl Tracker {
                 }
             };
             if !accepted {
+                if self.keypoint_weight > 0.0 {
+                    keypoints_done = true;
+                    continue;
+                }
                 // No step lowers the error for these matches: at a minimum.
                 out.converged = true;
                 break;
@@ -601,6 +647,11 @@ impl Tracker {
                 "vvs step"
             );
             if small(1.0) || stalled >= 3 {
+                if self.keypoint_weight > 0.0 {
+                    keypoints_done = true;
+                    stalled = 0;
+                    continue;
+                }
                 out.converged = true;
                 break;
             }

@@ -217,6 +217,17 @@ const KEYS: &[KeyDoc] = &[
         "pose.intrinsics",
         "Tracker intrinsics: \"frame\" (what each frame carries) or \"camera\" ([camera]'s).",
     ),
+    key(
+        "pose.keypoints",
+        "Start from ORB keypoints matched against the model's after start-up and a lost track \
+         (paper C, III-C.3), as well as from the guess.",
+    ),
+    unset(
+        "pose.keypoint_database",
+        "Model keypoint database from `glance vvs keypoints` (relative to this file); unset: \
+         built from the robot at start-up, in the background (a few seconds).",
+        "\"robot/keypoints.glkp\"",
+    ),
     key("camera.fx", "Focal length in x, px."),
     key("camera.fy", "Focal length in y, px."),
     key(

@@ -77,6 +77,8 @@ fn bench(c: &mut Criterion) {
         group.bench_function(format!("set_image_640x480/{}", case.name), |b| {
             b.iter(|| tracker.set_image(input).unwrap())
         });
+        // The image, also when a filter skipped the bench above.
+        tracker.set_image(input).unwrap();
         // The edges: colour Canny over the region round the rendered robot that the
         // tracker's first iteration computes them in (its drawn box grown by the search
         // radius and a margin, 58 px), and over the whole frame; the baseline in the same run

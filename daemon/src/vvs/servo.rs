@@ -359,7 +359,26 @@ impl Tracker {
             .forward_kinematics_into(q, DAffine3::IDENTITY, &mut self.poses);
         self.fk_joints.clear();
         self.fk_joints.extend_from_slice(q);
-        loc.locate(&self.luma, None, &self.poses, guess, &self.camera)
+        // Only round the robot as drawn at the guess, grown by the matcher's reach: the
+        // table, the object and the background give no matches, only work.
+        self.raster.render(
+            &self.scene,
+            &self.poses,
+            &guess,
+            &self.camera,
+            &mut self.target,
+        );
+        let reach = loc.params().matching.max_pixel_distance.ceil() as u32 + 16;
+        let (w, h) = (self.camera.width - 1, self.camera.height - 1);
+        let region = self.target.drawn_bounds().map(|[u0, u1, v0, v1]| {
+            [
+                u0.saturating_sub(reach),
+                (u1 + reach).min(w),
+                v0.saturating_sub(reach),
+                (v1 + reach).min(h),
+            ]
+        });
+        loc.locate(&self.luma, region, &self.poses, guess, &self.camera)
     }
 
     /// An estimate from a rough guess (start-up, a lost track): servoing from `guess`, and,

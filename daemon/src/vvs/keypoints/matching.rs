@@ -127,25 +127,24 @@ impl Matcher {
                     continue;
                 }
                 let d = hamming(&kp.descriptor, &db.keypoints[c.model].descriptor);
+                // The second best counts only at another place than the best.
+                let elsewhere = |bi: usize| {
+                    self.candidates[bi]
+                        .camera_point
+                        .distance_squared(c.camera_point)
+                        > same2
+                };
                 match best {
                     Some((bd, bi)) if d >= bd => {
-                        let elsewhere = self.candidates[bi]
-                            .camera_point
-                            .distance_squared(c.camera_point)
-                            > same2;
-                        if elsewhere {
+                        if elsewhere(bi) {
                             second = second.min(d);
                         }
                     }
                     _ => {
-                        if let Some((bd, bi)) = best {
-                            let elsewhere = self.candidates[bi]
-                                .camera_point
-                                .distance_squared(c.camera_point)
-                                > same2;
-                            if elsewhere {
-                                second = second.min(bd);
-                            }
+                        if let Some((bd, bi)) = best
+                            && elsewhere(bi)
+                        {
+                            second = second.min(bd);
                         }
                         best = Some((d, ci));
                     }
@@ -162,5 +161,110 @@ impl Matcher {
                 });
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vvs::keypoints::{DescriptorKind, ModelKeypoint, OrbParams};
+    use glam::Vec3;
+
+    fn descriptor(seed: u64) -> [u64; 4] {
+        let mut x = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+        std::array::from_fn(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        })
+    }
+
+    /// One link at the origin seen by a camera 1.5 m down its z axis; model keypoints on its
+    /// face towards the camera.
+    fn scene() -> (KeypointDatabase, Vec<DAffine3>, PinholeCamera) {
+        let camera = PinholeCamera::kinect_640x480();
+        let pose = DAffine3::from_translation(DVec3::new(0.0, 0.0, 1.5));
+        let keypoints = (0..4)
+            .map(|i| ModelKeypoint {
+                link: 0,
+                position: Vec3::new(0.1 * i as f32 - 0.15, 0.05, 0.0),
+                view: Vec3::new(0.0, 0.0, -1.0),
+                metric_size: 0.1,
+                descriptor: descriptor(i),
+            })
+            .collect();
+        let db = KeypointDatabase {
+            robot: "r".into(),
+            links: 1,
+            descriptor: DescriptorKind::of(&OrbParams::default()),
+            keypoints,
+        };
+        (db, vec![pose], camera)
+    }
+
+    fn seen(db: &KeypointDatabase, pose: &DAffine3, camera: &PinholeCamera, i: usize) -> Keypoint {
+        let k = &db.keypoints[i];
+        let x = pose.transform_point3(k.position.as_dvec3());
+        let p = camera.project(x.as_vec3());
+        Keypoint {
+            x: p.x + 3.0,
+            y: p.y - 2.0,
+            level: 0,
+            size: k.metric_size * camera.fx / x.z as f32,
+            angle: 0.0,
+            response: 1.0,
+            descriptor: k.descriptor,
+        }
+    }
+
+    #[test]
+    fn matches_are_found_by_descriptor_and_refused_by_view_size_position_and_distance() {
+        let (db, poses, camera) = scene();
+        let params = MatchParams::default();
+        let mut m = Matcher::default();
+        let mut out = Vec::new();
+        // Every keypoint where the model says, with its own descriptor (a few bits flipped).
+        let mut image: Vec<Keypoint> = (0..4).map(|i| seen(&db, &poses[0], &camera, i)).collect();
+        image[2].descriptor[0] ^= 0b1011;
+        m.match_into(&db, &image, &poses, &camera, &params, &mut out);
+        let pairs: Vec<(usize, usize)> = out.iter().map(|k| (k.image, k.model)).collect();
+        assert_eq!(pairs, vec![(0, 0), (1, 1), (2, 2), (3, 3)]);
+        assert_eq!(out[2].distance, 3);
+        // Too large, too far from the projection, or a foreign descriptor: no match.
+        image[0].size *= 2.0;
+        image[1].x += 200.0;
+        image[3].descriptor = descriptor(99);
+        m.match_into(&db, &image, &poses, &camera, &params, &mut out);
+        let pairs: Vec<(usize, usize)> = out.iter().map(|k| (k.image, k.model)).collect();
+        assert_eq!(pairs, vec![(2, 2)]);
+        // Seen from the side (60° from the stored view): nothing passes the viewpoint test.
+        let side = DAffine3::from_translation(DVec3::new(0.0, 0.0, 1.5))
+            * DAffine3::from_rotation_y(60f64.to_radians());
+        let image: Vec<Keypoint> = (0..4).map(|i| seen(&db, &side, &camera, i)).collect();
+        m.match_into(&db, &image, &[side], &camera, &params, &mut out);
+        assert!(out.is_empty(), "{out:?}");
+    }
+
+    #[test]
+    fn the_ratio_test_refuses_a_keypoint_that_fits_two_places() {
+        let (mut db, poses, camera) = scene();
+        // Keypoint 1 looks like keypoint 0 (another place): ambiguous.
+        db.keypoints[1].descriptor = db.keypoints[0].descriptor;
+        db.keypoints[1].descriptor[3] ^= 1;
+        // An image keypoint 10 bits from the first and 11 from the second.
+        let mut image = vec![seen(&db, &poses[0], &camera, 0)];
+        image[0].descriptor[2] ^= 0x3ff;
+        let mut out = Vec::new();
+        let strict = MatchParams {
+            ratio: 0.8,
+            ..MatchParams::default()
+        };
+        Matcher::default().match_into(&db, &image, &poses, &camera, &strict, &mut out);
+        assert!(out.is_empty(), "{out:?}");
+        // The same descriptor stored twice for one place (two views) is not ambiguous.
+        db.keypoints[1].position = db.keypoints[0].position;
+        Matcher::default().match_into(&db, &image, &poses, &camera, &strict, &mut out);
+        assert_eq!(out.len(), 1);
     }
 }

@@ -337,8 +337,8 @@ impl Tracker {
 
     /// The camera pose from the image's keypoints matched at the rough estimate `guess`
     /// with joints `q` (RANSAC PnP; paper C, Section III-C.3); its inlier matches become
-    /// residuals of the next [`Self::estimate`] on this image. `None` without a database or
-    /// when too few matches agree.
+    /// residuals of the next [`Self::estimate`] on this image, and [`Self::rendering`] is
+    /// left at `guess`. `None` without a database or when too few matches agree.
     pub fn locate_from_keypoints(&mut self, guess: DAffine3, q: &[f64]) -> Option<KeypointPose> {
         let loc = self.keypoints.as_mut()?;
         if q.len() != self.robot.dof() {
@@ -412,6 +412,19 @@ impl Tracker {
         };
         if better {
             std::mem::swap(out, &mut other);
+        } else {
+            // `rendering()` shows the estimate returned, not the last one tried.
+            self.robot
+                .forward_kinematics_into(&out.joints, DAffine3::IDENTITY, &mut self.poses);
+            self.fk_joints.clear();
+            self.fk_joints.extend_from_slice(&out.joints);
+            self.raster.render(
+                &self.scene,
+                &self.poses,
+                &out.camera_from_base,
+                &self.camera,
+                &mut self.target,
+            );
         }
         self.alternative = other;
         Ok(Some((kp, better)))

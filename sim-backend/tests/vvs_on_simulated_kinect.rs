@@ -128,11 +128,17 @@ fn percentile(v: &[(f64, f64)], p: f64, pick: impl Fn(&(f64, f64)) -> f64) -> f6
 /// the camera's rate, to keep the test short.
 #[test]
 fn the_tracker_stays_on_the_true_pose_while_the_arm_moves() {
-    let fused = track(&PoseSection::default(), 15.0, 11.0);
+    // From the true pose: no keypoints (whose database, built in the background, would
+    // make the first frames depend on how fast it is built).
+    let base = PoseSection {
+        keypoints: false,
+        ..PoseSection::default()
+    };
+    let fused = track(&base, 15.0, 11.0);
     let single = track(
         &PoseSection {
             fusion_time_s: 0.0,
-            ..PoseSection::default()
+            ..base.clone()
         },
         15.0,
         11.0,

@@ -58,7 +58,8 @@ pub struct TrackArgs {
     #[arg(long, short, default_value = "poses.csv")]
     pub out: PathBuf,
     /// Model keypoint database (`glance vvs keypoints`): the first frame, and each after a
-    /// lost one, starts from the keypoints' pose instead of `--eye`/`--target` or the last.
+    /// lost one, is servoed from the keypoints' pose as well as from `--eye`/`--target` (or
+    /// the last estimate), the better end kept.
     #[arg(long)]
     pub keypoints: Option<PathBuf>,
 }

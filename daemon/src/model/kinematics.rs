@@ -162,7 +162,8 @@ impl RobotModel {
         })
     }
 
-    /// Colour of link `l`: its first visual's material colour (linear RGB, 0–1), if any.
+    /// Colour of link `l`: the material colour of its first visual that has one (linear RGB,
+    /// 0–1), if any.
     pub fn link_colour(&self, l: usize) -> Option<[f32; 3]> {
         self.links.get(l)?.visuals.iter().find_map(|v| v.colour)
     }

@@ -98,9 +98,18 @@ pub fn parse_urdf_tessellated(
             .as_ref()
             .map(|c| [c.rgba[0] as f32, c.rgba[1] as f32, c.rgba[2] as f32])
     };
+    // Named materials: the top-level ones, and (as urdfdom does) those a visual defines,
+    // which later visuals may name.
     let named: HashMap<&str, [f32; 3]> = robot
         .materials
         .iter()
+        .chain(
+            robot
+                .links
+                .iter()
+                .flat_map(|l| l.visual.iter().filter_map(|v| v.material.as_ref())),
+        )
+        .filter(|m| !m.name.is_empty())
         .filter_map(|m| Some((m.name.as_str(), rgb(m)?)))
         .collect();
     for l in &robot.links {

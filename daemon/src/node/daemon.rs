@@ -118,6 +118,12 @@ pub fn run(config: &GlancedConfig, options: &RunOptions) -> Result<LoopStatistic
         if stop_at.is_some_and(|t| tick.woke_ns >= t) {
             break;
         }
+        // The pose thread runs until told to stop: ended early, it failed (a bad URDF or
+        // keypoint database at start-up, an IPC error); stop and report it now, not at exit.
+        if pose_thread.as_ref().is_some_and(|t| t.is_finished()) {
+            tracing::error!("the pose tracker stopped: shutting down");
+            break;
+        }
     }
     let stats = slip_loop.statistics();
     tracing::info!("slip loop stopped: {}", LoopSummary::of(&stats));

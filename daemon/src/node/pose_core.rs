@@ -15,7 +15,8 @@ use super::pose_loop::{PoseInputs, PoseLoopError, PoseLoopSummary};
 use crate::model::{RobotModel, embedded_robot, load_urdf};
 use crate::render::{PinholeCamera, RenderScene, look_at};
 use crate::vvs::keypoints::{
-    DatabaseParams, KeypointDatabase, KeypointParams, sample_configurations,
+    DatabaseError, DatabaseParams, DescriptorKind, KeypointDatabase, KeypointParams,
+    sample_configurations,
 };
 use crate::vvs::{
     COARSE_SEARCH_FROM_GUESS, Estimate, ServoParams, StaticCameraFilter, Tracker, TrackerInput,
@@ -103,7 +104,22 @@ impl PoseCore {
         };
         let keypoints = match (&config.keypoint_database, config.keypoints) {
             (_, false) => Keypoints::Off,
-            (Some(p), true) => Keypoints::Ready(KeypointDatabase::load_for(p, &robot)?),
+            (Some(p), true) => {
+                let db = KeypointDatabase::load_for(p, &robot)?;
+                let detector = DescriptorKind::of(&KeypointParams::default().orb);
+                if db.descriptor != detector {
+                    return Err(DatabaseError::Format {
+                        path: p.display().to_string(),
+                        message: format!(
+                            "descriptors {:?}, the tracker's detector computes {detector:?} \
+                             (rebuild it with `glance vvs keypoints`)",
+                            db.descriptor
+                        ),
+                    }
+                    .into());
+                }
+                Keypoints::Ready(db)
+            }
             (None, true) => {
                 // The database's renders need a camera, not this one: the keypoints are
                 // stored in the links' frames with their metric size.
@@ -390,7 +406,11 @@ mod tests {
 
     fn core(intrinsics: Option<CameraIntrinsics>) -> (PoseCore, PoseInputs) {
         let inputs = PoseInputs::default();
-        let c = PoseCore::new(&PoseSection::default(), intrinsics, inputs.clone()).unwrap();
+        let config = PoseSection {
+            keypoints: false,
+            ..PoseSection::default()
+        };
+        let c = PoseCore::new(&config, intrinsics, inputs.clone()).unwrap();
         (c, inputs)
     }
 

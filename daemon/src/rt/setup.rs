@@ -98,11 +98,28 @@ pub fn apply_rt(request: &RtRequest) -> RtOutcome {
     }
 }
 
-/// Lowers the calling thread's scheduling weight to `nice` (0–19; 10 gets about a tenth of
-/// the CPU of a nice-0 thread when both want it): for work that must yield to the 650 Hz loops
+/// Puts the calling thread on the default scheduler, free to run on any CPU, and lowers its
+/// scheduling weight to `nice` (0–19; 10 gets about a tenth of the CPU of a nice-0 thread
+/// when both want it): for work that must yield to the 650 Hz loops
 /// when they run on the default scheduler (no real-time privileges), such as the 30 Hz pose
 /// tracker or the simulator's renderer. Returns whether the kernel accepted it.
 pub fn lower_thread_priority(nice: i32) -> bool {
+    // A thread inherits its creator's policy and CPU affinity: spawned after the real-time
+    // set-up it would run SCHED_FIFO at the 650 Hz loop's priority, pinned to its CPU, and
+    // a 30 ms tracker frame would hold the loop off (equal FIFO priorities do not preempt).
+    // Back to the default scheduler on every CPU; both calls only ever lower privileges.
+    // SAFETY: `param` is a valid sched_param and `set` a properly initialised cpu_set_t whose
+    // size is passed; pid 0 means the calling thread.
+    unsafe {
+        let param = libc::sched_param { sched_priority: 0 };
+        libc::sched_setscheduler(0, libc::SCHED_OTHER, &param);
+        let cpus = libc::sysconf(libc::_SC_NPROCESSORS_ONLN).clamp(1, libc::CPU_SETSIZE as i64);
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        for c in 0..cpus as usize {
+            libc::CPU_SET(c, &mut set);
+        }
+        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
+    }
     // SAFETY: gettid has no preconditions; setpriority with PRIO_PROCESS and a thread id
     // changes only that thread on Linux.
     let rc = unsafe {
@@ -110,4 +127,43 @@ pub fn lower_thread_priority(nice: i32) -> bool {
         libc::setpriority(libc::PRIO_PROCESS, tid as libc::id_t, nice.clamp(0, 19))
     };
     rc == 0
+}
+
+#[cfg(test)]
+mod lowering_tests {
+    use super::*;
+
+    /// A thread that inherited SCHED_FIFO (where the machine grants it) and a single-CPU pin
+    /// ends on the default scheduler at the asked nice value, free to run on every CPU.
+    #[test]
+    fn a_lowered_thread_leaves_the_real_time_policy_and_pin_it_inherited() {
+        std::thread::spawn(|| {
+            // SAFETY: valid sched_param / cpu_set_t; pid 0 is this thread.
+            unsafe {
+                let param = libc::sched_param { sched_priority: 10 };
+                libc::sched_setscheduler(0, libc::SCHED_FIFO, &param); // may be refused
+                let mut one: libc::cpu_set_t = std::mem::zeroed();
+                libc::CPU_SET(0, &mut one);
+                libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &one);
+            }
+            assert!(lower_thread_priority(10));
+            // SAFETY: as above; gettid has no preconditions.
+            let (policy, nice, cpus) = unsafe {
+                let mut set: libc::cpu_set_t = std::mem::zeroed();
+                libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set);
+                (
+                    libc::sched_getscheduler(0),
+                    libc::getpriority(libc::PRIO_PROCESS, libc::gettid() as libc::id_t),
+                    libc::CPU_COUNT(&set),
+                )
+            };
+            // SAFETY: sysconf has no preconditions.
+            let online = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) };
+            assert_eq!(policy, libc::SCHED_OTHER);
+            assert_eq!(nice, 10);
+            assert_eq!(cpus as i64, online, "affinity restored to every online CPU");
+        })
+        .join()
+        .unwrap();
+    }
 }

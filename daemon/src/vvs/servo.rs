@@ -318,12 +318,22 @@ impl Tracker {
     /// Gives the tracker a keypoint database of its robot: [`Self::locate_from_keypoints`]
     /// then finds the pose far from the truth, and the next estimate on the same image
     /// uses the keypoint matches as residuals too.
-    /// An error when the database's descriptors are not those of `params`' detector.
+    /// An error when the database is another robot's or its descriptors are not those of
+    /// `params`' detector.
     pub fn set_keypoints(
         &mut self,
         db: KeypointDatabase,
         params: KeypointParams,
     ) -> Result<(), DatabaseError> {
+        if db.robot != self.robot.name || db.links != self.robot.links.len() {
+            return Err(DatabaseError::WrongRobot {
+                path: "the keypoint database given".into(),
+                built_for: db.robot,
+                built_links: db.links,
+                robot: self.robot.name.clone(),
+                links: self.robot.links.len(),
+            });
+        }
         let loc = KeypointLocaliser::new(db, &self.camera, params)?;
         self.luma = GrayImage::new(self.camera.width, self.camera.height);
         self.keypoints = Some(Box::new(loc));
@@ -337,8 +347,8 @@ impl Tracker {
 
     /// The camera pose from the image's keypoints matched at the rough estimate `guess`
     /// with joints `q` (RANSAC PnP; paper C, Section III-C.3); its inlier matches become
-    /// residuals of the next [`Self::estimate`] on this image, and [`Self::rendering`] is
-    /// left at `guess`. `None` without a database or when too few matches agree.
+    /// residuals of the later estimates on this image (until [`Self::set_image`]), and
+    /// [`Self::rendering`] is left at `guess`. `None` without a database or when too few matches agree.
     pub fn locate_from_keypoints(&mut self, guess: DAffine3, q: &[f64]) -> Option<KeypointPose> {
         let loc = self.keypoints.as_mut()?;
         if q.len() != self.robot.dof() {
@@ -368,14 +378,14 @@ impl Tracker {
             &self.camera,
             &mut self.target,
         );
-        let reach = loc.params().matching.max_pixel_distance.ceil() as u32 + 16;
-        let (w, h) = (self.camera.width - 1, self.camera.height - 1);
+        let reach = (loc.params().matching.max_pixel_distance.ceil() as u32).saturating_add(16);
+        let (w, h) = (self.camera.width, self.camera.height);
         let region = self.target.drawn_bounds().map(|[u0, u1, v0, v1]| {
             [
                 u0.saturating_sub(reach),
-                (u1 + reach).min(w),
+                u1.saturating_add(reach).min(w.saturating_sub(1)),
                 v0.saturating_sub(reach),
-                (v1 + reach).min(h),
+                v1.saturating_add(reach).min(h.saturating_sub(1)),
             ]
         });
         loc.locate(&self.luma, region, &self.poses, guess, &self.camera)
@@ -397,6 +407,9 @@ impl Tracker {
         }
         self.estimate_into(guess, q, out)?;
         let Some(kp) = self.locate_from_keypoints(guess, q) else {
+            if self.keypoints.is_some() {
+                self.render_estimate(out);
+            }
             return Ok(None);
         };
         let mut other = std::mem::replace(&mut self.alternative, Estimate::with_joints(0));
@@ -413,21 +426,26 @@ impl Tracker {
         if better {
             std::mem::swap(out, &mut other);
         } else {
-            // `rendering()` shows the estimate returned, not the last one tried.
-            self.robot
-                .forward_kinematics_into(&out.joints, DAffine3::IDENTITY, &mut self.poses);
-            self.fk_joints.clear();
-            self.fk_joints.extend_from_slice(&out.joints);
-            self.raster.render(
-                &self.scene,
-                &self.poses,
-                &out.camera_from_base,
-                &self.camera,
-                &mut self.target,
-            );
+            self.render_estimate(out);
         }
         self.alternative = other;
         Ok(Some((kp, better)))
+    }
+
+    /// Renders at `e`, so that [`Self::rendering`] shows the estimate returned, not the last
+    /// one tried.
+    fn render_estimate(&mut self, e: &Estimate) {
+        self.robot
+            .forward_kinematics_into(&e.joints, DAffine3::IDENTITY, &mut self.poses);
+        self.fk_joints.clear();
+        self.fk_joints.extend_from_slice(&e.joints);
+        self.raster.render(
+            &self.scene,
+            &self.poses,
+            &e.camera_from_base,
+            &self.camera,
+            &mut self.target,
+        );
     }
 
     /// The settings.
@@ -570,7 +588,12 @@ impl Tracker {
             out.iterations = it + 1;
             self.search_scale = (self.params.coarse_search * 0.6f32.powi(it as i32)).max(1.0);
             self.keypoint_weight = match &self.keypoints {
-                Some(k) if !keypoints_done && !k.correspondences().is_empty() => {
+                // Never in the last iteration: the estimate returned is the edges' and depth's.
+                Some(k)
+                    if !keypoints_done
+                        && it + 1 < self.params.max_iterations
+                        && !k.correspondences().is_empty() =>
+                {
                     let w = k.params().weight * 0.5f64.powi(it as i32);
                     if w >= 0.1 { w } else { 0.0 }
                 }
@@ -639,6 +662,7 @@ impl Tracker {
             if !accepted {
                 if self.keypoint_weight > 0.0 {
                     keypoints_done = true;
+                    lambda = 1e-3; // a new cost: the damping starts afresh
                     continue;
                 }
                 // No step lowers the error for these matches: at a minimum.
@@ -682,6 +706,7 @@ impl Tracker {
                 if self.keypoint_weight > 0.0 {
                     keypoints_done = true;
                     stalled = 0;
+                    lambda = 1e-3;
                     continue;
                 }
                 out.converged = true;

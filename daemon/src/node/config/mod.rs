@@ -287,7 +287,8 @@ pub struct PoseSection {
     /// Camera intrinsics of the tracker: from each frame, or from `[camera]`.
     pub intrinsics: IntrinsicsSource,
     /// Start from keypoints (paper C, III-C.3) after start-up and after a lost track: the
-    /// pose found by matching the image's ORB keypoints against the model's, not the guess.
+    /// servoing runs from the pose found by matching the image's ORB keypoints against the
+    /// model's as well as from the guess, and keeps the better end.
     pub keypoints: bool,
     /// The model keypoint database (`glance vvs keypoints`); relative to the config file.
     /// None: built from the robot at start-up, in the background (a few seconds; frames are

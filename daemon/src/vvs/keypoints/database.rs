@@ -325,10 +325,12 @@ impl KeypointDatabase {
         .ok_or_else(|| bad("truncated header".into()))?;
         let count = r.u64().ok_or_else(|| bad("truncated header".into()))? as usize;
         const RECORD: usize = 2 + 7 * 4 + 32;
-        if bytes.len() - r.at != count * RECORD {
+        if links > u16::MAX as usize + 1 {
+            return Err(bad(format!("{links} links: at most 65536")));
+        }
+        if count.checked_mul(RECORD) != Some(bytes.len() - r.at) {
             return Err(bad(format!(
-                "{count} keypoints need {} bytes after the header, the file has {}",
-                count * RECORD,
+                "{count} keypoints of {RECORD} bytes after the header, the file has {}",
                 bytes.len() - r.at
             )));
         }

@@ -21,9 +21,11 @@ pub struct KeypointParams {
     pub matching: MatchParams,
     /// The robust pose solver.
     pub pnp: PnpParams,
-    /// Weight of a keypoint's pixel residual against an edge's in the servoing's first
+    /// Weight w of a keypoint's pixel residual against an edge's in the servoing's first
     /// iteration; it halves each iteration (paper C's conclusion: keypoints matter far from
-    /// convergence, edges close to it), and keypoints drop out below 0.1.
+    /// convergence, edges close to it), and keypoints drop out below 0.1. The residual is
+    /// scaled by √w before the robust (Huber) weighting: within the Huber threshold a
+    /// keypoint counts w times an edge, beyond it √w times.
     pub weight: f64,
 }
 

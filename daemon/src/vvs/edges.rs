@@ -356,6 +356,7 @@ impl EdgeMap {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::vvs::luma;
 
     fn step_image(w: u32, h: u32, x0: f32) -> GrayImage {
         let mut g = GrayImage::new(w, h);
@@ -387,7 +388,6 @@ mod tests {
         // Orange against a grey of the same luma (Rec. 601): no luma edge, a colour one.
         let (w, h) = (64u32, 48u32);
         let (orange, grey) = ([200.0f32, 80.0, 30.0], [0.0f32; 3]);
-        let luma = |c: [f32; 3]| 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2];
         let grey = grey.map(|_| luma(orange));
         let mut channels = [0, 1, 2].map(|_| GrayImage::new(w, h));
         for v in 0..h {

@@ -1,5 +1,11 @@
 //! A grey-level image and its gradient.
 
+/// Luma (Rec. 601) of an RGB colour, in the colour's units.
+#[inline]
+pub fn luma(rgb: [f32; 3]) -> f32 {
+    0.299 * rgb[0] + 0.587 * rgb[1] + 0.114 * rgb[2]
+}
+
 /// A grey-level image, row-major, values 0–255 as f32.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GrayImage {
@@ -24,7 +30,7 @@ impl GrayImage {
     /// Luma (Rec. 601) of interleaved RGB bytes, into this image (same size). Allocation-free.
     pub fn set_from_rgb(&mut self, rgb: &[u8]) {
         for (g, p) in self.data.iter_mut().zip(rgb.chunks_exact(3)) {
-            *g = 0.299 * p[0] as f32 + 0.587 * p[1] as f32 + 0.114 * p[2] as f32;
+            *g = luma([p[0] as f32, p[1] as f32, p[2] as f32]);
         }
     }
 
@@ -33,6 +39,13 @@ impl GrayImage {
     pub fn set_channel_from_rgb(&mut self, rgb: &[u8], c: usize) {
         for (g, p) in self.data.iter_mut().zip(rgb.chunks_exact(3)) {
             *g = p[c] as f32;
+        }
+    }
+
+    /// Luma of three channel images of this size, into this image. Allocation-free.
+    pub fn set_luma_from_channels(&mut self, [r, g, b]: [&GrayImage; 3]) {
+        for (((y, r), g), b) in self.data.iter_mut().zip(&r.data).zip(&g.data).zip(&b.data) {
+            *y = luma([*r, *g, *b]);
         }
     }
 

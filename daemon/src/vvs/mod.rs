@@ -22,7 +22,7 @@ pub use edges::{CannyParams, EdgeMap, ORIENTATION_BINS};
 pub use error::VvsError;
 pub use features::{ModelFeatures, ModelPoint};
 pub use fusion::StaticCameraFilter;
-pub use image::GrayImage;
+pub use image::{GrayImage, luma};
 pub use servo::{
     COARSE_SEARCH_FROM_GUESS, Estimate, MatchResidual, ServoParams, Solver, Tracker, TrackerInput,
 };

@@ -355,16 +355,7 @@ impl Tracker {
             return None;
         }
         let [r, g, b] = &self.channels;
-        for (((y, r), g), b) in self
-            .luma
-            .data
-            .iter_mut()
-            .zip(&r.data)
-            .zip(&g.data)
-            .zip(&b.data)
-        {
-            *y = 0.299 * r + 0.587 * g + 0.114 * b;
-        }
+        self.luma.set_luma_from_channels([r, g, b]);
         self.robot
             .forward_kinematics_into(q, DAffine3::IDENTITY, &mut self.poses);
         self.fk_joints.clear();

@@ -15,7 +15,7 @@ use rand::{Rng, SeedableRng, rngs::SmallRng};
 use super::{Keypoint, OrbDetector, OrbParams, pattern_fingerprint};
 use crate::model::RobotModel;
 use crate::render::{PinholeCamera, Rasterizer, RenderScene, RenderTarget, lambert_shade, look_at};
-use crate::vvs::GrayImage;
+use crate::vvs::{GrayImage, luma};
 
 /// One model keypoint.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -169,9 +169,8 @@ impl KeypointDatabase {
         let mut image = GrayImage::new(camera.width, camera.height);
         let mut detector = OrbDetector::new(camera.width, camera.height, params.orb);
         let mut found: Vec<Keypoint> = Vec::new();
-        let luma = |c: [f32; 3]| 255.0 * (0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2]);
         let link_luma: Vec<f32> = (0..robot.links.len())
-            .map(|l| luma(robot.link_colour(l).unwrap_or(params.default_colour)))
+            .map(|l| 255.0 * luma(robot.link_colour(l).unwrap_or(params.default_colour)))
             .collect();
         let mut keypoints = Vec::new();
         let total = configurations.len() * params.views;

@@ -116,7 +116,7 @@ fn naive_render(
     link.fill(0);
     let (w, h) = (cam.width as i32, cam.height as i32);
     for part in &scene.parts {
-        let mesh = &scene.meshes[part.mesh];
+        let mesh = &scene.meshes()[part.mesh];
         let m = glam::Affine3A::from((*view * poses[part.link]).as_affine3()) * part.origin;
         for t in &mesh.triangles {
             let p = t.map(|i| m.transform_point3(mesh.positions[i as usize]));
@@ -130,7 +130,7 @@ fn naive_render(
             if area >= 0.0 {
                 // A back face (the camera frame has y down): culled for closed meshes, drawn
                 // double-sided otherwise, as glance does, so both produce the same maps.
-                if scene.cull[part.mesh] || area == 0.0 {
+                if scene.cull()[part.mesh] || area == 0.0 {
                     continue;
                 }
                 s.swap(1, 2);

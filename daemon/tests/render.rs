@@ -285,12 +285,12 @@ fn a_mesh_with_a_flipped_triangle_renders_without_a_hole() {
     let camera = PinholeCamera::kinect_640x480();
     let mut mesh = box_mesh(Vec3::splat(0.3));
     let closed = RenderScene::from_mesh(mesh.clone());
-    assert!(closed.cull[0]);
+    assert!(closed.cull()[0]);
     for t in &mut mesh.triangles {
         t.swap(1, 2); // every triangle flipped: only double-sided drawing shows anything
     }
     let flipped = RenderScene::from_mesh(mesh);
-    assert!(!flipped.cull[0]);
+    assert!(!flipped.cull()[0]);
     let pose = [DAffine3::from_translation(DVec3::new(0.0, 0.0, 1.2))];
     let (a, _) = render(&closed, &pose, DAffine3::IDENTITY, &camera);
     let (b, _) = render(&flipped, &pose, DAffine3::IDENTITY, &camera);
@@ -336,18 +336,16 @@ fn capping_holes_and_culling_renders_what_double_sided_drawing_renders() {
         let robot = load_urdf(&dir.join(urdf), &[]).unwrap();
         let repaired = RenderScene::from_robot(&robot);
         let capped = repaired
-            .repairs
+            .repairs()
             .iter()
             .filter(|r| r.holes_capped > 0)
             .count();
         assert!(capped > 0, "{urdf}: the real meshes have holes");
         assert!(
-            repaired.cull.iter().filter(|&&c| c).count() * 10 >= repaired.cull.len() * 8,
+            repaired.cull().iter().filter(|&&c| c).count() * 10 >= repaired.cull().len() * 8,
             "{urdf}: most meshes become closed"
         );
-        let mut raw = repaired.clone();
-        raw.meshes = robot.meshes.clone();
-        raw.cull = vec![false; raw.meshes.len()];
+        let raw = RenderScene::from_robot_unrepaired(&robot);
         let poses = robot.forward_kinematics(&q);
         let view = look_at(eye, DVec3::new(0.0, 0.0, 0.5));
         let (a, _) = render(&repaired, &poses, view, &camera);

@@ -14,7 +14,7 @@ mod shade;
 mod target;
 
 pub use camera::{CameraError, PinholeCamera, look_at};
-pub use raster::Rasterizer;
+pub use raster::{RasterStats, Rasterizer, TriangleBatches};
 pub use scene::{Part, RenderScene};
 pub use shade::lambert_shade;
 pub use target::RenderTarget;

@@ -1,5 +1,6 @@
 use glam::{Affine3A, Vec3};
 
+use super::raster::TriangleBatches;
 use crate::model::{RepairReport, RobotModel, TriMesh};
 
 /// A mesh's holes are capped when a scene is built if the caps add at most this fraction to
@@ -27,16 +28,19 @@ pub struct Part {
 /// Render-ready geometry: each mesh stored once, parts referring to them.
 #[derive(Debug, Clone, Default)]
 pub struct RenderScene {
-    /// Meshes.
-    pub meshes: Vec<TriMesh>,
+    /// Meshes (private, with `cull`, `repairs` and `batches`: they are built together and
+    /// must stay in step).
+    meshes: Vec<TriMesh>,
     /// Placed meshes.
     pub parts: Vec<Part>,
     /// Per mesh: whether back faces may be culled (the mesh is closed and consistently
     /// oriented, after repair). Meshes that stay open or have flipped triangles are drawn
     /// double-sided so that nothing behind them shows through.
-    pub cull: Vec<bool>,
+    cull: Vec<bool>,
     /// Per mesh: what the repair did (vertices merged, holes capped).
-    pub repairs: Vec<RepairReport>,
+    repairs: Vec<RepairReport>,
+    /// Per mesh: its triangles regrouped for the vector pass (`None`: scalar only).
+    batches: Vec<Option<TriangleBatches>>,
 }
 
 impl RenderScene {
@@ -64,6 +68,39 @@ impl RenderScene {
         scene
     }
 
+    /// Every visual of `robot` as its files give it: no welding, no capping, every mesh drawn
+    /// double-sided. The reference for what repair changes in a picture.
+    pub fn from_robot_unrepaired(robot: &RobotModel) -> Self {
+        let mut scene = Self::from_robot(robot);
+        scene.meshes = robot.meshes.clone();
+        scene.cull = vec![false; robot.meshes.len()];
+        scene.repairs = vec![RepairReport::default(); robot.meshes.len()];
+        scene.batches = robot.meshes.iter().map(TriangleBatches::new).collect();
+        scene
+    }
+
+    /// The meshes, each stored once.
+    pub fn meshes(&self) -> &[TriMesh] {
+        &self.meshes
+    }
+
+    /// Per mesh: whether back faces are culled (the mesh is closed and consistently oriented,
+    /// after repair). Meshes that stay open or have flipped triangles are drawn double-sided
+    /// so that nothing behind them shows through.
+    pub fn cull(&self) -> &[bool] {
+        &self.cull
+    }
+
+    /// Per mesh: what the repair did (vertices merged, holes capped).
+    pub fn repairs(&self) -> &[RepairReport] {
+        &self.repairs
+    }
+
+    /// Per mesh: its triangles regrouped for the vector pass.
+    pub(crate) fn batches(&self, mesh: usize) -> Option<&TriangleBatches> {
+        self.batches.get(mesh).and_then(Option::as_ref)
+    }
+
     /// One mesh on link 0 (a rigid object).
     pub fn from_mesh(mesh: TriMesh) -> Self {
         let mut scene = Self {
@@ -84,6 +121,7 @@ impl RenderScene {
         let (mesh, report) = prepare(&mesh);
         self.cull.push(report.closed);
         self.repairs.push(report);
+        self.batches.push(TriangleBatches::new(&mesh));
         self.meshes.push(mesh);
         self.meshes.len() - 1
     }
@@ -107,6 +145,7 @@ impl RenderScene {
                 closed: *out.cull.last().unwrap_or(&false),
                 ..RepairReport::default()
             });
+            out.batches.push(TriangleBatches::new(&s));
             out.meshes.push(s);
         }
         (out, worst)

@@ -857,7 +857,7 @@ impl Tracker {
         let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
         for part in &self.scene.parts {
             let m = pose * self.poses[part.link];
-            if let Some((a, b)) = self.scene.meshes[part.mesh].bounds() {
+            if let Some((a, b)) = self.scene.meshes()[part.mesh].bounds() {
                 for k in 0..8 {
                     let c = Vec3::new(
                         if k & 1 == 0 { a.x } else { b.x },

@@ -2,16 +2,28 @@ use glam::{Affine3A, DAffine3, Vec3};
 
 use super::{PinholeCamera, RenderScene, RenderTarget};
 
+mod avx2;
+mod batches;
+
+use avx2::Avx2;
+pub use batches::TriangleBatches;
+
 /// Sub-pixel precision of vertex positions: 8 bits.
 const SUBPIXEL: f32 = 256.0;
 const SUBPIXEL_I: i64 = 256;
+
+/// Triangles whose pixel box spans at most this many columns and rows beyond its first
+/// (4×4 centres) are scanned without plane set-up, by both paths.
+const SMALL_SPAN: i64 = 3;
 
 /// Vertex flags: in front of the near plane, beyond the far plane.
 const BEHIND_NEAR: u32 = 1;
 const BEYOND_FAR: u32 = 2;
 
 /// A screen-space vertex in 16 bytes: fixed-point position, reciprocal depth, clip flags.
+/// `repr(C)`: the vector pass gathers its fields as 32-bit words 0 to 3.
 #[derive(Debug, Clone, Copy)]
+#[repr(C)]
 struct ScreenVertex {
     x: i32,
     y: i32,
@@ -69,6 +81,8 @@ pub struct RasterStats {
 #[derive(Debug, Clone)]
 pub struct Rasterizer {
     screen: Vec<ScreenVertex>,
+    /// Present when triangles go through the AVX2 pass (detected at construction).
+    vector: Option<Avx2>,
     /// Counts of the last frame.
     pub stats: RasterStats,
 }
@@ -137,13 +151,40 @@ fn prepare(
     ))
 }
 
+/// What drawing one part's triangles needs besides the triangles.
+struct PartDraw<'a> {
+    camera: &'a PinholeCamera,
+    /// Mesh frame to camera frame.
+    camera_from_mesh: Affine3A,
+    positions: &'a [Vec3],
+    cull: bool,
+    width: i64,
+    height: i64,
+    min_inv_z: f32,
+    id: u16,
+    /// Whether (and the proof that) the AVX2 kernels may run.
+    avx2: Option<Avx2>,
+}
+
 impl Rasterizer {
-    /// A rasteriser for `scene`.
+    /// A rasteriser for `scene`, using the AVX2 triangle pass where the CPU has it.
     pub fn new(scene: &RenderScene) -> Self {
         Self {
             screen: vec![ScreenVertex::ZERO; scene.max_vertices()],
+            vector: Avx2::detect(),
             stats: RasterStats::default(),
         }
+    }
+
+    /// Turns the AVX2 triangle pass off (or back on where the CPU has it). Both paths draw
+    /// the same pixels with the same depths; the scalar one is the reference and the fallback.
+    pub fn set_vector(&mut self, on: bool) {
+        self.vector = Avx2::detect().filter(|_| on);
+    }
+
+    /// Whether triangles go through the AVX2 pass.
+    pub fn vector(&self) -> bool {
+        self.vector.is_some()
     }
 
     /// Renders `scene` with links at `link_poses` (world frame) seen by `camera` placed at
@@ -158,56 +199,86 @@ impl Rasterizer {
     ) {
         target.clear();
         let mut stats = RasterStats::default();
-        let (w, h) = (target.width as i64, target.height as i64);
-        let min_inv_z = 1.0 / camera.far;
         for part in &scene.parts {
-            let mesh = &scene.meshes[part.mesh];
-            let m: Affine3A =
-                Affine3A::from((*camera_from_world * link_poses[part.link]).as_affine3())
-                    * part.origin;
+            let mesh = &scene.meshes()[part.mesh];
+            let draw = PartDraw {
+                camera,
+                camera_from_mesh: Affine3A::from(
+                    (*camera_from_world * link_poses[part.link]).as_affine3(),
+                ) * part.origin,
+                positions: &mesh.positions,
+                cull: scene.cull()[part.mesh],
+                width: target.width as i64,
+                height: target.height as i64,
+                min_inv_z: 1.0 / camera.far,
+                id: part.link as u16 + 1,
+                avx2: self.vector,
+            };
             let screen = &mut self.screen[..mesh.positions.len()];
             // Each vertex is transformed and projected once, not once per triangle using it.
             for (s, p) in screen.iter_mut().zip(&mesh.positions) {
-                *s = to_screen(camera, m.transform_point3(*p));
+                *s = to_screen(camera, draw.camera_from_mesh.transform_point3(*p));
             }
-            let id = part.link as u16 + 1;
-            let cull = scene.cull[part.mesh];
             stats.triangles += mesh.triangles.len() as u64;
-            for t in &mesh.triangles {
-                let (s0, s1, s2) = (
-                    screen[t[0] as usize],
-                    screen[t[1] as usize],
-                    screen[t[2] as usize],
-                );
-                if s0.flags & s1.flags & s2.flags != 0 {
-                    stats.outside += 1; // wholly behind the near or beyond the far plane
-                    continue;
+            let batches = scene.batches(part.mesh).filter(|b| b.fits(mesh));
+            match batches {
+                Some(b) if draw.avx2.is_some() => {
+                    avx2::draw(b, &mesh.triangles, screen, &draw, target, &mut stats)
                 }
-                if (s0.flags | s1.flags | s2.flags) & BEHIND_NEAR != 0 {
-                    // Rare: recompute the camera-frame corners rather than store them all.
-                    stats.near_clipped += 1;
-                    let v = t.map(|i| m.transform_point3(mesh.positions[i as usize]));
-                    let (poly, n) = clip_near(&v, camera.near);
-                    for k in 1..n.saturating_sub(1) {
-                        let c = [poly[0], poly[k], poly[k + 1]].map(|p| to_screen(camera, p));
-                        if let Ok((v, bbox)) = prepare(c[0], c[1], c[2], cull, w, h) {
-                            stats.fragments += fill(target, min_inv_z, id, v, bbox);
-                        }
+                _ => {
+                    for t in &mesh.triangles {
+                        draw_triangle(t, screen, &draw, target, &mut stats);
                     }
-                    continue;
-                }
-                match prepare(s0, s1, s2, cull, w, h) {
-                    Ok((v, bbox)) => {
-                        stats.scanned += 1;
-                        stats.fragments += fill(target, min_inv_z, id, v, bbox);
-                    }
-                    Err(Reject::BackFace) => stats.back_faces += 1,
-                    Err(Reject::NoCentre) => stats.no_centre += 1,
-                    Err(Reject::Outside) => stats.outside += 1,
                 }
             }
         }
         self.stats = stats;
+    }
+}
+
+/// The scalar path for one triangle: classification, near-plane clipping, set-up and scan.
+#[inline(always)]
+fn draw_triangle(
+    t: &[u32; 3],
+    screen: &[ScreenVertex],
+    draw: &PartDraw,
+    target: &mut RenderTarget,
+    stats: &mut RasterStats,
+) {
+    let (w, h) = (draw.width, draw.height);
+    let (s0, s1, s2) = (
+        screen[t[0] as usize],
+        screen[t[1] as usize],
+        screen[t[2] as usize],
+    );
+    if s0.flags & s1.flags & s2.flags != 0 {
+        stats.outside += 1; // wholly behind the near or beyond the far plane
+        return;
+    }
+    if (s0.flags | s1.flags | s2.flags) & BEHIND_NEAR != 0 {
+        // Rare: recompute the camera-frame corners rather than store them all.
+        stats.near_clipped += 1;
+        let v = t.map(|i| {
+            draw.camera_from_mesh
+                .transform_point3(draw.positions[i as usize])
+        });
+        let (poly, n) = clip_near(&v, draw.camera.near);
+        for k in 1..n.saturating_sub(1) {
+            let c = [poly[0], poly[k], poly[k + 1]].map(|p| to_screen(draw.camera, p));
+            if let Ok((v, bbox)) = prepare(c[0], c[1], c[2], draw.cull, w, h) {
+                stats.fragments += fill(target, draw.min_inv_z, draw.id, v, bbox, draw.avx2);
+            }
+        }
+        return;
+    }
+    match prepare(s0, s1, s2, draw.cull, w, h) {
+        Ok((v, bbox)) => {
+            stats.scanned += 1;
+            stats.fragments += fill(target, draw.min_inv_z, draw.id, v, bbox, draw.avx2);
+        }
+        Err(Reject::BackFace) => stats.back_faces += 1,
+        Err(Reject::NoCentre) => stats.no_centre += 1,
+        Err(Reject::Outside) => stats.outside += 1,
     }
 }
 
@@ -251,9 +322,12 @@ fn to_screen(camera: &PinholeCamera, p: Vec3) -> ScreenVertex {
     let inv_z = 1.0 / p.z;
     let sx = camera.fx * p.x * inv_z + camera.cx + 0.5;
     let sy = camera.fy * p.y * inv_z + camera.cy + 0.5;
+    // Clamped so that a vertex nearly in the image plane (millions of pixels out) cannot
+    // wrap around in 32 bits; the edge functions are evaluated in 64 bits.
+    let limit = (1i64 << 30) as f32;
     ScreenVertex {
-        x: round_to_i64(sx * SUBPIXEL) as i32,
-        y: round_to_i64(sy * SUBPIXEL) as i32,
+        x: round_to_i64((sx * SUBPIXEL).clamp(-limit, limit)) as i32,
+        y: round_to_i64((sy * SUBPIXEL).clamp(-limit, limit)) as i32,
         inv_z,
         flags: if p.z > camera.far { BEYOND_FAR } else { 0 },
     }
@@ -266,6 +340,7 @@ fn fill(
     id: u16,
     [v0, v1, v2]: [ScreenVertex; 3],
     [min_x, max_x, min_y, max_y]: [i64; 4],
+    avx2: Option<Avx2>,
 ) -> u64 {
     let w = target.width as i64;
     let bias = |a: &ScreenVertex, b: &ScreenVertex| if owns(a, b) { 0 } else { -1 };
@@ -293,9 +368,10 @@ fn fill(
     let width = (max_x - min_x) as usize;
     let mut fragments = 0;
     target.mark_dirty(min_x as u16, max_x as u16, min_y as usize, max_y as usize);
-    if width <= 1 && max_y - min_y <= 1 {
-        // At most 2×2 centres, the common case of a dense mesh: test them and interpolate
-        // 1/z from the barycentric weights, with no plane set-up.
+    if width as i64 <= SMALL_SPAN && max_y - min_y <= SMALL_SPAN {
+        // At most 4×4 centres, the common case of a dense mesh: test them and interpolate
+        // 1/z from the barycentric weights, with no plane set-up. (The vector pass draws
+        // these boxes itself, with the same operations.)
         let inv_area = 1.0 / edge(&v0, &v1, v2.xi(), v2.yi()) as f32;
         for y in min_y..=max_y {
             let row = (y * w + min_x) as usize;
@@ -336,23 +412,39 @@ fn fill(
         v0.inv_z + didx * (min_x as f32 + 0.5 - v0.fx()) + didy * (min_y as f32 + 0.5 - v0.fy());
     if width < 8 {
         // Narrow box: test each pixel without branches (coverage at a triangle's rim is
-        // unpredictable); cheaper than solving for the span.
+        // unpredictable); cheaper than solving for the span. 1/z is `iz_row + didx·k` at
+        // column k, as the vector kernel computes it.
+        if let Some(avx2) = avx2 {
+            let narrow = avx2::NarrowBox {
+                first: (min_y * w + min_x) as usize,
+                rows: (max_y - min_y + 1) as usize,
+                width: width + 1,
+                edges: [r0, r1, r2],
+                right: [a0, a1, a2],
+                down: [c0, c1, c2],
+                iz_row,
+                didx,
+                didy,
+            };
+            if let Some(fragments) = avx2.narrow(target, &narrow, min_inv_z, id) {
+                return fragments;
+            }
+        }
         for y in min_y..=max_y {
             let row = (y * w + min_x) as usize;
             let depth = &mut target.inv_depth[row..=row + width];
             let link = &mut target.link[row..=row + width];
             let (mut e0, mut e1, mut e2) = (r0, r1, r2);
-            let mut iz = iz_row;
-            for (d, l) in depth.iter_mut().zip(link.iter_mut()) {
+            for (k, (d, l)) in depth.iter_mut().zip(link.iter_mut()).enumerate() {
                 let inside = (e0 | e1 | e2) >= 0;
                 fragments += u64::from(inside);
+                let iz = iz_row + didx * k as f32;
                 let pass = inside & (iz > *d) & (iz >= min_inv_z);
                 *d = if pass { iz } else { *d };
                 *l = if pass { id } else { *l };
                 e0 += a0;
                 e1 += a1;
                 e2 += a2;
-                iz += didx;
             }
             r0 += c0;
             r1 += c1;

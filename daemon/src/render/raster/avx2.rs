@@ -1,0 +1,539 @@
+//! The triangle pass eight triangles at a time (AVX2, chosen at run time).
+//!
+//! A dense CAD mesh at 640×480 is mostly triangles that draw nothing (back faces, triangles
+//! between pixel centres) or cover at most 2×2 pixel centres: the Panda's 105 656 triangles
+//! give about 31 000 scanned and 61 000 fragments. The scalar path spends its time in the
+//! branches that sort them. Here the sorting is done in vector lanes, exactly as the scalar
+//! path does it (same integer tests, same fill rule), and so is the whole scan of the small
+//! triangles, down to the 1/z of each candidate pixel (same operations in the same order, so
+//! the same bits). Only the depth test and write are scalar, one per covered pixel. What
+//! the lanes cannot settle exactly in 32 bits (a triangle cut by the near plane, a vertex far
+//! out of the image, a triangle more than 64 px across, one covering more than 2×2 centres)
+//! goes to the scalar path.
+
+use super::{PartDraw, RasterStats, RenderTarget, ScreenVertex, TriangleBatches};
+
+/// Proof that this CPU has AVX2: only [`Avx2::detect`] makes one, so holding one makes the
+/// vector kernels safe to call.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Avx2(());
+
+impl Avx2 {
+    /// The proof, where this CPU has AVX2.
+    pub(super) fn detect() -> Option<Self> {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            return Some(Self(()));
+        }
+        None
+    }
+
+    /// Scans a narrow box with eight pixels in lanes (see [`NarrowBox`]); returns the pixels
+    /// covered, or `None` when its edge functions do not fit 32-bit lanes (the caller scans it).
+    pub(super) fn narrow(
+        self,
+        target: &mut RenderTarget,
+        b: &NarrowBox,
+        min_inv_z: f32,
+        id: u16,
+    ) -> Option<u64> {
+        // Largest |edge function| anywhere in the box: exact in i32 below 2^31.
+        let reach =
+            |k: usize| b.edges[k].abs() + 8 * b.right[k].abs() + b.rows as i64 * b.down[k].abs();
+        let fits = (0..3).all(|k| reach(k) < i32::MAX as i64)
+            && b.width <= 8
+            && b.first + (b.rows - 1) * target.width as usize + b.width <= target.inv_depth.len();
+        if !fits {
+            return None;
+        }
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: `self` proves AVX2; the box lies inside the buffers (checked above).
+            Some(unsafe { x86::narrow(target, b, min_inv_z, id) })
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = (target, min_inv_z, id);
+            unreachable!("no Avx2 proof exists off x86-64")
+        }
+    }
+}
+
+/// A triangle's pixel box at most eight columns wide, set up by the scalar `fill`: the edge
+/// functions (fill-rule bias included) at its first centre and their steps, and the plane of
+/// 1/z. Column k of a row has 1/z = `iz_row + didx·k`, as in the scalar loop.
+pub(super) struct NarrowBox {
+    /// Buffer index of the box's first pixel.
+    pub first: usize,
+    /// Rows.
+    pub rows: usize,
+    /// Columns (1 to 8).
+    pub width: usize,
+    /// Edge functions at the first centre.
+    pub edges: [i64; 3],
+    /// Their steps one column right.
+    pub right: [i64; 3],
+    /// Their steps one row down.
+    pub down: [i64; 3],
+    /// 1/z at the first centre.
+    pub iz_row: f32,
+    /// 1/z step one column right.
+    pub didx: f32,
+    /// 1/z step one row down.
+    pub didy: f32,
+}
+
+/// Draws one part's triangles (their batches `b`, the same triangles as `triangles`) through
+/// the vector pass when `draw` holds the AVX2 proof, else through the scalar path.
+pub(super) fn draw(
+    b: &TriangleBatches,
+    triangles: &[[u32; 3]],
+    screen: &[ScreenVertex],
+    draw: &PartDraw,
+    target: &mut RenderTarget,
+    stats: &mut RasterStats,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if draw.avx2.is_some() {
+        // SAFETY: the proof says the CPU has AVX2.
+        unsafe { x86::draw(b, triangles, screen, draw, target, stats) };
+        return;
+    }
+    let _ = b;
+    for t in triangles {
+        super::draw_triangle(t, screen, draw, target, stats);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use std::arch::x86_64::*;
+
+    use super::super::batches::LANES;
+    use super::super::{BEHIND_NEAR, SMALL_SPAN, draw_triangle};
+    use super::{NarrowBox, PartDraw, RasterStats, RenderTarget, ScreenVertex, TriangleBatches};
+
+    /// Vertices within ±2^24 (65 536 px) and triangles under 2^14 (64 px) across keep every
+    /// product of the edge functions under 2^29: exact in 32-bit lanes.
+    const COORD_LIMIT: i32 = 1 << 24;
+    const SPAN_LIMIT: i32 = 1 << 14;
+
+    /// One bit per lane of a comparison mask.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn bits(m: __m256i) -> u32 {
+        _mm256_movemask_ps(_mm256_castsi256_ps(m)) as u32
+    }
+
+    /// Lanes set in `m`, counted.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn count(m: __m256i) -> u64 {
+        u64::from(bits(m).count_ones())
+    }
+
+    /// Word `field` of the screen vertices at `index` (vertex index × 4).
+    ///
+    /// # Safety
+    /// Every lane of `index` must name a vertex of `screen`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn gather(screen: &[ScreenVertex], index: __m256i, field: i32) -> __m256i {
+        let words = screen.as_ptr().cast::<i32>();
+        // SAFETY: the caller's promise; a vertex is four 32-bit words (`repr(C)`).
+        unsafe {
+            _mm256_i32gather_epi32::<4>(words, _mm256_add_epi32(index, _mm256_set1_epi32(field)))
+        }
+    }
+
+    /// 1/z of the screen vertices at `index`.
+    ///
+    /// # Safety
+    /// As [`gather`].
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn gather_inv_z(screen: &[ScreenVertex], index: __m256i) -> __m256 {
+        let floats = screen.as_ptr().cast::<f32>();
+        // SAFETY: as in `gather`; word 2 is `inv_z`.
+        unsafe { _mm256_i32gather_ps::<4>(floats, _mm256_add_epi32(index, _mm256_set1_epi32(2))) }
+    }
+
+    /// The edge function of the edge from `(ax, ay)` to `(bx, by)` at `(px, py)` (as the
+    /// scalar `edge`), plus `bias`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    fn edge_at(
+        ax: __m256i,
+        ay: __m256i,
+        dx: __m256i,
+        dy: __m256i,
+        px: __m256i,
+        py: __m256i,
+        bias: __m256i,
+    ) -> __m256i {
+        let a = _mm256_mullo_epi32(dx, _mm256_sub_epi32(py, ay));
+        let b = _mm256_mullo_epi32(dy, _mm256_sub_epi32(px, ax));
+        _mm256_add_epi32(_mm256_sub_epi32(a, b), bias)
+    }
+
+    /// A barycentric weight as a float: the edge function with its fill-rule bias removed.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn weight(e: __m256i, bias: __m256i) -> __m256 {
+        _mm256_cvtepi32_ps(_mm256_sub_epi32(e, bias))
+    }
+
+    /// The top-left rule's bias of an edge with direction `(dx, dy)`: 0 where the edge owns
+    /// the centres on it, -1 where not (as the scalar `owns`).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn bias(dx: __m256i, dy: __m256i) -> __m256i {
+        let zero = _mm256_setzero_si256();
+        let owns = _mm256_or_si256(
+            _mm256_cmpgt_epi32(zero, dy),
+            _mm256_and_si256(_mm256_cmpeq_epi32(dy, zero), _mm256_cmpgt_epi32(dx, zero)),
+        );
+        _mm256_xor_si256(owns, _mm256_set1_epi32(-1))
+    }
+
+    /// See [`super::draw`].
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn draw(
+        b: &TriangleBatches,
+        triangles: &[[u32; 3]],
+        screen: &[ScreenVertex],
+        draw: &PartDraw,
+        target: &mut RenderTarget,
+        stats: &mut RasterStats,
+    ) {
+        // Every gather below reads vertices < `vertices_needed`; this keeps them in bounds.
+        assert!(b.vertices_needed <= screen.len() && b.count == triangles.len());
+        let (w, h) = (draw.width as i32, draw.height as i32);
+        let zero = _mm256_setzero_si256();
+        let ones = _mm256_set1_epi32(-1);
+        let lane_index = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let near_flag = _mm256_set1_epi32(BEHIND_NEAR as i32);
+        let (lim, neg_lim) = (
+            _mm256_set1_epi32(COORD_LIMIT),
+            _mm256_set1_epi32(-COORD_LIMIT),
+        );
+        let span_lim = _mm256_set1_epi32(SPAN_LIMIT);
+        let (last_col, last_row) = (_mm256_set1_epi32(w - 1), _mm256_set1_epi32(h - 1));
+        let (c127, c128) = (_mm256_set1_epi32(127), _mm256_set1_epi32(128));
+        let min_inv_z = _mm256_set1_ps(draw.min_inv_z);
+        let mut iz_out = [0f32; LANES];
+        let mut boxes = [[0i32; LANES]; 4];
+        for (k, batch) in b.batches.iter().enumerate() {
+            let first = k * LANES;
+            let live = _mm256_cmpgt_epi32(
+                _mm256_set1_epi32((b.count - first).min(LANES) as i32),
+                lane_index,
+            );
+            // SAFETY: a batch is three rows of eight i32.
+            let (i0, i1, i2) = unsafe {
+                (
+                    _mm256_loadu_si256(batch[0].as_ptr().cast()),
+                    _mm256_loadu_si256(batch[1].as_ptr().cast()),
+                    _mm256_loadu_si256(batch[2].as_ptr().cast()),
+                )
+            };
+            // SAFETY: every index is below `vertices_needed` (asserted above); padded lanes
+            // name vertex 0, which exists in a mesh with triangles.
+            let (x0, y0, f0, x1, y1, f1, x2, y2, f2) = unsafe {
+                (
+                    gather(screen, i0, 0),
+                    gather(screen, i0, 1),
+                    gather(screen, i0, 3),
+                    gather(screen, i1, 0),
+                    gather(screen, i1, 1),
+                    gather(screen, i1, 3),
+                    gather(screen, i2, 0),
+                    gather(screen, i2, 1),
+                    gather(screen, i2, 3),
+                )
+            };
+            // Wholly behind the near plane or beyond the far plane.
+            let common = _mm256_and_si256(_mm256_and_si256(f0, f1), f2);
+            let out_all = _mm256_andnot_si256(_mm256_cmpeq_epi32(common, zero), live);
+            stats.outside += count(out_all);
+            let rest = _mm256_andnot_si256(out_all, live);
+            let any = _mm256_or_si256(_mm256_or_si256(f0, f1), f2);
+            let near = _mm256_cmpeq_epi32(_mm256_and_si256(any, near_flag), near_flag);
+            let (min_x, max_x) = (
+                _mm256_min_epi32(_mm256_min_epi32(x0, x1), x2),
+                _mm256_max_epi32(_mm256_max_epi32(x0, x1), x2),
+            );
+            let (min_y, max_y) = (
+                _mm256_min_epi32(_mm256_min_epi32(y0, y1), y2),
+                _mm256_max_epi32(_mm256_max_epi32(y0, y1), y2),
+            );
+            // Out of the 32-bit exact range; the spans are only meaningful (no overflow)
+            // where the coordinates are in range, and that is tested in the same mask.
+            let big = _mm256_or_si256(
+                _mm256_or_si256(
+                    _mm256_or_si256(
+                        _mm256_cmpgt_epi32(neg_lim, min_x),
+                        _mm256_cmpgt_epi32(max_x, lim),
+                    ),
+                    _mm256_or_si256(
+                        _mm256_cmpgt_epi32(neg_lim, min_y),
+                        _mm256_cmpgt_epi32(max_y, lim),
+                    ),
+                ),
+                _mm256_or_si256(
+                    _mm256_cmpgt_epi32(_mm256_sub_epi32(max_x, min_x), span_lim),
+                    _mm256_cmpgt_epi32(_mm256_sub_epi32(max_y, min_y), span_lim),
+                ),
+            );
+            let scalar = _mm256_or_si256(near, big);
+            let mut defer = _mm256_and_si256(rest, scalar);
+            let mut cand = _mm256_andnot_si256(scalar, rest);
+            // Orientation (the scalar `prepare`): front faces have a negative area.
+            let area = _mm256_sub_epi32(
+                _mm256_mullo_epi32(_mm256_sub_epi32(x1, x0), _mm256_sub_epi32(y2, y0)),
+                _mm256_mullo_epi32(_mm256_sub_epi32(y1, y0), _mm256_sub_epi32(x2, x0)),
+            );
+            let negative = _mm256_cmpgt_epi32(zero, area);
+            let front = if draw.cull {
+                negative
+            } else {
+                _mm256_andnot_si256(_mm256_cmpeq_epi32(area, zero), ones)
+            };
+            stats.back_faces += count(_mm256_andnot_si256(front, cand));
+            cand = _mm256_and_si256(cand, front);
+            // Columns and rows of the pixel centres inside the bounding box.
+            let bx0 = _mm256_srai_epi32::<8>(_mm256_add_epi32(min_x, c127));
+            let bx1 = _mm256_srai_epi32::<8>(_mm256_sub_epi32(max_x, c128));
+            let by0 = _mm256_srai_epi32::<8>(_mm256_add_epi32(min_y, c127));
+            let by1 = _mm256_srai_epi32::<8>(_mm256_sub_epi32(max_y, c128));
+            let no_centre =
+                _mm256_or_si256(_mm256_cmpgt_epi32(bx0, bx1), _mm256_cmpgt_epi32(by0, by1));
+            stats.no_centre += count(_mm256_and_si256(cand, no_centre));
+            cand = _mm256_andnot_si256(no_centre, cand);
+            let off = _mm256_or_si256(
+                _mm256_or_si256(_mm256_cmpgt_epi32(zero, bx1), _mm256_cmpgt_epi32(zero, by1)),
+                _mm256_or_si256(
+                    _mm256_cmpgt_epi32(bx0, last_col),
+                    _mm256_cmpgt_epi32(by0, last_row),
+                ),
+            );
+            stats.outside += count(_mm256_and_si256(cand, off));
+            cand = _mm256_andnot_si256(off, cand);
+            let (cx0, cx1) = (_mm256_max_epi32(bx0, zero), _mm256_min_epi32(bx1, last_col));
+            let (cy0, cy1) = (_mm256_max_epi32(by0, zero), _mm256_min_epi32(by1, last_row));
+            let (span_x, span_y) = (_mm256_sub_epi32(cx1, cx0), _mm256_sub_epi32(cy1, cy0));
+            let small_span = _mm256_set1_epi32(SMALL_SPAN as i32 + 1);
+            let small = _mm256_and_si256(
+                _mm256_cmpgt_epi32(small_span, span_x),
+                _mm256_cmpgt_epi32(small_span, span_y),
+            );
+            defer = _mm256_or_si256(defer, _mm256_andnot_si256(small, cand));
+            cand = _mm256_and_si256(cand, small);
+            let scanned = bits(cand);
+            stats.scanned += u64::from(scanned.count_ones());
+            if scanned != 0 {
+                // SAFETY: eight i32 into each [i32; 8].
+                unsafe {
+                    _mm256_storeu_si256(boxes[0].as_mut_ptr().cast(), cx0);
+                    _mm256_storeu_si256(boxes[1].as_mut_ptr().cast(), cx1);
+                    _mm256_storeu_si256(boxes[2].as_mut_ptr().cast(), cy0);
+                    _mm256_storeu_si256(boxes[3].as_mut_ptr().cast(), cy1);
+                }
+                let (mut columns, mut rows) = (0, 0);
+                let mut lanes = scanned;
+                while lanes != 0 {
+                    let l = lanes.trailing_zeros() as usize;
+                    lanes &= lanes - 1;
+                    columns = columns.max(boxes[1][l] - boxes[0][l]);
+                    rows = rows.max(boxes[3][l] - boxes[2][l]);
+                    target.mark_dirty(
+                        boxes[0][l] as u16,
+                        boxes[1][l] as u16,
+                        boxes[2][l] as usize,
+                        boxes[3][l] as usize,
+                    );
+                }
+                // Fill order (edge(v0, v1, v2) > 0): swap the second and third corners where
+                // the area is negative.
+                let neg_ps = _mm256_castsi256_ps(negative);
+                let v1x = _mm256_blendv_epi8(x1, x2, negative);
+                let v2x = _mm256_blendv_epi8(x2, x1, negative);
+                let v1y = _mm256_blendv_epi8(y1, y2, negative);
+                let v2y = _mm256_blendv_epi8(y2, y1, negative);
+                // SAFETY: as the gathers above.
+                let (z0, z1, z2) = unsafe {
+                    (
+                        gather_inv_z(screen, i0),
+                        gather_inv_z(screen, i1),
+                        gather_inv_z(screen, i2),
+                    )
+                };
+                let v1z = _mm256_blendv_ps(z1, z2, neg_ps);
+                let v2z = _mm256_blendv_ps(z2, z1, neg_ps);
+                // Edges opposite v0, v1, v2: v1→v2, v2→v0, v0→v1.
+                let (dx0, dy0) = (_mm256_sub_epi32(v2x, v1x), _mm256_sub_epi32(v2y, v1y));
+                let (dx1, dy1) = (_mm256_sub_epi32(x0, v2x), _mm256_sub_epi32(y0, v2y));
+                let (dx2, dy2) = (_mm256_sub_epi32(v1x, x0), _mm256_sub_epi32(v1y, y0));
+                let (b0, b1, b2) = (bias(dx0, dy0), bias(dx1, dy1), bias(dx2, dy2));
+                let px = _mm256_add_epi32(_mm256_slli_epi32::<8>(cx0), c128);
+                let py = _mm256_add_epi32(_mm256_slli_epi32::<8>(cy0), c128);
+                let mut row_start = [
+                    edge_at(v1x, v1y, dx0, dy0, px, py, b0),
+                    edge_at(v2x, v2y, dx1, dy1, px, py, b1),
+                    edge_at(x0, y0, dx2, dy2, px, py, b2),
+                ];
+                // Steps of the edge functions one pixel right and one down.
+                let right = [
+                    _mm256_sub_epi32(zero, _mm256_slli_epi32::<8>(dy0)),
+                    _mm256_sub_epi32(zero, _mm256_slli_epi32::<8>(dy1)),
+                    _mm256_sub_epi32(zero, _mm256_slli_epi32::<8>(dy2)),
+                ];
+                let down = [
+                    _mm256_slli_epi32::<8>(dx0),
+                    _mm256_slli_epi32::<8>(dx1),
+                    _mm256_slli_epi32::<8>(dx2),
+                ];
+                let inv_area = _mm256_div_ps(
+                    _mm256_set1_ps(1.0),
+                    _mm256_cvtepi32_ps(_mm256_abs_epi32(area)),
+                );
+                let width = w as usize;
+                // Every centre of the largest box of the batch, each tested in all lanes.
+                for oy in 0..=rows {
+                    let in_row = _mm256_and_si256(
+                        cand,
+                        _mm256_cmpgt_epi32(span_y, _mm256_set1_epi32(oy - 1)),
+                    );
+                    let mut e = row_start;
+                    for ox in 0..=columns {
+                        let valid = _mm256_and_si256(
+                            in_row,
+                            _mm256_cmpgt_epi32(span_x, _mm256_set1_epi32(ox - 1)),
+                        );
+                        let inside = _mm256_cmpgt_epi32(
+                            _mm256_or_si256(_mm256_or_si256(e[0], e[1]), e[2]),
+                            ones,
+                        );
+                        let covered = _mm256_and_si256(inside, valid);
+                        stats.fragments += count(covered);
+                        // 1/z from the barycentric weights, bias removed: the scalar small-box
+                        // formula, operation for operation.
+                        let iz = _mm256_mul_ps(
+                            _mm256_add_ps(
+                                _mm256_add_ps(
+                                    _mm256_mul_ps(weight(e[0], b0), z0),
+                                    _mm256_mul_ps(weight(e[1], b1), v1z),
+                                ),
+                                _mm256_mul_ps(weight(e[2], b2), v2z),
+                            ),
+                            inv_area,
+                        );
+                        let near_enough =
+                            _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z));
+                        let mut writes = bits(_mm256_and_si256(covered, near_enough));
+                        if writes != 0 {
+                            // SAFETY: eight f32 into an [f32; 8].
+                            unsafe { _mm256_storeu_ps(iz_out.as_mut_ptr(), iz) };
+                            while writes != 0 {
+                                let l = writes.trailing_zeros() as usize;
+                                writes &= writes - 1;
+                                let i = (boxes[2][l] + oy) as usize * width
+                                    + (boxes[0][l] + ox) as usize;
+                                let d = &mut target.inv_depth[i];
+                                if iz_out[l] > *d {
+                                    *d = iz_out[l];
+                                    target.link[i] = draw.id;
+                                }
+                            }
+                        }
+                        for (e, s) in e.iter_mut().zip(&right) {
+                            *e = _mm256_add_epi32(*e, *s);
+                        }
+                    }
+                    for (e, s) in row_start.iter_mut().zip(&down) {
+                        *e = _mm256_add_epi32(*e, *s);
+                    }
+                }
+            }
+            let mut lanes = bits(defer);
+            while lanes != 0 {
+                let l = lanes.trailing_zeros() as usize;
+                lanes &= lanes - 1;
+                draw_triangle(&triangles[first + l], screen, draw, target, stats);
+            }
+        }
+    }
+
+    /// See [`super::Avx2::narrow`].
+    ///
+    /// # Safety
+    /// The CPU must have AVX2; the box's rows must lie inside the target's buffers, and its
+    /// edge functions must fit i32 everywhere in the box.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn narrow(
+        target: &mut RenderTarget,
+        b: &NarrowBox,
+        min_inv_z: f32,
+        id: u16,
+    ) -> u64 {
+        let columns = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let in_box = _mm256_cmpgt_epi32(_mm256_set1_epi32(b.width as i32), columns);
+        let ones = _mm256_set1_epi32(-1);
+        let step = |k: usize| _mm256_mullo_epi32(_mm256_set1_epi32(b.right[k] as i32), columns);
+        let steps = [step(0), step(1), step(2)];
+        // didx·k first, then the row's 1/z added: the scalar loop's operations.
+        let iz_steps = _mm256_mul_ps(
+            _mm256_set1_ps(b.didx),
+            _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0),
+        );
+        let min_inv_z = _mm256_set1_ps(min_inv_z);
+        let mut edges = b.edges.map(|e| e as i32);
+        let down = b.down.map(|d| d as i32);
+        let mut iz_row = b.iz_row;
+        let mut fragments = 0;
+        let mut iz_out = [0f32; LANES];
+        let width = target.width as usize;
+        for y in 0..b.rows {
+            let row = b.first + y * width;
+            let e0 = _mm256_add_epi32(_mm256_set1_epi32(edges[0]), steps[0]);
+            let e1 = _mm256_add_epi32(_mm256_set1_epi32(edges[1]), steps[1]);
+            let e2 = _mm256_add_epi32(_mm256_set1_epi32(edges[2]), steps[2]);
+            let inside = _mm256_and_si256(
+                _mm256_cmpgt_epi32(_mm256_or_si256(_mm256_or_si256(e0, e1), e2), ones),
+                in_box,
+            );
+            fragments += count(inside);
+            let iz = _mm256_add_ps(_mm256_set1_ps(iz_row), iz_steps);
+            // SAFETY: only the box's columns are read, and they lie inside the buffer (the
+            // caller's promise); masked-off lanes are not touched.
+            let depth = unsafe { _mm256_maskload_ps(target.inv_depth.as_ptr().add(row), in_box) };
+            let pass = _mm256_and_si256(
+                inside,
+                _mm256_castps_si256(_mm256_and_ps(
+                    _mm256_cmp_ps::<_CMP_GT_OQ>(iz, depth),
+                    _mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z),
+                )),
+            );
+            let mut writes = bits(pass);
+            if writes != 0 {
+                // SAFETY: eight f32 into an [f32; 8].
+                unsafe { _mm256_storeu_ps(iz_out.as_mut_ptr(), iz) };
+                while writes != 0 {
+                    let k = writes.trailing_zeros() as usize;
+                    writes &= writes - 1;
+                    target.inv_depth[row + k] = iz_out[k];
+                    target.link[row + k] = id;
+                }
+            }
+            for (e, d) in edges.iter_mut().zip(&down) {
+                *e += d;
+            }
+            iz_row += b.didy;
+        }
+        fragments
+    }
+}

@@ -1,0 +1,142 @@
+//! The AVX2 triangle pass against the scalar path: the same pixels, the same depth bits, the
+//! same link indices and the same counts, on robots seen near and far, cut by the near plane
+//! and the image border, and on a soup of random triangles of every size drawn double-sided.
+
+use std::path::Path;
+
+use glam::{DAffine3, DVec3, Vec3};
+use glance::model::{RobotModel, TriMesh, embedded_robot, load_urdf};
+use glance::render::{PinholeCamera, RasterStats, Rasterizer, RenderScene, RenderTarget};
+use rand::{Rng, SeedableRng, rngs::SmallRng};
+
+fn look_at(eye: DVec3, target: DVec3) -> DAffine3 {
+    glance::render::look_at(eye, target).expect("eye and target differ")
+}
+
+/// Renders with both paths and asserts that they agree bit for bit; returns the counts.
+fn assert_paths_agree(
+    scene: &RenderScene,
+    poses: &[DAffine3],
+    view: DAffine3,
+    what: &str,
+) -> RasterStats {
+    let camera = PinholeCamera::kinect_640x480();
+    let mut vector = Rasterizer::new(scene);
+    let mut scalar = Rasterizer::new(scene);
+    scalar.set_vector(false);
+    assert!(!scalar.vector());
+    let (mut tv, mut ts) = (RenderTarget::new(&camera), RenderTarget::new(&camera));
+    // Twice, so that clearing what the last frame drew is checked too.
+    for _ in 0..2 {
+        vector.render(scene, poses, &view, &camera, &mut tv);
+        scalar.render(scene, poses, &view, &camera, &mut ts);
+    }
+    assert_eq!(vector.stats, scalar.stats, "{what}: counts differ");
+    let depth_bits = |t: &RenderTarget| t.inv_depth.iter().map(|d| d.to_bits()).collect::<Vec<_>>();
+    let (dv, ds) = (depth_bits(&tv), depth_bits(&ts));
+    let differing = dv.iter().zip(&ds).filter(|(a, b)| a != b).count();
+    assert_eq!(differing, 0, "{what}: {differing} depths differ");
+    assert!(tv.link == ts.link, "{what}: link maps differ");
+    assert_eq!(
+        tv.drawn_bounds(),
+        ts.drawn_bounds(),
+        "{what}: drawn bounds differ"
+    );
+    vector.stats
+}
+
+fn robot_views(robot: &RobotModel, q: &[f64], name: &str) {
+    let scene = RenderScene::from_robot(robot);
+    let poses = robot.forward_kinematics(q);
+    let views = [
+        (
+            "far",
+            look_at(DVec3::new(1.8, 0.9, 1.0), DVec3::new(0.0, 0.0, 0.6)),
+        ),
+        (
+            "mid",
+            look_at(DVec3::new(0.8, 0.4, 0.6), DVec3::new(0.0, 0.0, 0.45)),
+        ),
+        (
+            "close",
+            look_at(DVec3::new(0.35, -0.2, 0.5), DVec3::new(0.0, 0.0, 0.5)),
+        ),
+        // The camera a few centimetres from the base: the near plane cuts it.
+        (
+            "inside",
+            look_at(DVec3::new(0.12, 0.01, 0.15), DVec3::new(0.0, 0.0, 0.15)),
+        ),
+        (
+            "very far",
+            look_at(DVec3::new(6.0, 3.0, 2.0), DVec3::new(0.0, 0.0, 0.5)),
+        ),
+    ];
+    let mut near_clipped = 0;
+    for (view_name, view) in views {
+        let stats = assert_paths_agree(&scene, &poses, view, &format!("{name}, {view_name}"));
+        assert!(stats.fragments > 0, "{name}, {view_name}: nothing drawn");
+        near_clipped += stats.near_clipped;
+    }
+    assert!(near_clipped > 0, "{name}: no view cut by the near plane");
+}
+
+#[test]
+fn the_vector_pass_draws_what_the_scalar_path_draws() {
+    if !Rasterizer::new(&RenderScene::default()).vector() {
+        eprintln!("no AVX2 on this CPU: both paths are the scalar one; nothing to compare");
+        return;
+    }
+    let embedded = embedded_robot();
+    let mut q = embedded.home();
+    q[1] = 0.4;
+    q[3] = 1.0;
+    robot_views(&embedded, &q, "embedded robot");
+    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/robots");
+    if shared.is_dir() {
+        let kuka = load_urdf(&shared.join("kuka_iiwa/model.urdf"), &[]).unwrap();
+        robot_views(&kuka, &[0.3, 0.5, 0.0, -1.0, 0.2, 0.9, 0.0], "KUKA iiwa");
+        let panda = load_urdf(&shared.join("franka_panda/panda.urdf"), &[]).unwrap();
+        let q = [0.2, -0.4, 0.1, -2.0, 0.1, 1.6, 0.7, 0.03, 0.03];
+        robot_views(&panda, &q, "Franka Panda");
+        // Simplified meshes, some left open and drawn double-sided.
+        let (tracking, _) = RenderScene::from_robot(&panda).simplified(0.001);
+        assert!(
+            tracking.cull().iter().any(|c| !c),
+            "a double-sided mesh to test"
+        );
+        let poses = panda.forward_kinematics(&q);
+        let view = look_at(DVec3::new(0.8, 0.4, 0.6), DVec3::new(0.0, 0.0, 0.45));
+        assert_paths_agree(&tracking, &poses, view, "Panda tracking mesh");
+    }
+}
+
+#[test]
+fn the_vector_pass_agrees_on_random_triangles_of_every_size() {
+    let mut rng = SmallRng::seed_from_u64(7);
+    let mut mesh = TriMesh::default();
+    for _ in 0..20_000 {
+        // Sizes from far below a pixel to larger than the image, some crossing the near
+        // plane (z = 0.1) and the image border.
+        let size = 10f32.powf(rng.random_range(-4.0..0.5));
+        let centre = Vec3::new(
+            rng.random_range(-1.5..1.5),
+            rng.random_range(-1.2..1.2),
+            rng.random_range(0.05..3.0),
+        );
+        let base = mesh.positions.len() as u32;
+        for _ in 0..3 {
+            let offset = Vec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
+            mesh.positions.push(centre + offset * size);
+        }
+        mesh.triangles.push([base, base + 1, base + 2]);
+    }
+    let scene = RenderScene::from_mesh(mesh);
+    assert!(!scene.cull()[0], "an open soup is drawn double-sided");
+    let stats = assert_paths_agree(&scene, &[DAffine3::IDENTITY], DAffine3::IDENTITY, "soup");
+    assert!(stats.fragments > 100_000, "{stats:?}");
+    assert!(stats.near_clipped > 0 && stats.outside > 0, "{stats:?}");
+}

@@ -1,6 +1,8 @@
 //! Frames per second of the CPU renderer (all three maps), one core, on the scenes of the
 //! robot-pose issue: the Franka Panda (~103k triangles) and the KUKA iiwa (~15k) filling
-//! 15–30 % of a 640×480 image, a close view, 320×240, and the embedded robot.
+//! 15–30 % of a 640×480 image, a close view, 320×240, and the embedded robot. Each scene is
+//! timed three ways in the same run: glance (its AVX2 pass where the CPU has it), glance's
+//! scalar path, and a naive scalar rasteriser.
 //!
 //! `cargo bench -p glance-benches --bench render`
 
@@ -184,6 +186,15 @@ fn bench(c: &mut Criterion) {
         group.bench_function(format!("glance/{}", case.name), |b| {
             b.iter(|| r.render(&scene, &poses, &case.view, &case.camera, &mut t))
         });
+        // The same renderer with its AVX2 pass turned off: what a CPU without AVX2 gets.
+        let mut scalar = Rasterizer::new(&scene);
+        scalar.set_vector(false);
+        let mut ts = RenderTarget::new(&case.camera);
+        if r.vector() {
+            group.bench_function(format!("glance_scalar/{}", case.name), |b| {
+                b.iter(|| scalar.render(&scene, &poses, &case.view, &case.camera, &mut ts))
+            });
+        }
         let n = (case.camera.width * case.camera.height) as usize;
         let (mut depth, mut link) = (vec![0.0f32; n], vec![0u16; n]);
         naive_render(

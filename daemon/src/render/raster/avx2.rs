@@ -11,6 +11,7 @@
 //! out of the image, a triangle more than 64 px across, one covering more than 2×2 centres)
 //! goes to the scalar path.
 
+use super::batches::LANES;
 use super::{PartDraw, RasterStats, RenderTarget, ScreenVertex, TriangleBatches};
 
 /// Proof that this CPU has AVX2: only [`Avx2::detect`] makes one, so holding one makes the
@@ -48,8 +49,18 @@ impl Avx2 {
         }
         #[cfg(target_arch = "x86_64")]
         {
+            // Eight rows in lanes, column by column, where that takes fewer steps than eight
+            // columns in lanes, row by row: a tall sliver (a cylinder's facet) is scanned
+            // in a fraction of its rows.
+            let by_columns = b.width * b.rows.div_ceil(LANES) < b.rows;
             // SAFETY: `self` proves AVX2; the box lies inside the buffers (checked above).
-            Some(unsafe { x86::narrow(target, b, min_inv_z, id) })
+            Some(unsafe {
+                if by_columns {
+                    x86::narrow_by_columns(target, b, min_inv_z, id)
+                } else {
+                    x86::narrow(target, b, min_inv_z, id)
+                }
+            })
         }
         #[cfg(not(target_arch = "x86_64"))]
         {
@@ -61,7 +72,7 @@ impl Avx2 {
 
 /// A triangle's pixel box at most eight columns wide, set up by the scalar `fill`: the edge
 /// functions (fill-rule bias included) at its first centre and their steps, and the plane of
-/// 1/z. Column k of a row has 1/z = `iz_row + didx·k`, as in the scalar loop.
+/// 1/z. Row j, column k has 1/z = `(iz_first + didy·j) + didx·k`, as in the scalar loop.
 pub(super) struct NarrowBox {
     /// Buffer index of the box's first pixel.
     pub first: usize,
@@ -76,7 +87,7 @@ pub(super) struct NarrowBox {
     /// Their steps one row down.
     pub down: [i64; 3],
     /// 1/z at the first centre.
-    pub iz_row: f32,
+    pub iz_first: f32,
     /// 1/z step one column right.
     pub didx: f32,
     /// 1/z step one row down.
@@ -443,11 +454,13 @@ mod x86 {
                                 writes &= writes - 1;
                                 let i = (boxes[2][l] + oy) as usize * width
                                     + (boxes[0][l] + ox) as usize;
-                                let d = &mut target.inv_depth[i];
-                                if iz_out[l] > *d {
-                                    *d = iz_out[l];
-                                    target.link[i] = draw.id;
-                                }
+                                // Without a branch: whether a fragment is nearer is
+                                // unpredictable where layers of a mesh overlap.
+                                let (d, iz) = (target.inv_depth[i], iz_out[l]);
+                                let pass = iz > d;
+                                target.inv_depth[i] = if pass { iz } else { d };
+                                let link = &mut target.link[i];
+                                *link = if pass { draw.id } else { *link };
                             }
                         }
                         for (e, s) in e.iter_mut().zip(&right) {
@@ -493,7 +506,6 @@ mod x86 {
         let min_inv_z = _mm256_set1_ps(min_inv_z);
         let mut edges = b.edges.map(|e| e as i32);
         let down = b.down.map(|d| d as i32);
-        let mut iz_row = b.iz_row;
         let mut fragments = 0;
         let mut iz_out = [0f32; LANES];
         let width = target.width as usize;
@@ -507,6 +519,7 @@ mod x86 {
                 in_box,
             );
             fragments += count(inside);
+            let iz_row = b.iz_first + b.didy * y as f32;
             let iz = _mm256_add_ps(_mm256_set1_ps(iz_row), iz_steps);
             // SAFETY: only the box's columns are read, and they lie inside the buffer (the
             // caller's promise); masked-off lanes are not touched.
@@ -532,7 +545,92 @@ mod x86 {
             for (e, d) in edges.iter_mut().zip(&down) {
                 *e += d;
             }
-            iz_row += b.didy;
+        }
+        fragments
+    }
+
+    /// As [`narrow`], with eight rows of one column in lanes: 1/z and coverage per lane, the
+    /// depth buffer gathered down the column.
+    ///
+    /// # Safety
+    /// As [`narrow`].
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn narrow_by_columns(
+        target: &mut RenderTarget,
+        b: &NarrowBox,
+        min_inv_z: f32,
+        id: u16,
+    ) -> u64 {
+        let lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let ones = _mm256_set1_epi32(-1);
+        let width = target.width as i32;
+        let min_inv_z = _mm256_set1_ps(min_inv_z);
+        // Per lane j of a group: j rows down.
+        let down = b
+            .down
+            .map(|d| _mm256_mullo_epi32(_mm256_set1_epi32(d as i32), lanes));
+        let pixel_rows = _mm256_mullo_epi32(lanes, _mm256_set1_epi32(width));
+        let mut fragments = 0;
+        let mut iz_out = [0f32; LANES];
+        for group in (0..b.rows).step_by(LANES) {
+            let in_box = _mm256_cmpgt_epi32(_mm256_set1_epi32((b.rows - group) as i32), lanes);
+            let row_index =
+                _mm256_cvtepi32_ps(_mm256_add_epi32(_mm256_set1_epi32(group as i32), lanes));
+            // The scalar loop's `iz_first + didy·j`, lane by lane.
+            let iz_rows = _mm256_add_ps(
+                _mm256_set1_ps(b.iz_first),
+                _mm256_mul_ps(_mm256_set1_ps(b.didy), row_index),
+            );
+            let first = |k: usize| {
+                _mm256_add_epi32(
+                    _mm256_set1_epi32((b.edges[k] + group as i64 * b.down[k]) as i32),
+                    down[k],
+                )
+            };
+            let mut e = [first(0), first(1), first(2)];
+            let right = b.right.map(|r| _mm256_set1_epi32(r as i32));
+            let group_first = b.first + group * width as usize;
+            for k in 0..b.width {
+                let inside = _mm256_and_si256(
+                    _mm256_cmpgt_epi32(_mm256_or_si256(_mm256_or_si256(e[0], e[1]), e[2]), ones),
+                    in_box,
+                );
+                fragments += count(inside);
+                let iz = _mm256_add_ps(iz_rows, _mm256_set1_ps(b.didx * k as f32));
+                let column = group_first + k;
+                // SAFETY: only lanes inside the box are read (the mask), and the box lies
+                // inside the buffer (the caller's promise).
+                let depth = unsafe {
+                    _mm256_mask_i32gather_ps::<4>(
+                        _mm256_setzero_ps(),
+                        target.inv_depth.as_ptr().add(column),
+                        pixel_rows,
+                        _mm256_castsi256_ps(in_box),
+                    )
+                };
+                let pass = _mm256_and_si256(
+                    inside,
+                    _mm256_castps_si256(_mm256_and_ps(
+                        _mm256_cmp_ps::<_CMP_GT_OQ>(iz, depth),
+                        _mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z),
+                    )),
+                );
+                let mut writes = bits(pass);
+                if writes != 0 {
+                    // SAFETY: eight f32 into an [f32; 8].
+                    unsafe { _mm256_storeu_ps(iz_out.as_mut_ptr(), iz) };
+                    while writes != 0 {
+                        let j = writes.trailing_zeros() as usize;
+                        writes &= writes - 1;
+                        let i = column + j * width as usize;
+                        target.inv_depth[i] = iz_out[j];
+                        target.link[i] = id;
+                    }
+                }
+                for (e, r) in e.iter_mut().zip(&right) {
+                    *e = _mm256_add_epi32(*e, *r);
+                }
+            }
         }
         fragments
     }

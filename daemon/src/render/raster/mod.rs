@@ -412,8 +412,8 @@ fn fill(
         v0.inv_z + didx * (min_x as f32 + 0.5 - v0.fx()) + didy * (min_y as f32 + 0.5 - v0.fy());
     if width < 8 {
         // Narrow box: test each pixel without branches (coverage at a triangle's rim is
-        // unpredictable); cheaper than solving for the span. 1/z is `iz_row + didx·k` at
-        // column k, as the vector kernel computes it.
+        // unpredictable); cheaper than solving for the span. 1/z at row j and column k is
+        // `(iz_first + didy·j) + didx·k`, as the vector kernels compute it.
         if let Some(avx2) = avx2 {
             let narrow = avx2::NarrowBox {
                 first: (min_y * w + min_x) as usize,
@@ -422,7 +422,7 @@ fn fill(
                 edges: [r0, r1, r2],
                 right: [a0, a1, a2],
                 down: [c0, c1, c2],
-                iz_row,
+                iz_first: iz_row,
                 didx,
                 didy,
             };
@@ -430,8 +430,10 @@ fn fill(
                 return fragments;
             }
         }
-        for y in min_y..=max_y {
+        let iz_first = iz_row;
+        for (j, y) in (min_y..=max_y).enumerate() {
             let row = (y * w + min_x) as usize;
+            let iz_row = iz_first + didy * j as f32;
             let depth = &mut target.inv_depth[row..=row + width];
             let link = &mut target.link[row..=row + width];
             let (mut e0, mut e1, mut e2) = (r0, r1, r2);
@@ -449,7 +451,6 @@ fn fill(
             r0 += c0;
             r1 += c1;
             r2 += c2;
-            iz_row += didy;
         }
         return fragments;
     }

@@ -29,6 +29,28 @@ impl Avx2 {
         None
     }
 
+    /// Transforms and projects a mesh's vertices eight at a time into `screen` (whole batches:
+    /// its length is the vertex count rounded up to eight), as the scalar `to_screen` does,
+    /// to the bit.
+    pub(super) fn transform(
+        self,
+        b: &TriangleBatches,
+        draw: &PartDraw,
+        screen: &mut [ScreenVertex],
+    ) {
+        assert!(screen.len() >= b.positions.len() * LANES);
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `self` proves AVX2.
+        unsafe {
+            x86::transform(b, draw, screen)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = (b, draw, screen);
+            unreachable!("no Avx2 proof exists off x86-64")
+        }
+    }
+
     /// Scans a narrow box with eight pixels in lanes (see [`NarrowBox`]); returns the pixels
     /// covered, or `None` when its edge functions do not fit 32-bit lanes (the caller scans it).
     pub(super) fn narrow(
@@ -121,7 +143,9 @@ mod x86 {
     use std::arch::x86_64::*;
 
     use super::super::batches::LANES;
-    use super::super::{BEHIND_NEAR, SMALL_SPAN, draw_triangle};
+    use super::super::{
+        BEHIND_NEAR, BEYOND_FAR, SCREEN_LIMIT, SMALL_SPAN, SUBPIXEL, draw_triangle,
+    };
     use super::{NarrowBox, PartDraw, RasterStats, RenderTarget, ScreenVertex, TriangleBatches};
 
     /// Vertices within ±2^24 (65 536 px) and triangles under 2^14 (64 px) across keep every
@@ -633,5 +657,101 @@ mod x86 {
             }
         }
         fragments
+    }
+
+    /// See [`super::Avx2::transform`].
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn transform(
+        b: &TriangleBatches,
+        draw: &PartDraw,
+        screen: &mut [ScreenVertex],
+    ) {
+        let m = draw.camera_from_mesh;
+        let c = draw.camera;
+        let axes = [m.matrix3.x_axis, m.matrix3.y_axis, m.matrix3.z_axis];
+        let column = |k: usize| axes.map(|a| _mm256_set1_ps(a[k]));
+        let rows = [column(0), column(1), column(2)];
+        let t = [0, 1, 2].map(|k| _mm256_set1_ps(m.translation[k]));
+        let (near, far) = (_mm256_set1_ps(c.near), _mm256_set1_ps(c.far));
+        let (fx, fy) = (_mm256_set1_ps(c.fx), _mm256_set1_ps(c.fy));
+        let (cx, cy) = (_mm256_set1_ps(c.cx), _mm256_set1_ps(c.cy));
+        let (half, one, subpixel) = (
+            _mm256_set1_ps(0.5),
+            _mm256_set1_ps(1.0),
+            _mm256_set1_ps(SUBPIXEL),
+        );
+        let (limit, neg_limit) = (_mm256_set1_ps(SCREEN_LIMIT), _mm256_set1_ps(-SCREEN_LIMIT));
+        let sign = _mm256_set1_ps(-0.0);
+        // The scalar `round_to_i64(v.clamp(-L, L)) as i32`: NaN stays NaN through the clamp
+        // (the second operand of min/max is returned when either is NaN) and becomes 0.
+        let to_fixed = |v: __m256| {
+            let v = _mm256_max_ps(neg_limit, _mm256_min_ps(limit, v));
+            let rounded = _mm256_add_ps(v, _mm256_or_ps(_mm256_and_ps(v, sign), half));
+            let nan = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_UNORD_Q>(v, v));
+            _mm256_andnot_si256(nan, _mm256_cvttps_epi32(rounded))
+        };
+        for (batch, out) in b.positions.iter().zip(screen.chunks_exact_mut(LANES)) {
+            // SAFETY: a batch is three rows of eight f32.
+            let (x, y, z) = unsafe {
+                (
+                    _mm256_loadu_ps(batch[0].as_ptr()),
+                    _mm256_loadu_ps(batch[1].as_ptr()),
+                    _mm256_loadu_ps(batch[2].as_ptr()),
+                )
+            };
+            // glam's `transform_point3`, operation for operation: ((a·x + b·y) + c·z) + t.
+            let p = [0, 1, 2].map(|k| {
+                let r = &rows[k];
+                _mm256_add_ps(
+                    _mm256_add_ps(
+                        _mm256_add_ps(_mm256_mul_ps(r[0], x), _mm256_mul_ps(r[1], y)),
+                        _mm256_mul_ps(r[2], z),
+                    ),
+                    t[k],
+                )
+            });
+            let behind = _mm256_cmp_ps::<_CMP_LT_OQ>(p[2], near);
+            let inv_z = _mm256_div_ps(one, p[2]);
+            let sx = _mm256_add_ps(
+                _mm256_add_ps(_mm256_mul_ps(_mm256_mul_ps(fx, p[0]), inv_z), cx),
+                half,
+            );
+            let sy = _mm256_add_ps(
+                _mm256_add_ps(_mm256_mul_ps(_mm256_mul_ps(fy, p[1]), inv_z), cy),
+                half,
+            );
+            let behind_i = _mm256_castps_si256(behind);
+            let xs = _mm256_andnot_si256(behind_i, to_fixed(_mm256_mul_ps(sx, subpixel)));
+            let ys = _mm256_andnot_si256(behind_i, to_fixed(_mm256_mul_ps(sy, subpixel)));
+            let zs = _mm256_castps_si256(_mm256_andnot_ps(behind, inv_z));
+            let beyond = _mm256_and_si256(
+                _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GT_OQ>(p[2], far)),
+                _mm256_set1_epi32(BEYOND_FAR as i32),
+            );
+            let flags = _mm256_blendv_epi8(beyond, _mm256_set1_epi32(BEHIND_NEAR as i32), behind_i);
+            // Eight (x, y, 1/z, flags) records from four vectors: a 4×8 transpose.
+            let t0 = _mm256_unpacklo_epi32(xs, ys);
+            let t1 = _mm256_unpackhi_epi32(xs, ys);
+            let t2 = _mm256_unpacklo_epi32(zs, flags);
+            let t3 = _mm256_unpackhi_epi32(zs, flags);
+            let u0 = _mm256_unpacklo_epi64(t0, t2);
+            let u1 = _mm256_unpackhi_epi64(t0, t2);
+            let u2 = _mm256_unpacklo_epi64(t1, t3);
+            let u3 = _mm256_unpackhi_epi64(t1, t3);
+            let records = [
+                _mm256_permute2x128_si256::<0x20>(u0, u1),
+                _mm256_permute2x128_si256::<0x20>(u2, u3),
+                _mm256_permute2x128_si256::<0x31>(u0, u1),
+                _mm256_permute2x128_si256::<0x31>(u2, u3),
+            ];
+            let out = out.as_mut_ptr().cast::<__m256i>();
+            for (k, r) in records.into_iter().enumerate() {
+                // SAFETY: eight 16-byte records are 128 bytes, four unaligned 32-byte stores.
+                unsafe { _mm256_storeu_si256(out.add(k), r) };
+            }
+        }
     }
 }

@@ -10,6 +10,9 @@ pub(crate) const LANES: usize = 8;
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TriangleBatches {
     pub(crate) batches: Vec<[[i32; LANES]; 3]>,
+    /// The vertex positions eight at a time, x, y and z apart (the last batch padded with
+    /// the first vertex), for the vector vertex transform.
+    pub(crate) positions: Vec<[[f32; LANES]; 3]>,
     /// Triangles held.
     pub(crate) count: usize,
     /// One more than the largest vertex index, so that rendering can check, in constant
@@ -33,8 +36,24 @@ impl TriangleBatches {
             }
             batches.push(b);
         }
+        let positions = mesh
+            .positions
+            .chunks(LANES)
+            .map(|chunk| {
+                let mut b = [
+                    [chunk[0].x; LANES],
+                    [chunk[0].y; LANES],
+                    [chunk[0].z; LANES],
+                ];
+                for (lane, p) in chunk.iter().enumerate() {
+                    (b[0][lane], b[1][lane], b[2][lane]) = (p.x, p.y, p.z);
+                }
+                b
+            })
+            .collect();
         Some(Self {
             batches,
+            positions,
             count: mesh.triangles.len(),
             vertices_needed,
         })
@@ -44,6 +63,8 @@ impl TriangleBatches {
     /// its vertices). A mesh edited after its scene was built with the same counts would be
     /// drawn from the stale batches: meshes are not meant to change once in a scene.
     pub(crate) fn fits(&self, mesh: &TriMesh) -> bool {
-        self.count == mesh.triangles.len() && self.vertices_needed <= mesh.positions.len()
+        self.count == mesh.triangles.len()
+            && self.vertices_needed <= mesh.positions.len()
+            && self.positions.len() == mesh.positions.len().div_ceil(LANES)
     }
 }

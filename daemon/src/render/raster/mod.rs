@@ -6,6 +6,7 @@ mod avx2;
 mod batches;
 
 use avx2::Avx2;
+use batches::LANES;
 pub use batches::TriangleBatches;
 
 /// Sub-pixel precision of vertex positions: 8 bits.
@@ -15,6 +16,9 @@ const SUBPIXEL_I: i64 = 256;
 /// Triangles whose pixel box spans at most this many columns and rows beyond its first
 /// (4×4 centres) are scanned without plane set-up, by both paths.
 const SMALL_SPAN: i64 = 3;
+
+/// Largest |screen coordinate| kept, 1/256 px: 2^30, so that 32-bit coordinates never wrap.
+const SCREEN_LIMIT: f32 = (1i64 << 30) as f32;
 
 /// Vertex flags: in front of the near plane, beyond the far plane.
 const BEHIND_NEAR: u32 = 1;
@@ -170,7 +174,7 @@ impl Rasterizer {
     /// A rasteriser for `scene`, using the AVX2 triangle pass where the CPU has it.
     pub fn new(scene: &RenderScene) -> Self {
         Self {
-            screen: vec![ScreenVertex::ZERO; scene.max_vertices()],
+            screen: vec![ScreenVertex::ZERO; scene.max_vertices().next_multiple_of(LANES)],
             vector: Avx2::detect(),
             stats: RasterStats::default(),
         }
@@ -214,18 +218,23 @@ impl Rasterizer {
                 id: part.link as u16 + 1,
                 avx2: self.vector,
             };
-            let screen = &mut self.screen[..mesh.positions.len()];
-            // Each vertex is transformed and projected once, not once per triangle using it.
-            for (s, p) in screen.iter_mut().zip(&mesh.positions) {
-                *s = to_screen(camera, draw.camera_from_mesh.transform_point3(*p));
-            }
             stats.triangles += mesh.triangles.len() as u64;
             let batches = scene.batches(part.mesh).filter(|b| b.fits(mesh));
-            match batches {
-                Some(b) if draw.avx2.is_some() => {
-                    avx2::draw(b, &mesh.triangles, screen, &draw, target, &mut stats)
+            match (batches, draw.avx2) {
+                (Some(b), Some(avx2)) => {
+                    // Whole batches of vertices: the buffer has room for the padding.
+                    let n = mesh.positions.len();
+                    let screen = &mut self.screen[..n.next_multiple_of(LANES)];
+                    avx2.transform(b, &draw, screen);
+                    avx2::draw(b, &mesh.triangles, &screen[..n], &draw, target, &mut stats)
                 }
                 _ => {
+                    let screen = &mut self.screen[..mesh.positions.len()];
+                    // Each vertex is transformed and projected once, not once per triangle
+                    // using it.
+                    for (s, p) in screen.iter_mut().zip(&mesh.positions) {
+                        *s = to_screen(camera, draw.camera_from_mesh.transform_point3(*p));
+                    }
                     for t in &mesh.triangles {
                         draw_triangle(t, screen, &draw, target, &mut stats);
                     }
@@ -324,10 +333,9 @@ fn to_screen(camera: &PinholeCamera, p: Vec3) -> ScreenVertex {
     let sy = camera.fy * p.y * inv_z + camera.cy + 0.5;
     // Clamped so that a vertex nearly in the image plane (millions of pixels out) cannot
     // wrap around in 32 bits; the edge functions are evaluated in 64 bits.
-    let limit = (1i64 << 30) as f32;
     ScreenVertex {
-        x: round_to_i64((sx * SUBPIXEL).clamp(-limit, limit)) as i32,
-        y: round_to_i64((sy * SUBPIXEL).clamp(-limit, limit)) as i32,
+        x: round_to_i64((sx * SUBPIXEL).clamp(-SCREEN_LIMIT, SCREEN_LIMIT)) as i32,
+        y: round_to_i64((sy * SUBPIXEL).clamp(-SCREEN_LIMIT, SCREEN_LIMIT)) as i32,
         inv_z,
         flags: if p.z > camera.far { BEYOND_FAR } else { 0 },
     }

@@ -35,6 +35,9 @@ pub struct BenchRenderArgs {
     /// Image width and height.
     #[arg(long, value_delimiter = ',', default_value = "640,480")]
     pub size: Vec<u32>,
+    /// Time the scalar path, with the AVX2 kernels turned off (what a CPU without AVX2 runs).
+    #[arg(long)]
+    pub scalar: bool,
 }
 
 /// Runs `glance bench render`.
@@ -71,6 +74,17 @@ pub fn run(args: &BenchRenderArgs) -> anyhow::Result<()> {
         centre,
     )?;
     let mut r = Rasterizer::new(&scene);
+    r.set_vector(!args.scalar);
+    println!(
+        "kernels: {}",
+        if r.vector() {
+            "AVX2"
+        } else if args.scalar {
+            "scalar (--scalar)"
+        } else {
+            "scalar (this CPU has no AVX2)"
+        }
+    );
     let mut t = RenderTarget::new(&camera);
     for _ in 0..10 {
         r.render(&scene, &poses, &view, &camera, &mut t);

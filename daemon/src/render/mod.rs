@@ -2,10 +2,11 @@
 //! their link poses rasterised into a silhouette I_s, metric depth D_s and link index T_s,
 //! plus an edge map from depth and link-index discontinuities.
 //!
-//! A scalar edge-function rasteriser: fixed-point vertices (1/256 px), top-left fill rule so
+//! An edge-function rasteriser: fixed-point vertices (1/256 px), top-left fill rule so
 //! shared edges are covered exactly once, back faces culled, triangles clipped at the near
 //! plane, a reciprocal-depth buffer interpolated affinely in screen space (exact for
-//! perspective), all buffers allocated once.
+//! perspective), all buffers allocated once. The hot loops have AVX2 kernels, chosen at run
+//! time, that give the scalar path's results to the bit.
 
 mod camera;
 mod raster;

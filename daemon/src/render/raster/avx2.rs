@@ -1,15 +1,21 @@
-//! The triangle pass eight triangles at a time (AVX2, chosen at run time).
+//! The renderer's AVX2 kernels (chosen at run time; the scalar path is the reference and the
+//! fallback, and both draw the same bits).
 //!
 //! A dense CAD mesh at 640×480 is mostly triangles that draw nothing (back faces, triangles
-//! between pixel centres) or cover at most 2×2 pixel centres: the Panda's 105 656 triangles
-//! give about 31 000 scanned and 61 000 fragments. The scalar path spends its time in the
-//! branches that sort them. Here the sorting is done in vector lanes, exactly as the scalar
-//! path does it (same integer tests, same fill rule), and so is the whole scan of the small
-//! triangles, down to the 1/z of each candidate pixel (same operations in the same order, so
-//! the same bits). Only the depth test and write are scalar, one per covered pixel. What
-//! the lanes cannot settle exactly in 32 bits (a triangle cut by the near plane, a vertex far
-//! out of the image, a triangle more than 64 px across, one covering more than 2×2 centres)
-//! goes to the scalar path.
+//! between pixel centres) or cover a few pixel centres: the Panda's 105 656 triangles give
+//! about 31 000 scanned and 61 000 fragments. The scalar path spends its time in the
+//! branches that sort them. Here:
+//! - vertices are transformed and projected eight at a time;
+//! - triangles are sorted eight at a time, with the scalar path's integer tests and fill
+//!   rule, and those whose box holds at most 4×4 centres are scanned in the same lanes, down
+//!   to the 1/z of each candidate pixel (same operations in the same order, so the same
+//!   bits); only the depth test and write are scalar, one per covered pixel;
+//! - boxes up to eight columns wide that reach the scalar set-up are scanned eight pixels of
+//!   a row at a time, or eight rows of a column for tall slivers.
+//!
+//! What lanes cannot settle exactly in 32 bits (a triangle cut by the near plane, a vertex
+//! far out of the image, a triangle more than 64 px across) goes to the scalar path, and so
+//! do wider boxes, whose exact per-row spans the scalar path already writes eight at a time.
 
 use super::batches::LANES;
 use super::{PartDraw, RasterStats, RenderTarget, ScreenVertex, TriangleBatches};

@@ -15,7 +15,7 @@ mod shade;
 mod target;
 
 pub use camera::{CameraError, PinholeCamera, look_at};
-pub use raster::{RasterStats, Rasterizer, TriangleBatches};
+pub use raster::{RasterStats, Rasterizer};
 pub use scene::{Part, RenderScene};
 pub use shade::lambert_shade;
 pub use target::RenderTarget;

@@ -567,12 +567,14 @@ impl Tracker {
         self.build_grid(pose, q);
         let mut lambda = 1e-3;
         // With noisy data the matches shift by a pixel from one rendering to the next, and the
-        // steps stay small without falling below tolerance: count such iterations.
+        // steps stay small without falling below tolerance, the residual going up and down
+        // by several per cent round the noise floor as edge matches come and go: count the
+        // iterations that take small steps without bettering the best residual so far.
         let mut stalled = 0;
         // Keypoints guide the first iterations only: once the estimate settles with them, it
         // goes on without (their model positions, from renders, are less exact than edges).
         let mut keypoints_done = false;
-        let mut last_residual = f64::INFINITY;
+        let mut best_residual = f64::INFINITY;
         let k_huber = self.params.huber_px;
         let cost = |res: &[f64]| -> f64 { res.iter().map(|&e| huber_rho(e, k_huber)).sum() };
         for it in 0..self.params.max_iterations {
@@ -614,6 +616,8 @@ impl Tracker {
                     .sum::<f64>()
                     / m as f64)
                     .sqrt();
+            let bettered = out.residual_px < 0.95 * best_residual;
+            best_residual = best_residual.min(out.residual_px);
             out.inlier_ratio =
                 s.r.iter()
                     .filter(|e| e.abs() <= self.params.huber_px)
@@ -675,15 +679,13 @@ impl Tracker {
                     && tr < k * self.params.tol_translation
                     && jmax < k * self.params.tol_rotation
             };
-            // Three small steps in a row whose residual barely moves (< 5 %): converged to
-            // the noise level of the data.
-            stalled =
-                if small(10.0) && (out.residual_px - last_residual).abs() < 0.05 * last_residual {
-                    stalled + 1
-                } else {
-                    0
-                };
-            last_residual = out.residual_px;
+            // Three small steps in a row that do not better the best residual by 5 %:
+            // converged to the noise level of the data.
+            stalled = if small(10.0) && !bettered {
+                stalled + 1
+            } else {
+                0
+            };
             tracing::debug!(
                 iteration = it,
                 residual_px = out.residual_px,
@@ -697,6 +699,7 @@ impl Tracker {
                 if self.keypoint_weight > 0.0 {
                     keypoints_done = true;
                     stalled = 0;
+                    best_residual = f64::INFINITY; // a new cost, without the keypoints
                     lambda = 1e-3;
                     continue;
                 }

@@ -8,7 +8,7 @@ pub(crate) const LANES: usize = 8;
 /// times four (a screen vertex is four 32-bit words, so a gather reads a field at
 /// `index·4 + field`). The last batch is padded with vertex 0 and masked by [`Self::count`].
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct TriangleBatches {
+pub(crate) struct TriangleBatches {
     pub(crate) batches: Vec<[[i32; LANES]; 3]>,
     /// The vertex positions eight at a time, x, y and z apart (the last batch padded with
     /// the first vertex), for the vector vertex transform.
@@ -23,7 +23,7 @@ pub struct TriangleBatches {
 impl TriangleBatches {
     /// The batches of `mesh`, or `None` when its indices do not fit the 32-bit gathers (a mesh
     /// of more than 2^29 vertices, drawn by the scalar path instead).
-    pub fn new(mesh: &TriMesh) -> Option<Self> {
+    pub(crate) fn new(mesh: &TriMesh) -> Option<Self> {
         let mut vertices_needed = 0usize;
         let mut batches = Vec::with_capacity(mesh.triangles.len().div_ceil(LANES));
         for chunk in mesh.triangles.chunks(LANES) {

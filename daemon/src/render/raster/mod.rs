@@ -7,7 +7,7 @@ mod batches;
 
 use avx2::Avx2;
 use batches::LANES;
-pub use batches::TriangleBatches;
+pub(crate) use batches::TriangleBatches;
 
 /// Sub-pixel precision of vertex positions: 8 bits.
 const SUBPIXEL: f32 = 256.0;

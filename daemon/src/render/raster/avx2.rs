@@ -511,6 +511,43 @@ mod x86 {
         }
     }
 
+    /// The depth test of eight fragments of a narrow box and the writes of those that pass:
+    /// lanes `inside` the triangle whose 1/z `iz` is nearer than `depth` (the buffer's, read
+    /// at the same pixels) and not beyond the far plane; lane k is pixel `index(k)`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn write_nearer(
+        target: &mut RenderTarget,
+        inside: __m256i,
+        iz: __m256,
+        depth: __m256,
+        min_inv_z: __m256,
+        id: u16,
+        index: impl Fn(usize) -> usize,
+    ) {
+        let pass = _mm256_and_si256(
+            inside,
+            _mm256_castps_si256(_mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_GT_OQ>(iz, depth),
+                _mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z),
+            )),
+        );
+        let mut writes = bits(pass);
+        if writes == 0 {
+            return;
+        }
+        let mut iz_out = [0f32; LANES];
+        // SAFETY: eight f32 into an [f32; 8].
+        unsafe { _mm256_storeu_ps(iz_out.as_mut_ptr(), iz) };
+        while writes != 0 {
+            let k = writes.trailing_zeros() as usize;
+            writes &= writes - 1;
+            let i = index(k);
+            target.inv_depth[i] = iz_out[k];
+            target.link[i] = id;
+        }
+    }
+
     /// See [`super::Avx2::narrow`].
     ///
     /// # Safety
@@ -537,7 +574,6 @@ mod x86 {
         let mut edges = b.edges.map(|e| e as i32);
         let down = b.down.map(|d| d as i32);
         let mut fragments = 0;
-        let mut iz_out = [0f32; LANES];
         let width = target.width as usize;
         for y in 0..b.rows {
             let row = b.first + y * width;
@@ -554,24 +590,7 @@ mod x86 {
             // SAFETY: only the box's columns are read, and they lie inside the buffer (the
             // caller's promise); masked-off lanes are not touched.
             let depth = unsafe { _mm256_maskload_ps(target.inv_depth.as_ptr().add(row), in_box) };
-            let pass = _mm256_and_si256(
-                inside,
-                _mm256_castps_si256(_mm256_and_ps(
-                    _mm256_cmp_ps::<_CMP_GT_OQ>(iz, depth),
-                    _mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z),
-                )),
-            );
-            let mut writes = bits(pass);
-            if writes != 0 {
-                // SAFETY: eight f32 into an [f32; 8].
-                unsafe { _mm256_storeu_ps(iz_out.as_mut_ptr(), iz) };
-                while writes != 0 {
-                    let k = writes.trailing_zeros() as usize;
-                    writes &= writes - 1;
-                    target.inv_depth[row + k] = iz_out[k];
-                    target.link[row + k] = id;
-                }
-            }
+            write_nearer(target, inside, iz, depth, min_inv_z, id, |k| row + k);
             for (e, d) in edges.iter_mut().zip(&down) {
                 *e += d;
             }
@@ -601,7 +620,6 @@ mod x86 {
             .map(|d| _mm256_mullo_epi32(_mm256_set1_epi32(d as i32), lanes));
         let pixel_rows = _mm256_mullo_epi32(lanes, _mm256_set1_epi32(width));
         let mut fragments = 0;
-        let mut iz_out = [0f32; LANES];
         for group in (0..b.rows).step_by(LANES) {
             let in_box = _mm256_cmpgt_epi32(_mm256_set1_epi32((b.rows - group) as i32), lanes);
             let row_index =
@@ -638,25 +656,10 @@ mod x86 {
                         _mm256_castsi256_ps(in_box),
                     )
                 };
-                let pass = _mm256_and_si256(
-                    inside,
-                    _mm256_castps_si256(_mm256_and_ps(
-                        _mm256_cmp_ps::<_CMP_GT_OQ>(iz, depth),
-                        _mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z),
-                    )),
-                );
-                let mut writes = bits(pass);
-                if writes != 0 {
-                    // SAFETY: eight f32 into an [f32; 8].
-                    unsafe { _mm256_storeu_ps(iz_out.as_mut_ptr(), iz) };
-                    while writes != 0 {
-                        let j = writes.trailing_zeros() as usize;
-                        writes &= writes - 1;
-                        let i = column + j * width as usize;
-                        target.inv_depth[i] = iz_out[j];
-                        target.link[i] = id;
-                    }
-                }
+                let rows_apart = width as usize;
+                write_nearer(target, inside, iz, depth, min_inv_z, id, |j| {
+                    column + j * rows_apart
+                });
                 for (e, r) in e.iter_mut().zip(&right) {
                     *e = _mm256_add_epi32(*e, *r);
                 }

@@ -57,6 +57,29 @@ impl Avx2 {
         }
     }
 
+    /// Draws one part's triangles (their batches `b`, the same triangles as `triangles`)
+    /// through the vector pass.
+    pub(super) fn draw(
+        self,
+        b: &TriangleBatches,
+        triangles: &[[u32; 3]],
+        screen: &[ScreenVertex],
+        draw: &PartDraw,
+        target: &mut RenderTarget,
+        stats: &mut RasterStats,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `self` proves AVX2.
+        unsafe {
+            x86::draw(b, triangles, screen, draw, target, stats)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = (b, triangles, screen, draw, target, stats);
+            unreachable!("no Avx2 proof exists off x86-64")
+        }
+    }
+
     /// Scans a narrow box with eight pixels in lanes (see [`NarrowBox`]); returns the pixels
     /// covered, or `None` when its edge functions do not fit 32-bit lanes (the caller scans it).
     pub(super) fn narrow(
@@ -120,28 +143,6 @@ pub(super) struct NarrowBox {
     pub didx: f32,
     /// 1/z step one row down.
     pub didy: f32,
-}
-
-/// Draws one part's triangles (their batches `b`, the same triangles as `triangles`) through
-/// the vector pass when `draw` holds the AVX2 proof, else through the scalar path.
-pub(super) fn draw(
-    b: &TriangleBatches,
-    triangles: &[[u32; 3]],
-    screen: &[ScreenVertex],
-    draw: &PartDraw,
-    target: &mut RenderTarget,
-    stats: &mut RasterStats,
-) {
-    #[cfg(target_arch = "x86_64")]
-    if draw.avx2.is_some() {
-        // SAFETY: the proof says the CPU has AVX2.
-        unsafe { x86::draw(b, triangles, screen, draw, target, stats) };
-        return;
-    }
-    let _ = b;
-    for t in triangles {
-        super::draw_triangle(t, screen, draw, target, stats);
-    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -238,7 +239,7 @@ mod x86 {
         _mm256_xor_si256(owns, _mm256_set1_epi32(-1))
     }
 
-    /// See [`super::draw`].
+    /// See [`super::Avx2::draw`].
     ///
     /// # Safety
     /// The CPU must have AVX2.

@@ -226,7 +226,7 @@ impl Rasterizer {
                     let n = mesh.positions.len();
                     let screen = &mut self.screen[..n.next_multiple_of(LANES)];
                     avx2.transform(b, &draw, screen);
-                    avx2::draw(b, &mesh.triangles, &screen[..n], &draw, target, &mut stats)
+                    avx2.draw(b, &mesh.triangles, &screen[..n], &draw, target, &mut stats)
                 }
                 _ => {
                     let screen = &mut self.screen[..mesh.positions.len()];

@@ -5,7 +5,7 @@
 use glam::{DAffine3, DQuat, DVec3};
 use glance::model::{embedded_robot, embedded_robot_fine};
 use glance::render::{PinholeCamera, RenderScene, look_at};
-use glance::vvs::{ServoParams, Tracker, TrackerInput};
+use glance::vvs::{Sampling, ServoParams, Tracker, TrackerInput};
 
 #[path = "support/synthetic_frame.rs"]
 mod synthetic_frame;
@@ -221,4 +221,83 @@ fn the_jacobian_agrees_with_central_differences_of_the_full_error() {
         cosine > 0.9 && (0.5..2.0).contains(&ratio),
         "cosine {cosine:.3}, ratio {ratio:.2}: fixed-match gradient {grad:.3?} vs full {fd:.3?}"
     );
+}
+
+/// Joint estimation with the camera pose known, on the joints this view fixes.
+fn joint_params(points: usize, sampling: Sampling) -> ServoParams {
+    ServoParams {
+        estimate_joints: true,
+        estimated_joints: Some(7),
+        estimate_pose: false,
+        edge_points: points,
+        surface_points: points,
+        sampling,
+        joint_prior_deg: 90.0,
+        ..ServoParams::default()
+    }
+}
+
+/// The Cramér–Rao bounds behave as bounds of a least-squares fit must: four times the matches
+/// halve them, and an equal share of points per link fixes the wrist joints better than points
+/// spread evenly over an image the upper arm dominates (in this view by about 12 %; in the
+/// experiment's views the per-link share took the embedded robot from 10 to 15 successes in 20).
+#[test]
+fn joint_bounds_shrink_with_the_matches_and_per_link_sampling_sees_the_wrist() {
+    let camera = PinholeCamera::kinect_640x480();
+    let (cam, q) = truth();
+    let (rgb, depth) = synthetic_frame(&embedded_robot_fine(), &q, cam, &camera);
+    let bounds = |points, sampling| {
+        tracker_on(joint_params(points, sampling), &rgb, &depth)
+            .joint_bounds(cam, &q)
+            .unwrap()
+    };
+    let (few, many) = (bounds(100, Sampling::Even), bounds(400, Sampling::Even));
+    for (j, (a, b)) in few.iter().zip(&many).enumerate().take(4) {
+        let ratio = a / b;
+        assert!(
+            (1.5..2.7).contains(&ratio),
+            "joint {j}: {a} / {b} = {ratio}"
+        );
+    }
+    let per_link = bounds(400, Sampling::PerLink);
+    let wrist = |b: &[f64]| b[4..7].iter().map(|v| v * v).sum::<f64>().sqrt();
+    assert!(
+        wrist(&per_link) < 0.95 * wrist(&many),
+        "wrist bounds per link {per_link:?}, even {many:?}"
+    );
+    // Pose fixed: every bound is finite and positive (the view fixes each joint to a degree).
+    assert!(
+        per_link.iter().all(|b| b.is_finite() && *b > 0.0),
+        "{per_link:?}"
+    );
+}
+
+/// From the truth with every arm joint 3° off, the joints the view fixes (bound within 0.5° at
+/// one pixel) end within 0.5° of the truth.
+#[test]
+fn with_the_camera_pose_known_the_observable_joints_converge() {
+    let camera = PinholeCamera::kinect_640x480();
+    let (cam, q) = truth();
+    let (rgb, depth) = synthetic_frame(&embedded_robot_fine(), &q, cam, &camera);
+    let mut tracker = tracker_on(joint_params(4000, Sampling::PerLink), &rgb, &depth);
+    let bounds = tracker.joint_bounds(cam, &q).unwrap();
+    let mut start = q.clone();
+    for (j, s) in start.iter_mut().take(7).enumerate() {
+        *s += if j % 2 == 0 { 3f64 } else { -3.0 }.to_radians();
+    }
+    let est = tracker.estimate(cam, &start).unwrap();
+    let mut observable = 0;
+    for j in 0..7 {
+        let err = (est.joints[j] - q[j]).to_degrees();
+        let bound = bounds[j].to_degrees();
+        if bound <= 0.5 {
+            observable += 1;
+            assert!(
+                err.abs() < 0.5,
+                "joint {j}: {err:.2}° (bound {bound:.2}°), all {:?}",
+                est.joints
+            );
+        }
+    }
+    assert!(observable >= 4, "bounds {bounds:?}");
 }

@@ -5,7 +5,7 @@
 use glam::{DAffine3, DQuat, DVec3};
 use glance::model::{embedded_robot, embedded_robot_fine};
 use glance::render::{PinholeCamera, RenderScene, look_at};
-use glance::vvs::{Estimate, ServoParams, Tracker, TrackerInput};
+use glance::vvs::{Estimate, Sampling, ServoParams, Tracker, TrackerInput};
 
 #[path = "support/counting_alloc.rs"]
 mod counting_alloc;
@@ -22,9 +22,14 @@ fn tracking_a_frame_allocates_nothing_after_start_up() {
     q[1] = 0.4;
     q[3] = 1.1;
     let (rgb, depth) = synthetic_frame::synthetic_frame(&embedded_robot_fine(), &q, cam, &camera);
-    for estimate_joints in [false, true] {
+    for (estimate_joints, sampling) in [
+        (false, Sampling::Even),
+        (true, Sampling::Even),
+        (true, Sampling::PerLink),
+    ] {
         let params = ServoParams {
             estimate_joints,
+            sampling,
             ..ServoParams::default()
         };
         let scene = RenderScene::from_robot(&robot);
@@ -58,7 +63,7 @@ fn tracking_a_frame_allocates_nothing_after_start_up() {
         assert_eq!(
             counting_alloc::allocations(),
             0,
-            "estimate_joints = {estimate_joints}"
+            "estimate_joints = {estimate_joints}, {sampling:?}"
         );
     }
 }

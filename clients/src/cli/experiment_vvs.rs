@@ -17,7 +17,7 @@ use glance::render::{Rasterizer, RenderScene, RenderTarget, look_at};
 use glance::vvs::keypoints::{
     DatabaseParams, KeypointDatabase, KeypointParams, sample_configurations,
 };
-use glance::vvs::{Estimate, ServoParams, Tracker, TrackerInput};
+use glance::vvs::{Estimate, Sampling, ServoParams, Tracker, TrackerInput};
 use glance_ipc::RgbdFrame;
 use glance_sim::camera_sim::CameraSim;
 use rand::{Rng, SeedableRng, rngs::SmallRng};
@@ -49,9 +49,34 @@ pub struct ExperimentVvsArgs {
     #[arg(long, default_value_t = 10)]
     pub convergence_runs: usize,
     /// Runs per joint configuration of the joint study (paper C: camera pose known, every
-    /// arm joint off by up to ±5°, the joints estimated); 0 skips it.
+    /// arm joint off by up to `--joint-error-deg`, the joints estimated); 0 skips it.
     #[arg(long, default_value_t = 4)]
     pub joint_runs: usize,
+    /// Joint study: a correction of this many degrees costs as much as a one-pixel error on
+    /// every match (the prior that holds joints the image cannot see at their measured values).
+    /// Weaker than the tracker's default: here every measured joint is up to 5° wrong, and a
+    /// stronger prior holds the joints the image does fix near those wrong values too.
+    #[arg(long, default_value_t = 90.0)]
+    pub joint_prior_deg: f64,
+    /// Joint study: edge points and surface points sampled per rendering (each). More points
+    /// than for the pose: a distal joint is seen through a small part of the image.
+    #[arg(long, default_value_t = 4000)]
+    pub joint_points: usize,
+    /// Joint study: a joint counts as observable in a view when its Cramér–Rao bound at the
+    /// truth, for one pixel of noise per match, is at most this, degrees.
+    #[arg(long, default_value_t = 0.5)]
+    pub observable_bound_deg: f64,
+    /// Joint study: largest initial error of each arm joint, degrees (uniform in ±this); 0
+    /// starts at the truth, which shows where the features' minimum lies.
+    #[arg(long, default_value_t = 5.0)]
+    pub joint_error_deg: f64,
+    /// Joint study: the features used (an ablation: which of them biases the joints).
+    #[arg(long, value_enum, default_value_t = JointFeatures::Both)]
+    pub joint_features: JointFeatures,
+    /// Joint study: spread the points evenly over the robot, as for the pose, rather than an
+    /// equal share per link (the baseline of the per-link sampling).
+    #[arg(long)]
+    pub even_sampling: bool,
     /// Coarse to fine: the first iteration searches this many times farther for matches,
     /// shrinking by 0.6 per iteration (1: the fixed search radius), as `glanced` does when it
     /// starts from its guess.
@@ -86,6 +111,17 @@ fn estimate_from(tracker: &mut Tracker, start: DAffine3, q: &[f64]) -> anyhow::R
     Ok(e)
 }
 
+/// Features of the joint study.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum JointFeatures {
+    /// Edges and depth points, as the tracker uses them.
+    Both,
+    /// Edge points only (2-D).
+    Edges,
+    /// Depth points only (3-D).
+    Depth,
+}
+
 /// One run of the joint study.
 #[derive(Debug, Serialize)]
 struct JointRun {
@@ -93,11 +129,33 @@ struct JointRun {
     config: usize,
     initial_rms_deg: f64,
     final_rms_deg: f64,
-    /// Final RMS error of the first four joints (shoulder and elbow), degrees.
-    final_rms_proximal_deg: f64,
+    /// Arm joints this image fixes: Cramér–Rao bound at the truth within `--observable-bound-deg`.
+    observable_joints: usize,
+    /// Final RMS error of those joints, degrees.
+    final_rms_observable_deg: f64,
     iterations: u32,
     /// Final RMS error of the arm joints below 1°.
     success: bool,
+    /// Final RMS error of the observable arm joints below 1°.
+    success_observable: bool,
+    /// Each arm joint's initial error, degrees, `;`-separated.
+    initial_errors_deg: String,
+    /// Each arm joint's final error, degrees, `;`-separated.
+    final_errors_deg: String,
+    /// Each arm joint's Cramér–Rao bound at the truth for one pixel of noise, degrees,
+    /// `;`-separated (`inf`: not fixed by the image at all).
+    bounds_deg: String,
+}
+
+/// The first `k` joints' errors of `v` against `truth`, degrees, `;`-separated.
+fn errors_deg(v: &[f64], truth: &[f64], k: usize) -> String {
+    let e: Vec<String> = v
+        .iter()
+        .zip(truth)
+        .take(k)
+        .map(|(a, b)| format!("{:.3}", (a - b).to_degrees()))
+        .collect();
+    e.join(";")
 }
 
 /// One level of the convergence study.
@@ -454,6 +512,20 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                 estimate_joints: true,
                 estimated_joints: Some(*arm),
                 estimate_pose: false,
+                joint_prior_deg: args.joint_prior_deg,
+                edge_points: match args.joint_features {
+                    JointFeatures::Depth => 0,
+                    _ => args.joint_points,
+                },
+                surface_points: match args.joint_features {
+                    JointFeatures::Edges => 0,
+                    _ => args.joint_points,
+                },
+                sampling: if args.even_sampling {
+                    Sampling::Even
+                } else {
+                    Sampling::PerLink
+                },
                 ..ServoParams::default()
             };
             let mut tracker = Tracker::new(model.clone(), scene.clone(), camera, params);
@@ -465,22 +537,49 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                     depth: &frame.depth[..n],
                     depth_scale: frame.depth_scale as f32,
                 })?;
+                let bounds = tracker.joint_bounds(cam, q).unwrap_or_default();
+                let bounds_deg: Vec<String> = bounds
+                    .iter()
+                    .map(|b| format!("{:.3}", b.to_degrees()))
+                    .collect();
+                let bounds_deg = bounds_deg.join(";");
+                let seen: Vec<bool> = (0..*arm)
+                    .map(|j| {
+                        bounds
+                            .get(j)
+                            .is_some_and(|b| b.to_degrees() <= args.observable_bound_deg)
+                    })
+                    .collect();
                 for _ in 0..args.joint_runs {
                     let mut start = q.clone();
                     for s in start.iter_mut().take(*arm) {
-                        *s += rng.random_range(-5.0f64..5.0).to_radians();
+                        // Drawn even for a start at the truth, so that the configurations and
+                        // the later draws stay the same.
+                        let u = rng.random_range(-1.0f64..1.0);
+                        *s += (u * args.joint_error_deg).to_radians();
                     }
-                    let rms_of = |v: &[f64], k: usize| {
+                    let rms = |v: &[f64]| {
                         (v.iter()
                             .zip(q)
-                            .take(k)
+                            .take(*arm)
                             .map(|(a, b)| (a - b).powi(2))
                             .sum::<f64>()
-                            / k as f64)
+                            / *arm as f64)
                             .sqrt()
                             .to_degrees()
                     };
-                    let rms = |v: &[f64]| rms_of(v, *arm);
+                    let observable = seen.iter().filter(|&&o| o).count();
+                    // RMS over the observable joints only.
+                    let rms_seen = |v: &[f64]| {
+                        let sum: f64 = v
+                            .iter()
+                            .zip(q)
+                            .zip(&seen)
+                            .filter(|(_, o)| **o)
+                            .map(|((a, b), _)| (a - b).powi(2))
+                            .sum();
+                        (sum / observable.max(1) as f64).sqrt().to_degrees()
+                    };
                     let e = tracker.estimate(cam, &start)?;
                     let fin = rms(&e.joints);
                     joint_runs.push(JointRun {
@@ -488,9 +587,14 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                         config: c,
                         initial_rms_deg: rms(&start),
                         final_rms_deg: fin,
-                        final_rms_proximal_deg: rms_of(&e.joints, (*arm).min(4)),
+                        observable_joints: observable,
+                        final_rms_observable_deg: rms_seen(&e.joints),
                         iterations: e.iterations,
                         success: fin < 1.0,
+                        success_observable: rms_seen(&e.joints) < 1.0,
+                        initial_errors_deg: errors_deg(&start, q, *arm),
+                        final_errors_deg: errors_deg(&e.joints, q, *arm),
+                        bounds_deg: bounds_deg.clone(),
                     });
                 }
             }
@@ -593,35 +697,60 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
             w.serialize(r)?;
         }
         w.flush()?;
-        md.push_str(
-            "\n## Joint estimation, 2-D + 3-D\n\n\
-             Camera pose known, every arm joint off by up to ±5° (uniform), the arm joints \
-             estimated; success = final RMS joint error below 1°. The paper (KUKA, real \
-             images, 6 joints): 91 % converged, 0.83° mean-square error.\n\n\
-             | robot | success | final RMS error of successes | initial RMS | median final RMS, all joints / joints 1–4 |\n|---|---|---|---|---|\n",
-        );
-        for (name, ..) in &robots {
+        let features = match args.joint_features {
+            JointFeatures::Both => "2-D + 3-D",
+            JointFeatures::Edges => "2-D only",
+            JointFeatures::Depth => "3-D only",
+        };
+        write!(
+            md,
+            "\n## Joint estimation, {features}\n\n\
+             Camera pose known, every arm joint off by up to ±{}° (uniform), the arm joints \
+             estimated; success = final RMS joint error below 1°. Observable joints: those \
+             whose Cramér–Rao bound at the truth (one pixel of noise per match) is within \
+             {}°; a flange roll about a symmetric link, or a joint coaxial with another near \
+             a singularity, is not fixed by the image. The paper (KUKA, real images, 6 \
+             joints): 91 % converged, 0.83° mean-square error.\n\n\
+             | robot | success, all joints | RMS of successes | success, observable joints | RMS of those successes | observable joints per view | initial RMS | median final RMS, all / observable |\n|---|---|---|---|---|---|---|---|\n",
+            args.joint_error_deg, args.observable_bound_deg,
+        )?;
+        for (name, _, _, arm) in &robots {
             let all: Vec<&JointRun> = joint_runs.iter().filter(|r| &r.robot == name).collect();
-            let ok: Vec<&&JointRun> = all.iter().filter(|r| r.success).collect();
-            let rms = if ok.is_empty() {
-                "—".to_string()
-            } else {
-                let v = ok.iter().map(|r| r.final_rms_deg.powi(2)).sum::<f64>() / ok.len() as f64;
-                format!("{:.2}°", v.sqrt())
+            // RMS over the successes of `f` (the error that counts for them).
+            let of_successes = |ok: &dyn Fn(&JointRun) -> bool, f: &dyn Fn(&JointRun) -> f64| {
+                let v: Vec<f64> = all.iter().filter(|r| ok(r)).map(|r| f(r)).collect();
+                let n = v.len();
+                let rms = if n == 0 {
+                    "—".to_string()
+                } else {
+                    format!(
+                        "{:.2}°",
+                        (v.iter().map(|e| e * e).sum::<f64>() / n as f64).sqrt()
+                    )
+                };
+                (n, rms)
             };
+            let (n_all, rms_all) = of_successes(&|r| r.success, &|r| r.final_rms_deg);
+            let (n_seen, rms_seen) =
+                of_successes(&|r| r.success_observable, &|r| r.final_rms_observable_deg);
             let init = all.iter().map(|r| r.initial_rms_deg).sum::<f64>() / all.len().max(1) as f64;
             let median = |f: &dyn Fn(&JointRun) -> f64| {
                 let mut v: Vec<f64> = all.iter().map(|r| f(r)).collect();
                 v.sort_by(f64::total_cmp);
                 v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
             };
+            let mut views: Vec<usize> = all.iter().map(|r| r.observable_joints).collect();
+            views.sort_unstable();
+            views.dedup();
+            let views: Vec<String> = views.iter().map(|v| v.to_string()).collect();
             writeln!(
                 md,
-                "| {name} | {}/{} | {rms} | {init:.2}° | {:.2}° / {:.2}° |",
-                ok.len(),
+                "| {name} | {n_all}/{} | {rms_all} | {n_seen}/{} | {rms_seen} | {} of {arm} | {init:.2}° | {:.2}° / {:.2}° |",
                 all.len(),
+                all.len(),
+                views.join(", "),
                 median(&|r| r.final_rms_deg),
-                median(&|r| r.final_rms_proximal_deg),
+                median(&|r| r.final_rms_observable_deg),
             )?;
         }
     }

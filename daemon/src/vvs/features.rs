@@ -48,6 +48,55 @@ pub struct ModelFeatures {
     candidates: Vec<u32>,
     /// Link-from-camera transforms of the rendering, inverted once per link.
     link_from_camera: Vec<DAffine3>,
+    /// Per link: candidates seen, then their thinning step (balanced sampling).
+    per_link: Vec<usize>,
+    /// Per link: candidates passed so far in the thinning pass.
+    seen: Vec<usize>,
+}
+
+/// How the point budget is spread over the rendering.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Sampling {
+    /// Evenly over the robot's outline and surface: a link gets points in proportion to its
+    /// size in the image. Best for the pose, which every point observes.
+    #[default]
+    Even,
+    /// An equal share per visible link (a link with fewer candidates keeps all of its own and
+    /// leaves the rest to the others). For joint angles: a joint is seen only through the links
+    /// beyond it, and the hand and wrist are a small part of the image, so with even sampling
+    /// the distal joints get a few matches each and their corrections are poorly conditioned.
+    PerLink,
+}
+
+/// Thinning steps for an equal share of `budget` per link (water filling): on entry
+/// `counts[l]` holds link l's candidates, on exit the step that keeps about its share.
+fn per_link_steps(counts: &mut [usize], budget: usize) {
+    let mut left = budget.max(1);
+    let mut open = counts.iter().filter(|&&c| c > 0).count();
+    // Links that fit an equal share of what is left keep all their candidates (step 1); repeat
+    // until every remaining link has more than its share.
+    let mut share = usize::MAX;
+    while open > 0 {
+        share = (left / open).max(1);
+        let mut settled = false;
+        for c in counts.iter_mut() {
+            if *c > 0 && *c <= share {
+                left = left.saturating_sub(*c);
+                open -= 1;
+                *c = usize::MAX; // marks "all kept"
+                settled = true;
+            }
+        }
+        if !settled {
+            break;
+        }
+    }
+    for c in counts.iter_mut() {
+        *c = match *c {
+            0 | usize::MAX => 1,
+            n => n.div_ceil(share.max(1)),
+        };
+    }
 }
 
 impl ModelFeatures {
@@ -58,12 +107,15 @@ impl ModelFeatures {
             .reserve(pixels.saturating_sub(self.candidates.len()));
         self.points
             .reserve(points.saturating_sub(self.points.len()));
+        self.per_link
+            .reserve(links.saturating_sub(self.per_link.len()));
+        self.seen.reserve(links.saturating_sub(self.seen.len()));
         self.link_from_camera
             .reserve(links.saturating_sub(self.link_from_camera.len()));
     }
 
     /// Samples up to `max_edges` edge points and `max_surface` surface points from `target`
-    /// (rendered with links at `camera_from_link`).
+    /// (rendered with links at `camera_from_link`), spread as `sampling` says.
     pub fn sample(
         &mut self,
         target: &RenderTarget,
@@ -71,6 +123,7 @@ impl ModelFeatures {
         camera_from_link: &[DAffine3],
         max_edges: usize,
         max_surface: usize,
+        sampling: Sampling,
     ) {
         self.points.clear();
         let w = target.width as usize;
@@ -113,9 +166,31 @@ impl ModelFeatures {
                 }
             }
         }
+        let links = camera_from_link.len();
         let step = self.candidates.len().div_ceil(max_edges.max(1)).max(1);
-        for k in (0..self.candidates.len()).step_by(step) {
+        if sampling == Sampling::PerLink {
+            self.per_link.clear();
+            self.per_link.resize(links, 0);
+            for &i in &self.candidates {
+                self.per_link[target.link[i as usize] as usize - 1] += 1;
+            }
+            per_link_steps(&mut self.per_link, max_edges);
+            self.seen.clear();
+            self.seen.resize(links, 0);
+        }
+        for k in 0..self.candidates.len() {
             let i = self.candidates[k] as usize;
+            let keep = match sampling {
+                Sampling::Even => k % step == 0,
+                Sampling::PerLink => {
+                    let l = target.link[i] as usize - 1;
+                    self.seen[l] += 1;
+                    (self.seen[l] - 1).is_multiple_of(self.per_link[l])
+                }
+            };
+            if !keep {
+                continue;
+            }
             // Normal from the gradient of reciprocal depth (background is 0), which points
             // into the nearer surface; the outline is half a pixel the other way.
             let d = |du: isize, dv: isize| {
@@ -140,21 +215,53 @@ impl ModelFeatures {
                 });
             }
         }
-        // Surface pixels on a grid fine enough for the budget.
-        let covered: usize = (v0..=v1)
-            .map(|v| {
-                target.link[v * w + u0..=v * w + u1]
-                    .iter()
-                    .filter(|&&l| l != 0)
-                    .count()
-            })
-            .sum();
-        let stride = ((covered as f64 / max_surface.max(1) as f64).sqrt().ceil() as usize).max(1);
-        for v in (v0.max(1)..=v1.min(h.saturating_sub(2))).step_by(stride) {
-            for u in (u0.max(1)..=u1.min(w.saturating_sub(2))).step_by(stride) {
+        // Surface pixels on a grid fine enough for the budget: one pitch for the whole robot,
+        // or with `PerLink` one per link (a grid of pitch s keeps one pixel in s²).
+        let (vr, ur) = (
+            v0.max(1)..=v1.min(h.saturating_sub(2)),
+            u0.max(1)..=u1.min(w.saturating_sub(2)),
+        );
+        let mut stride = 1;
+        match sampling {
+            Sampling::Even => {
+                let covered: usize = (v0..=v1)
+                    .map(|v| {
+                        target.link[v * w + u0..=v * w + u1]
+                            .iter()
+                            .filter(|&&l| l != 0)
+                            .count()
+                    })
+                    .sum();
+                stride =
+                    ((covered as f64 / max_surface.max(1) as f64).sqrt().ceil() as usize).max(1);
+            }
+            Sampling::PerLink => {
+                self.per_link.clear();
+                self.per_link.resize(links, 0);
+                for v in vr.clone() {
+                    for &l in &target.link[v * w + *ur.start()..=v * w + *ur.end()] {
+                        if l != 0 {
+                            self.per_link[l as usize - 1] += 1;
+                        }
+                    }
+                }
+                per_link_steps(&mut self.per_link, max_surface);
+                for s in &mut self.per_link {
+                    *s = ((*s as f64).sqrt().ceil() as usize).max(1);
+                }
+            }
+        }
+        for v in vr.step_by(stride) {
+            for u in ur.clone().step_by(stride) {
                 let i = v * w + u;
                 if target.link[i] == 0 {
                     continue;
+                }
+                if sampling == Sampling::PerLink {
+                    let s = self.per_link[target.link[i] as usize - 1];
+                    if u % s != 0 || v % s != 0 {
+                        continue;
+                    }
                 }
                 // Normal from the neighbours' back-projections (all of the same link and
                 // depth within a few centimetres: one surface).
@@ -190,5 +297,43 @@ impl ModelFeatures {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::per_link_steps;
+
+    /// Candidates kept by thinning `counts` with `steps` (every step-th of each link).
+    fn kept(counts: &[usize], steps: &[usize]) -> Vec<usize> {
+        counts
+            .iter()
+            .zip(steps)
+            .map(|(c, s)| c.div_ceil(*s))
+            .collect()
+    }
+
+    #[test]
+    fn per_link_shares_keep_small_links_whole_and_split_the_rest_evenly() {
+        let counts = [0, 10, 1000, 50, 3000];
+        let mut steps = counts;
+        per_link_steps(&mut steps, 400);
+        let k = kept(&counts, &steps);
+        // The small links keep everything; the two large ones share what is left (340) about
+        // equally, and the total stays within the budget.
+        assert_eq!((k[0], k[1], k[3]), (0, 10, 50), "{k:?}");
+        assert!(
+            (150..=170).contains(&k[2]) && (150..=170).contains(&k[4]),
+            "{k:?}"
+        );
+        assert!(k.iter().sum::<usize>() <= 400, "{k:?}");
+        // A budget larger than everything keeps everything.
+        let mut steps = counts;
+        per_link_steps(&mut steps, 10_000);
+        assert_eq!(kept(&counts, &steps), counts.to_vec());
+        // No candidates at all: nothing to divide, no panic.
+        let mut none = [0usize; 3];
+        per_link_steps(&mut none, 100);
+        assert_eq!(none, [1, 1, 1]);
     }
 }

@@ -20,7 +20,7 @@ pub use cloud::PointGrid;
 pub use distance::OrientedDistance;
 pub use edges::{CannyParams, EdgeMap, ORIENTATION_BINS};
 pub use error::VvsError;
-pub use features::{ModelFeatures, ModelPoint};
+pub use features::{ModelFeatures, ModelPoint, Sampling};
 pub use fusion::StaticCameraFilter;
 pub use image::{GrayImage, luma};
 pub use servo::{

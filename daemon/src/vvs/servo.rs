@@ -4,7 +4,7 @@
 
 use glam::{DAffine3, DQuat, DVec3, Vec3};
 
-use super::features::PointKind;
+use super::features::{PointKind, Sampling};
 use super::keypoints::{
     DatabaseError, KeypointDatabase, KeypointLocaliser, KeypointParams, KeypointPose,
 };
@@ -41,6 +41,9 @@ pub struct ServoParams {
     pub edge_points: usize,
     /// Surface (depth) points sampled per rendering; 0 uses 2-D features only.
     pub surface_points: usize,
+    /// How the edge and surface points are spread over the links ([`Sampling::PerLink`] for
+    /// joint estimation).
+    pub sampling: Sampling,
     /// Estimate the joint angles too (one correction per joint).
     pub estimate_joints: bool,
     /// With `estimate_joints`: how many leading joints (e.g. the arm, not the fingers);
@@ -82,6 +85,7 @@ impl Default for ServoParams {
             max_iterations: 30,
             edge_points: 400,
             surface_points: 400,
+            sampling: Sampling::Even,
             estimate_joints: false,
             estimated_joints: None,
             estimate_pose: true,
@@ -789,6 +793,55 @@ impl Tracker {
         Some((cost, grad))
     }
 
+    /// How well this image fixes each estimated joint at `camera_from_base` and joints `q`
+    /// (e.g. the truth, in an experiment): the Cramér–Rao bound, in radians, of each joint's
+    /// correction for matches with one pixel of noise — √((JᵀJ)⁻¹)ⱼⱼ, the pose free or fixed as
+    /// the parameters say. A joint seen only through a symmetric link (a flange roll) or one
+    /// coaxial with another (a wrist or shoulder near its singularity) has a bound of degrees
+    /// or infinity: no estimator can fix it from this image. `None` with too few matches or
+    /// without joint estimation. Allocates; call [`Self::set_image`] first.
+    pub fn joint_bounds(&mut self, camera_from_base: DAffine3, q: &[f64]) -> Option<Vec<f64>> {
+        let np = self.parameter_count();
+        if np == 6 {
+            return None;
+        }
+        self.build_grid(camera_from_base, q);
+        self.render_and_match(camera_from_base, q);
+        let m = self.residual_count();
+        if m < 3 * np {
+            return None;
+        }
+        let mut s = std::mem::take(&mut self.scratch);
+        self.uncorrected_residuals(camera_from_base, q, &mut s);
+        self.jacobian_into(camera_from_base, q, np, &mut s);
+        // The parameters the estimator corrects: the joints, and the pose unless it is fixed.
+        let first = if self.params.estimate_pose { 0 } else { 6 };
+        let n = np - first;
+        let col = |p: usize| &s.jac[(first + p) * m..(first + p + 1) * m];
+        let mut info = vec![0.0; n * n];
+        for p in 0..n {
+            for r in 0..n {
+                info[p * n + r] = col(p).iter().zip(col(r)).map(|(a, b)| a * b).sum();
+            }
+        }
+        self.scratch = s;
+        // Diagonal of the inverse, one unit column at a time (n ≤ 22).
+        let bounds = (0..n)
+            .map(|k| {
+                let mut a = info.clone();
+                let mut x = vec![0.0; n];
+                x[k] = 1.0;
+                if cholesky_solve(&mut a, n, &mut x) && x[k] > 0.0 {
+                    x[k].sqrt()
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .skip(6 - first)
+            .collect();
+        Some(bounds)
+    }
+
     /// Residuals of the current matches at `camera_from_base` and the measured joints `q`
     /// (no correction) into `s.r`; `s.dq` is reset to zero.
     fn uncorrected_residuals(&mut self, camera_from_base: DAffine3, q: &[f64], s: &mut Scratch) {
@@ -921,6 +974,7 @@ impl Tracker {
             &self.camera_from_link,
             self.params.edge_points,
             surface,
+            self.params.sampling,
         );
         self.matches.clear();
         let (w, h) = (self.camera.width as f64, self.camera.height as f64);

@@ -3,7 +3,7 @@
 //! the baseline in the same run),
 //! one servoing iteration (render, match, numeric Jacobian, step; the first of a frame also
 //! builds the distance transforms and the point grid), and a whole frame from a 2 cm / 1°
-//! offset, on frames of the simulated Kinect (noise, missing depth, table, object): the
+//! offset (and, as the baseline, without the refinement with edges weighted down), on frames of the simulated Kinect (noise, missing depth, table, object): the
 //! embedded robot and, when `../shared` is present, the KUKA iiwa (tracking mesh, 1 mm);
 //! keypoints: ORB detection on the frame, localisation from a 10 cm / 10° guess, and a whole
 //! start from that guess.
@@ -144,6 +144,23 @@ fn bench(c: &mut Criterion) {
                 tracker.estimate(start, &q).unwrap()
             })
         });
+        // The baseline in the same run: without the refinement with edges weighted down.
+        tracker.set_params(ServoParams {
+            refine_edge_weight: 1.0,
+            ..ServoParams::default()
+        });
+        let est = tracker.estimate(start, &q).unwrap();
+        eprintln!(
+            "{}: whole frame without refinement: {} iterations, converged {}",
+            case.name, est.iterations, est.converged
+        );
+        group.bench_function(format!("whole_frame_no_refinement/{}", case.name), |b| {
+            b.iter(|| {
+                tracker.set_image(input).unwrap();
+                tracker.estimate(start, &q).unwrap()
+            })
+        });
+        tracker.set_params(ServoParams::default());
         // Keypoints (paper C, III-C.3), for starts far from the truth: the database is built
         // outside the timing (random views and configurations), then detection on the frame,
         // localisation (detection, matching, RANSAC PnP), and a whole start from a 10 cm /

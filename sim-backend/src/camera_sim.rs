@@ -88,6 +88,19 @@ pub struct CameraSim {
     rng: SmallRng,
     /// Each robot link's colour: its URDF material's, else orange (a hand's dark grey).
     link_rgb: Vec<[f32; 3]>,
+    shading: Shading,
+}
+
+/// How the simulated camera shades the robot, the table and the object.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Shading {
+    /// Lambert shading with the light at the camera ([`lambert_shade`]): curved surfaces
+    /// darken toward their outline, as under a real camera's lighting.
+    #[default]
+    Lambert,
+    /// Each part in its flat colour: the outline is a clean colour step. For telling the
+    /// edge localisation's errors from the shading's.
+    Flat,
 }
 
 impl CameraSim {
@@ -182,7 +195,13 @@ impl CameraSim {
             sensor: DepthSensor::new(DepthNoiseModel::KINECT, seed),
             rng: SmallRng::seed_from_u64(seed ^ 0x5eed),
             link_rgb,
+            shading: Shading::default(),
         }
+    }
+
+    /// Sets how the following frames are shaded.
+    pub fn set_shading(&mut self, shading: Shading) {
+        self.shading = shading;
     }
 
     /// The simulated robot.
@@ -237,7 +256,10 @@ impl CameraSim {
                         } else {
                             self.link_rgb[l]
                         };
-                        let shade = lambert_shade(&self.target, &self.camera, u, v);
+                        let shade = match self.shading {
+                            Shading::Lambert => lambert_shade(&self.target, &self.camera, u, v),
+                            Shading::Flat => 1.0,
+                        };
                         base.map(|x| x * shade)
                     }
                 };

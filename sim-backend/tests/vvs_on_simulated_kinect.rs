@@ -11,7 +11,7 @@ use glance::node::pose_loop::PoseInputs;
 use glance::render::{PinholeCamera, RenderScene, look_at};
 use glance::vvs::{ServoParams, Tracker, TrackerInput};
 use glance_ipc::{Header, JointState, PoseStatus, RgbdFrame};
-use glance_sim::camera_sim::{ArmTrajectory, CameraSim};
+use glance_sim::camera_sim::{ArmTrajectory, CameraSim, Shading};
 
 const EYE: DVec3 = DVec3::new(1.5, 0.9, 1.1);
 const TARGET: DVec3 = DVec3::new(0.1, 0.0, 0.55);
@@ -66,6 +66,147 @@ fn edges_at_the_true_pose_are_unbiased_on_the_simulated_kinect() {
         assert!(
             median < 0.6,
             "t = {t}: median |edge residual| {median:.2} px"
+        );
+    }
+}
+
+/// Mean edge residual (within the Huber core, 3 px) at the true pose, px, of `tracker`'s model
+/// against the frames of `cam` at five points of the arm's trajectory.
+fn edge_bias_at_truth(cam: &mut CameraSim, tracker: &mut Tracker, truth: DAffine3) -> Vec<f64> {
+    let trajectory = ArmTrajectory::for_robot(tracker.robot());
+    let mut q = vec![0.0; tracker.robot().dof()];
+    let mut frame = RgbdFrame::boxed_zeroed();
+    let n = 640 * 480;
+    [0.5, 2.0, 3.5, 6.0, 10.0]
+        .into_iter()
+        .map(|t| {
+            trajectory.position(t, &mut q);
+            cam.render_into(&q, &mut frame);
+            tracker
+                .set_image(TrackerInput {
+                    rgb: &frame.rgb[..3 * n],
+                    depth: &frame.depth[..n],
+                    depth_scale: 0.001,
+                })
+                .unwrap();
+            let e: Vec<f64> = tracker
+                .residuals_at(truth, &q)
+                .into_iter()
+                .filter(|m| m.edge && m.residual_px.abs() < 3.0)
+                .map(|m| m.residual_px)
+                .collect();
+            assert!(e.len() > 200, "t = {t}: {} edge matches", e.len());
+            e.iter().sum::<f64>() / e.len() as f64
+        })
+        .collect()
+}
+
+/// A known answer for the edge localisation: in flat colours (a clean colour step at the
+/// outline, no shading) the image edges lie on the model's outline to within a tenth of a
+/// pixel on average (the half-pixel outline offset, the colour Canny's subpixel peak and the
+/// projection agree), and Lambert shading is what moves them inward: a curved link darkens
+/// toward its outline and the gradient peak moves into the link. Measured: flat −0.08 to
+/// +0.01 px, Lambert +0.16 to +0.22 px (the KUKA iiwa's round links: +0.4 to +0.7 px).
+#[test]
+fn edges_lie_on_the_outline_in_flat_colours_and_shading_moves_them_inward() {
+    let robot = embedded_robot();
+    let scene = RenderScene::from_robot(&robot).simplified(1e-3).0;
+    let params = ServoParams {
+        edge_points: 4000,
+        ..ServoParams::default()
+    };
+    let mut tracker = Tracker::new(robot, scene, PinholeCamera::kinect_640x480(), params);
+    let truth = look_at(EYE, TARGET).unwrap();
+    let mut cam = camera();
+    cam.set_shading(Shading::Flat);
+    let flat = edge_bias_at_truth(&mut cam, &mut tracker, truth);
+    let mut cam = camera();
+    let lambert = edge_bias_at_truth(&mut cam, &mut tracker, truth);
+    for (k, (f, l)) in flat.iter().zip(&lambert).enumerate() {
+        assert!(
+            f.abs() < 0.15,
+            "frame {k}: flat colours, mean edge residual {f:+.3} px"
+        );
+        assert!(
+            *l > f + 0.08,
+            "frame {k}: Lambert {l:+.3} px against flat {f:+.3} px: shading should move the \
+             image edges inward"
+        );
+    }
+}
+
+/// The refinement (`ServoParams::refine_edge_weight`) with the edges weighted to zero: the
+/// estimate is the depth points' alone after the edges brought it into their basin. It
+/// converges, moves from the unrefined result, and stays within the accuracy of paper C's
+/// 2-D + 3-D tracking (Table I: 9.8 mm / 9.2 mm / 0.63°) from a 2 cm / 1° start. (Which
+/// weight is best is the experiment's question, `glance experiment vvs --refine-edge-weight`;
+/// across three seeds 0.2 was better on average than none, not in every configuration.)
+#[test]
+fn with_edges_weighted_to_zero_the_refinement_converges_on_depth_near_the_truth() {
+    let robot = embedded_robot();
+    let scene = RenderScene::from_robot(&robot).simplified(1e-3).0;
+    let intrinsics = PinholeCamera::kinect_640x480();
+    let tracker = |refine_edge_weight: f64| {
+        Tracker::new(
+            robot.clone(),
+            scene.clone(),
+            intrinsics,
+            ServoParams {
+                refine_edge_weight,
+                ..ServoParams::default()
+            },
+        )
+    };
+    let (mut refined, mut unrefined) = (tracker(0.0), tracker(1.0));
+    let truth = look_at(EYE, TARGET).unwrap();
+    let start = DAffine3::from_rotation_translation(
+        DQuat::from_scaled_axis(DVec3::new(0.01, -0.01, 0.005)),
+        DVec3::new(0.015, -0.01, 0.01),
+    ) * truth;
+    let mut cam = camera();
+    let trajectory = ArmTrajectory::for_robot(&robot);
+    let mut q = vec![0.0; robot.dof()];
+    let mut frame = RgbdFrame::boxed_zeroed();
+    let n = 640 * 480;
+    let apart = |a: &DAffine3, b: &DAffine3| {
+        let (_, r, t) = (*a * b.inverse()).to_scale_rotation_translation();
+        (t.length(), r.to_axis_angle().1.abs().to_degrees())
+    };
+    for t in [0.5, 2.0, 3.5] {
+        trajectory.position(t, &mut q);
+        cam.render_into(&q, &mut frame);
+        let input = TrackerInput {
+            rgb: &frame.rgb[..3 * n],
+            depth: &frame.depth[..n],
+            depth_scale: 0.001,
+        };
+        for tr in [&mut refined, &mut unrefined] {
+            tr.set_image(input).unwrap();
+        }
+        let r = refined.estimate(start, &q).unwrap();
+        let u = unrefined.estimate(start, &q).unwrap();
+        assert!(
+            r.converged && u.converged,
+            "t = {t}: converged: refined {}, unrefined {}",
+            r.converged,
+            u.converged
+        );
+        let (ut, ur) = apart(&u.camera_from_base, &r.camera_from_base);
+        let (et, er) = apart(&r.camera_from_base, &truth);
+        eprintln!(
+            "t = {t}: refined {:.2} mm and {ur:.3}° from unrefined, {:.2} mm and {er:.3}° from the truth",
+            ut * 1e3,
+            et * 1e3
+        );
+        assert!(
+            ut > 2e-4 || ur > 0.01,
+            "t = {t}: the refinement changed nothing ({:.3} mm, {ur:.4}°)",
+            ut * 1e3
+        );
+        assert!(
+            et < 0.01 && er < 0.63,
+            "t = {t}: refined estimate {:.2} mm and {er:.3}° from the truth",
+            et * 1e3
         );
     }
 }

@@ -19,7 +19,7 @@ use glance::vvs::keypoints::{
 };
 use glance::vvs::{Estimate, Sampling, ServoParams, Tracker, TrackerInput};
 use glance_ipc::RgbdFrame;
-use glance_sim::camera_sim::CameraSim;
+use glance_sim::camera_sim::{CameraSim, Shading};
 use rand::{Rng, SeedableRng, rngs::SmallRng};
 use serde::Serialize;
 
@@ -82,6 +82,15 @@ pub struct ExperimentVvsArgs {
     /// starts from its guess.
     #[arg(long, default_value_t = glance::vvs::COARSE_SEARCH_FROM_GUESS)]
     pub coarse_search: f32,
+    /// With 2-D + 3-D features (Table I, the convergence study and the joint study): once
+    /// converged, refine with the edge residuals weighted by this (`ServoParams::
+    /// refine_edge_weight`, the tracker's default; 1: no refinement, the baseline).
+    #[arg(long, default_value_t = ServoParams::default().refine_edge_weight)]
+    pub refine_edge_weight: f64,
+    /// Draw the simulated camera's images in flat colours instead of Lambert shading (an
+    /// ablation: the shading moves the image edges of curved links inward).
+    #[arg(long)]
+    pub flat_shading: bool,
     /// Without keypoints (paper C, III-C.3): start every run from its initial offset rather
     /// than from the keypoints' pose.
     #[arg(long)]
@@ -347,6 +356,8 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
     let mut trials = Vec::new();
     let mut levels: Vec<Level> = Vec::new();
     let mut joint_runs: Vec<JointRun> = Vec::new();
+    // (robot, mean edge residual at the true pose) per configuration.
+    let mut edge_bias: Vec<(String, f64)> = Vec::new();
     let mut frame = RgbdFrame::boxed_zeroed();
     let cam = look_at(DVec3::new(1.5, 0.9, 1.1), DVec3::new(0.1, 0.0, 0.55))
         .context("camera placement")?;
@@ -355,6 +366,9 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
         let mut rng =
             SmallRng::seed_from_u64(args.seed ^ (index as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
         let mut sim = CameraSim::with_robot(sim_robot.clone(), cam, args.seed);
+        if args.flat_shading {
+            sim.set_shading(Shading::Flat);
+        }
         let mut scene = RenderScene::from_robot(model);
         if model.visual_triangle_count() > 20_000 {
             scene = scene.simplified(0.001).0;
@@ -382,6 +396,7 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
             .map(|(label, surface)| {
                 let params = ServoParams {
                     surface_points: surface,
+                    refine_edge_weight: args.refine_edge_weight,
                     coarse_search: args.coarse_search,
                     ..ServoParams::default()
                 };
@@ -407,6 +422,18 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
             for (_, t) in &mut trackers {
                 t.set_image(input)?;
             }
+            // The edges' bias: mean edge residual at the true pose (the Huber core only).
+            let at_truth: Vec<f64> = trackers[1]
+                .1
+                .residuals_at(cam, &q)
+                .into_iter()
+                .filter(|m| m.edge && m.residual_px.abs() < 3.0)
+                .map(|m| m.residual_px)
+                .collect();
+            edge_bias.push((
+                name.clone(),
+                at_truth.iter().sum::<f64>() / at_truth.len().max(1) as f64,
+            ));
             for o in 0..args.offsets {
                 let start = random_offset(
                     &mut rng,
@@ -521,6 +548,7 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                     JointFeatures::Edges => 0,
                     _ => args.joint_points,
                 },
+                refine_edge_weight: args.refine_edge_weight,
                 sampling: if args.even_sampling {
                     Sampling::Even
                 } else {
@@ -658,6 +686,20 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
         "\nInitial offsets: translation up to {} mm, rotation up to {}°, uniform in magnitude, random directions; seed {}.",
         args.max_offset_mm, args.max_offset_deg, args.seed
     )?;
+    writeln!(
+        md,
+        "\nEdge bias: the mean edge residual at the true pose per configuration (matches within \
+         3 px; positive: the image edges lie inside the model's outline; {} shading):\n",
+        if args.flat_shading { "flat" } else { "Lambert" }
+    )?;
+    for (name, ..) in &robots {
+        let bias: Vec<String> = edge_bias
+            .iter()
+            .filter(|b| &b.0 == name)
+            .map(|b| format!("{:+.2}", b.1))
+            .collect();
+        writeln!(md, "- {name}: {} px", bias.join(", "))?;
+    }
     if !levels.is_empty() {
         let mut w = csv::Writer::from_path(args.out.join("convergence.csv"))?;
         for l in &levels {

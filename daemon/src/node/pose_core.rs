@@ -99,6 +99,7 @@ impl PoseCore {
         let params = ServoParams {
             max_iterations: config.max_iterations,
             surface_points: if config.use_depth { 400 } else { 0 },
+            refine_edge_weight: config.refine_edge_weight,
             estimate_joints: config.estimate_joints,
             ..ServoParams::default()
         };

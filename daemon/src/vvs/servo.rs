@@ -56,6 +56,18 @@ pub struct ServoParams {
     /// one-pixel error on every match. Keeps joints the image cannot see (a roll about a
     /// symmetric link, aligned wrist axes) at their measured values.
     pub joint_prior_deg: f64,
+    /// Refinement: once converged with edges and depth, the estimate goes on with the edge
+    /// residuals weighted by this (1: no refinement). The edges give the wide basin, but
+    /// their minimum is off by a fraction of a pixel: under lighting a curved link darkens
+    /// toward its outline and the edge detector's gradient peak moves inward (in the
+    /// simulator +0.2 px on the embedded robot and +0.5 px on the KUKA iiwa on average, 0
+    /// with flat shading; by how much varies from edge to edge, so no single outline offset
+    /// removes it). Depth points have their minimum within 0.2° of the true joints. In
+    /// `glance experiment vvs` 0.2 took the KUKA iiwa's rotation error from 0.63° to 0.50° in
+    /// fewer iterations (the refinement takes over near the edges' minimum, in place of their
+    /// stall iterations); 0.1 and 0.3 gave 0.49° and 0.52°. Without depth points there is
+    /// nothing to refine with and the weight is not used.
+    pub refine_edge_weight: f64,
     /// Edge matches farther than this are ignored, px.
     pub edge_search_px: f32,
     /// Depth matches farther than this are ignored, m.
@@ -90,6 +102,7 @@ impl Default for ServoParams {
             estimated_joints: None,
             estimate_pose: true,
             joint_prior_deg: 10.0,
+            refine_edge_weight: 0.2,
             edge_search_px: 40.0,
             depth_search_m: 0.08,
             coarse_search: 1.0,
@@ -235,6 +248,8 @@ pub struct Tracker {
     luma: GrayImage,
     /// This iteration's weight of the keypoint residuals (0: none).
     keypoint_weight: f64,
+    /// This iteration's weight of the edge residuals (1 but in the refinement).
+    edge_weight: f64,
     /// The second estimate of [`Self::estimate_from_guess`].
     alternative: Estimate,
 }
@@ -283,6 +298,7 @@ impl Tracker {
             keypoints: None,
             luma: GrayImage::new(1, 1),
             keypoint_weight: 0.0,
+            edge_weight: 1.0,
             alternative: Estimate::with_joints(0),
             search_scale: 1.0,
             robot,
@@ -506,9 +522,15 @@ impl Tracker {
         Ok(())
     }
 
+    /// Parameters: the pose twist (6), then the estimated joints.
     fn parameter_count(&self) -> usize {
+        6 + self.estimated_joint_count()
+    }
+
+    /// Joints with a correction among the parameters.
+    fn estimated_joint_count(&self) -> usize {
         let dof = self.robot.dof();
-        6 + if self.params.estimate_joints {
+        if self.params.estimate_joints {
             self.params.estimated_joints.unwrap_or(dof).min(dof)
         } else {
             0
@@ -556,7 +578,10 @@ impl Tracker {
         s: &mut Scratch,
     ) {
         let np = self.parameter_count();
+        let nj = self.estimated_joint_count();
         let mut pose = camera_from_base;
+        self.edge_weight = 1.0;
+        let refine = self.params.surface_points > 0 && self.params.refine_edge_weight < 1.0;
         s.dq.clear();
         s.dq.resize(q.len(), 0.0);
         out.joints.clear();
@@ -665,19 +690,23 @@ impl Tracker {
                     continue;
                 }
                 // No step lowers the error for these matches: at a minimum.
+                if refine && self.edge_weight == 1.0 {
+                    self.edge_weight = self.params.refine_edge_weight.max(0.0);
+                    best_residual = f64::INFINITY;
+                    lambda = 1e-3;
+                    continue;
+                }
                 out.converged = true;
                 break;
             }
             let delta = &s.x;
             pose = apply_pose_step(delta, pose);
-            if self.params.estimate_joints {
-                for (d, st) in s.dq.iter_mut().zip(&delta[6..]) {
-                    *d += st;
-                }
+            for (d, st) in s.dq.iter_mut().zip(&delta[6..6 + nj]) {
+                *d += st;
             }
             let rot = DVec3::new(delta[0], delta[1], delta[2]).length();
             let tr = DVec3::new(delta[3], delta[4], delta[5]).length();
-            let jmax = delta[6..].iter().fold(0.0f64, |a, b| a.max(b.abs()));
+            let jmax = delta[6..6 + nj].iter().fold(0.0f64, |a, b| a.max(b.abs()));
             let small = |k: f64| {
                 rot < k * self.params.tol_rotation
                     && tr < k * self.params.tol_translation
@@ -699,11 +728,31 @@ impl Tracker {
                 depth = out.matches.1,
                 "vvs step"
             );
-            if small(1.0) || stalled >= 3 {
+            // Near the edges' minimum (a step within ten times the tolerance) the refinement
+            // takes over: the edges' own stall iterations would be spent on a minimum that the
+            // refinement leaves anyway.
+            if refine && self.edge_weight == 1.0 && self.keypoint_weight == 0.0 && small(10.0) {
+                self.edge_weight = self.params.refine_edge_weight.max(0.0);
+                stalled = 0;
+                best_residual = f64::INFINITY; // a new cost: edges weighted down
+                lambda = 1e-3;
+                continue;
+            }
+            // The refinement starts near its own minimum: one step within twice the tolerance
+            // ends it.
+            let refined = self.edge_weight < 1.0 && small(2.0);
+            if small(1.0) || stalled >= 3 || refined {
                 if self.keypoint_weight > 0.0 {
                     keypoints_done = true;
                     stalled = 0;
                     best_residual = f64::INFINITY; // a new cost, without the keypoints
+                    lambda = 1e-3;
+                    continue;
+                }
+                if refine && self.edge_weight == 1.0 {
+                    self.edge_weight = self.params.refine_edge_weight.max(0.0);
+                    stalled = 0;
+                    best_residual = f64::INFINITY; // a new cost: edges weighted down
                     lambda = 1e-3;
                     continue;
                 }
@@ -719,6 +768,7 @@ impl Tracker {
         out.camera_from_base = pose;
         out.joint_corrections.clear();
         out.joint_corrections.extend_from_slice(&s.dq);
+        self.edge_weight = 1.0;
         if !out.residual_px.is_finite() {
             out.converged = false;
         }
@@ -767,16 +817,7 @@ impl Tracker {
         camera_from_base: DAffine3,
         q: &[f64],
     ) -> Option<(f64, Vec<f64>)> {
-        let np = self.parameter_count();
-        self.build_grid(camera_from_base, q);
-        self.render_and_match(camera_from_base, q);
-        let m = self.residual_count();
-        if m < 3 * np {
-            return None;
-        }
-        let mut s = std::mem::take(&mut self.scratch);
-        self.uncorrected_residuals(camera_from_base, q, &mut s);
-        self.jacobian_into(camera_from_base, q, np, &mut s);
+        let (s, m, np) = self.linearised(camera_from_base, q)?;
         let k = self.params.huber_px;
         let r = &s.r;
         let cost = r.iter().map(|&e| huber_rho(e, k)).sum::<f64>() / m as f64;
@@ -801,19 +842,10 @@ impl Tracker {
     /// or infinity: no estimator can fix it from this image. `None` with too few matches or
     /// without joint estimation. Allocates; call [`Self::set_image`] first.
     pub fn joint_bounds(&mut self, camera_from_base: DAffine3, q: &[f64]) -> Option<Vec<f64>> {
-        let np = self.parameter_count();
-        if np == 6 {
+        if self.parameter_count() == 6 {
             return None;
         }
-        self.build_grid(camera_from_base, q);
-        self.render_and_match(camera_from_base, q);
-        let m = self.residual_count();
-        if m < 3 * np {
-            return None;
-        }
-        let mut s = std::mem::take(&mut self.scratch);
-        self.uncorrected_residuals(camera_from_base, q, &mut s);
-        self.jacobian_into(camera_from_base, q, np, &mut s);
+        let (s, m, np) = self.linearised(camera_from_base, q)?;
         // The parameters the estimator corrects: the joints, and the pose unless it is fixed.
         let first = if self.params.estimate_pose { 0 } else { 6 };
         let n = np - first;
@@ -838,8 +870,31 @@ impl Tracker {
                 }
             })
             .skip(6 - first)
+            .take(self.estimated_joint_count())
             .collect();
         Some(bounds)
+    }
+
+    /// Renders and matches at `camera_from_base` and joints `q` and linearises there: the
+    /// scratch (taken out of the tracker; the caller puts it back) with the residuals and the
+    /// numeric Jacobian, the residual count m and the parameter count. `None` with too few
+    /// matches.
+    fn linearised(
+        &mut self,
+        camera_from_base: DAffine3,
+        q: &[f64],
+    ) -> Option<(Scratch, usize, usize)> {
+        let np = self.parameter_count();
+        self.build_grid(camera_from_base, q);
+        self.render_and_match(camera_from_base, q);
+        let m = self.residual_count();
+        if m < 3 * np {
+            return None;
+        }
+        let mut s = std::mem::take(&mut self.scratch);
+        self.uncorrected_residuals(camera_from_base, q, &mut s);
+        self.jacobian_into(camera_from_base, q, np, &mut s);
+        Some((s, m, np))
     }
 
     /// Residuals of the current matches at `camera_from_base` and the measured joints `q`
@@ -1090,8 +1145,16 @@ impl Tracker {
         out: &mut Vec<f64>,
     ) {
         let moved_pose = apply_pose_step(step, pose);
+        let nj = self.estimated_joint_count();
         joints.clear();
-        joints.extend((0..q.len()).map(|j| q[j] + dq[j] + step.get(6 + j).copied().unwrap_or(0.0)));
+        joints.extend((0..q.len()).map(|j| {
+            q[j] + dq[j]
+                + if j < nj {
+                    step.get(6 + j).copied().unwrap_or(0.0)
+                } else {
+                    0.0
+                }
+        }));
         // A pose step leaves the joints alone: the link poses of the last evaluation hold
         // (most of the Jacobian's 2·np evaluations are pose steps).
         if self.fk_joints != *joints {
@@ -1137,14 +1200,18 @@ impl Tracker {
         }
     }
 
+    /// The matches' residuals for their model points moved to `points` (the edge residuals
+    /// weighted by this iteration's edge weight).
     fn push_residuals(&self, points: &[DVec3], out: &mut Vec<f64>) {
         let mut normals = self.moved_normals.iter();
+        let edge_scale = self.edge_weight.sqrt();
         for (x, m) in points.iter().zip(&self.matches) {
             match m.2 {
                 Target::Edge { at, normal, offset } => {
                     let (u, v) = project(&self.camera, *x);
                     let (u, v) = (u + offset[0], v + offset[1]);
-                    out.push(normal[0] * (u - at[0]) + normal[1] * (v - at[1]));
+                    let e = normal[0] * (u - at[0]) + normal[1] * (v - at[1]);
+                    out.push(e * edge_scale);
                 }
                 Target::Point(p, _) => {
                     // Point to plane along the model normal, metres to pixels at the point's

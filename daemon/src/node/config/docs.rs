@@ -200,6 +200,12 @@ const KEYS: &[KeyDoc] = &[
         "Use depth (3-D) features as well as edges.",
     ),
     key(
+        "pose.refine_edge_weight",
+        "With depth: once converged, refine with the edge residuals weighted by this (0..=1; \
+         1: no refinement). Shading moves image edges inward by a fraction of a pixel; the \
+         depth points' minimum is closer to the truth.",
+    ),
+    key(
         "pose.estimate_joints",
         "Estimate joint-angle corrections as well.",
     ),

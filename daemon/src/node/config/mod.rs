@@ -25,6 +25,7 @@ use crate::rt::RtRequest;
 use crate::slip::SensorMount;
 use crate::touch::exploration::ExplorationParams;
 use crate::touch::planner::Strategy;
+use crate::vvs::ServoParams;
 
 pub use check::{Checked, Diagnostic, check};
 pub use docs::defaults_toml;
@@ -276,6 +277,10 @@ pub struct PoseSection {
     pub max_iterations: u32,
     /// Use depth (3-D) features as well as edges.
     pub use_depth: bool,
+    /// With depth: once converged, refine with the edge residuals weighted by this (0..=1; 1:
+    /// no refinement). Shading moves image edges inward by a fraction of a pixel; the depth
+    /// points' minimum is closer to the truth.
+    pub refine_edge_weight: f64,
     /// Estimate joint-angle corrections as well.
     pub estimate_joints: bool,
     /// Frames in a row without convergence before the estimate is reset to the guess.
@@ -307,6 +312,7 @@ impl Default for PoseSection {
             camera_target: [0.1, 0.0, 0.55],
             max_iterations: 30,
             use_depth: true,
+            refine_edge_weight: ServoParams::default().refine_edge_weight,
             estimate_joints: false,
             reinit_after: 5,
             fusion_time_s: 2.0,

@@ -199,6 +199,12 @@ impl GlanceConfig {
             );
         }
         r.non_negative("pose.fusion_time_s", p.fusion_time_s);
+        if !(0.0..=1.0).contains(&p.refine_edge_weight) {
+            r.bad(
+                "pose.refine_edge_weight",
+                format!("must be in 0..=1, found {}", p.refine_edge_weight),
+            );
+        }
         if p.reinit_after == 0 {
             r.bad("pose.reinit_after", "must be ≥ 1, found 0");
         }

@@ -26,37 +26,17 @@ fn camera() -> CameraSim {
 /// outline on whole links: a mean of +2.1 px that pulled the estimate 2–5 cm off.
 #[test]
 fn edges_at_the_true_pose_are_unbiased_on_the_simulated_kinect() {
-    let mut cam = camera();
     let robot = embedded_robot();
     let scene = RenderScene::from_robot(&robot).simplified(1e-3).0;
     let mut tracker = Tracker::new(
-        robot.clone(),
+        robot,
         scene,
         PinholeCamera::kinect_640x480(),
         ServoParams::default(),
     );
-    let trajectory = ArmTrajectory::for_robot(cam.robot());
     let truth = look_at(EYE, TARGET).unwrap();
-    let mut q = vec![0.0; robot.dof()];
-    let mut frame = RgbdFrame::boxed_zeroed();
-    let n = 640 * 480;
-    for t in [0.5, 2.0, 3.5, 6.0, 10.0] {
-        trajectory.position(t, &mut q);
-        cam.render_into(&q, &mut frame);
-        tracker
-            .set_image(TrackerInput {
-                rgb: &frame.rgb[..3 * n],
-                depth: &frame.depth[..n],
-                depth_scale: 0.001,
-            })
-            .unwrap();
-        let mut edges: Vec<f64> = tracker
-            .residuals_at(truth, &q)
-            .into_iter()
-            .filter(|m| m.edge)
-            .map(|m| m.residual_px)
-            .collect();
-        assert!(edges.len() > 200, "t = {t}: {} edge matches", edges.len());
+    let frames = edge_residuals_at_truth(&mut camera(), &mut tracker, truth);
+    for (t, mut edges) in frames {
         let mean = edges.iter().sum::<f64>() / edges.len() as f64;
         edges.iter_mut().for_each(|e| *e = e.abs());
         edges.sort_by(f64::total_cmp);
@@ -70,9 +50,13 @@ fn edges_at_the_true_pose_are_unbiased_on_the_simulated_kinect() {
     }
 }
 
-/// Mean edge residual (within the Huber core, 3 px) at the true pose, px, of `tracker`'s model
-/// against the frames of `cam` at five points of the arm's trajectory.
-fn edge_bias_at_truth(cam: &mut CameraSim, tracker: &mut Tracker, truth: DAffine3) -> Vec<f64> {
+/// Every edge residual at the true pose, px, of `tracker`'s model against the frames of `cam`
+/// at five points of the arm's trajectory (time, residuals).
+fn edge_residuals_at_truth(
+    cam: &mut CameraSim,
+    tracker: &mut Tracker,
+    truth: DAffine3,
+) -> Vec<(f64, Vec<f64>)> {
     let trajectory = ArmTrajectory::for_robot(tracker.robot());
     let mut q = vec![0.0; tracker.robot().dof()];
     let mut frame = RgbdFrame::boxed_zeroed();
@@ -92,11 +76,23 @@ fn edge_bias_at_truth(cam: &mut CameraSim, tracker: &mut Tracker, truth: DAffine
             let e: Vec<f64> = tracker
                 .residuals_at(truth, &q)
                 .into_iter()
-                .filter(|m| m.edge && m.residual_px.abs() < 3.0)
+                .filter(|m| m.edge)
                 .map(|m| m.residual_px)
                 .collect();
             assert!(e.len() > 200, "t = {t}: {} edge matches", e.len());
-            e.iter().sum::<f64>() / e.len() as f64
+            (t, e)
+        })
+        .collect()
+}
+
+/// Mean edge residual within the Huber core (3 px) at the true pose per frame of
+/// [`edge_residuals_at_truth`], px.
+fn edge_bias_at_truth(cam: &mut CameraSim, tracker: &mut Tracker, truth: DAffine3) -> Vec<f64> {
+    edge_residuals_at_truth(cam, tracker, truth)
+        .into_iter()
+        .map(|(_, e)| {
+            let core: Vec<f64> = e.into_iter().filter(|r| r.abs() < 3.0).collect();
+            core.iter().sum::<f64>() / core.len().max(1) as f64
         })
         .collect()
 }

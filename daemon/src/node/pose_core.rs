@@ -4,6 +4,9 @@
 //! the recording's clock, so two offline runs give identical estimates.
 
 use std::collections::VecDeque;
+use std::ops::ControlFlow;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::{DAffine3, DVec3};
 use glance_ipc::{
@@ -22,10 +25,13 @@ use crate::vvs::{
     COARSE_SEARCH_FROM_GUESS, Estimate, ServoParams, StaticCameraFilter, Tracker, TrackerInput,
 };
 
-/// The keypoint database: loaded, being built, or none.
+/// The keypoint database: loaded, being built (with the flag that stops the build), or none.
 enum Keypoints {
     Off,
-    Building(std::thread::JoinHandle<KeypointDatabase>),
+    Building(
+        std::thread::JoinHandle<Option<KeypointDatabase>>,
+        Arc<AtomicBool>,
+    ),
     Ready(KeypointDatabase),
 }
 
@@ -72,6 +78,18 @@ pub struct PoseCore {
     seq: u64,
     size_warned: bool,
     keypoints: Keypoints,
+}
+
+impl Drop for PoseCore {
+    /// Stops a keypoint database still being built and waits for its thread (one render at
+    /// most), so that no build outlives the tracker.
+    fn drop(&mut self) {
+        if let Keypoints::Building(h, stop) = std::mem::replace(&mut self.keypoints, Keypoints::Off)
+        {
+            stop.store(true, Ordering::Relaxed);
+            let _ = h.join(); // a panicked build has nothing left to stop
+        }
+    }
 }
 
 impl PoseCore {
@@ -129,6 +147,8 @@ impl PoseCore {
                     PinholeCamera::from_intrinsics,
                 );
                 let (robot, scene) = (robot.clone(), scene.clone());
+                let stop = Arc::new(AtomicBool::new(false));
+                let stop_build = Arc::clone(&stop);
                 let spawned = std::thread::Builder::new()
                     .name("glance-keypoints".into())
                     .spawn(move || {
@@ -139,23 +159,31 @@ impl PoseCore {
                             ..DatabaseParams::default()
                         };
                         let q = sample_configurations(&robot, configs, params.seed);
-                        let db = KeypointDatabase::build(
+                        // Stopped when the tracker is dropped: a glanced that shuts down
+                        // within seconds of starting does not wait for the build.
+                        let db = KeypointDatabase::build_until(
                             &robot,
                             &scene,
                             &camera,
                             &q,
                             &params,
-                            |_, _| {},
-                        );
+                            |_, _| {
+                                if stop_build.load(Ordering::Relaxed) {
+                                    ControlFlow::Break(())
+                                } else {
+                                    ControlFlow::Continue(())
+                                }
+                            },
+                        )?;
                         tracing::info!(
                             keypoints = db.keypoints.len(),
                             seconds = t0.elapsed().as_secs_f64(),
                             "keypoint database built"
                         );
-                        db
+                        Some(db)
                     });
                 match spawned {
-                    Ok(h) => Keypoints::Building(h),
+                    Ok(h) => Keypoints::Building(h, stop),
                     Err(e) => {
                         tracing::warn!(error = %e, "no keypoint database: thread not started");
                         Keypoints::Off
@@ -193,9 +221,10 @@ impl PoseCore {
     /// Waits for the keypoint database being built at start-up, so that every frame sees
     /// the same database (offline runs: two runs over one recording give identical estimates).
     pub fn wait_for_keypoints(&mut self) {
-        if let Keypoints::Building(h) = std::mem::replace(&mut self.keypoints, Keypoints::Off) {
+        if let Keypoints::Building(h, _) = std::mem::replace(&mut self.keypoints, Keypoints::Off) {
             match h.join() {
-                Ok(db) => self.keypoints = Keypoints::Ready(db),
+                Ok(Some(db)) => self.keypoints = Keypoints::Ready(db),
+                Ok(None) => {} // stopped: only on drop
                 Err(_) => tracing::warn!("keypoint database: its build panicked; none used"),
             }
         }
@@ -266,7 +295,7 @@ impl PoseCore {
         let camera = PinholeCamera::from_intrinsics(self.intrinsics.as_ref().unwrap_or(&k));
         let mut estimated = false;
         if usable && camera.validate().is_ok() {
-            if let Keypoints::Building(h) = &self.keypoints
+            if let Keypoints::Building(h, _) = &self.keypoints
                 && h.is_finished()
             {
                 self.wait_for_keypoints();
@@ -413,6 +442,22 @@ mod tests {
         };
         let c = PoseCore::new(&config, intrinsics, inputs.clone()).unwrap();
         (c, inputs)
+    }
+
+    /// A tracker dropped while its start-up database is built stops the build: the drop
+    /// returns after one render at most, not after the 384 renders (about 1.5 s here), and
+    /// no thread is left rendering.
+    #[test]
+    fn dropping_the_tracker_stops_its_keypoint_database_build() {
+        let c = PoseCore::new(&PoseSection::default(), None, PoseInputs::default()).unwrap();
+        assert!(matches!(c.keypoints, Keypoints::Building(..)));
+        let t0 = std::time::Instant::now();
+        drop(c);
+        let waited = t0.elapsed();
+        assert!(
+            waited < std::time::Duration::from_millis(500),
+            "the drop waited {waited:?}"
+        );
     }
 
     #[test]

@@ -7,6 +7,7 @@
 //! position and viewing direction in that link's frame, and its metric size.
 
 use std::io::{Read, Write};
+use std::ops::ControlFlow;
 use std::path::Path;
 
 use glam::{DVec3, Vec3};
@@ -163,6 +164,24 @@ impl KeypointDatabase {
         params: &DatabaseParams,
         mut progress: impl FnMut(usize, usize),
     ) -> Self {
+        let keep_going = |done, total| {
+            progress(done, total);
+            ControlFlow::Continue(())
+        };
+        Self::build_until(robot, scene, camera, configurations, params, keep_going)
+            .expect("a build that is never stopped ends with a database")
+    }
+
+    /// [`Self::build`] that stops when `progress(done, total)`, called after each render,
+    /// breaks (e.g. the tracker that wanted the database is gone); `None` if it stopped.
+    pub fn build_until(
+        robot: &RobotModel,
+        scene: &RenderScene,
+        camera: &PinholeCamera,
+        configurations: &[Vec<f64>],
+        params: &DatabaseParams,
+        mut progress: impl FnMut(usize, usize) -> ControlFlow<()>,
+    ) -> Option<Self> {
         let mut rng = SmallRng::seed_from_u64(params.seed);
         let mut raster = Rasterizer::new(scene);
         let mut target = RenderTarget::new(camera);
@@ -204,7 +223,9 @@ impl KeypointDatabase {
                 raster.render(scene, &poses, &camera_from_base, camera, &mut target);
                 shade_into(&target, camera, &link_luma, params.background, &mut image);
                 let Some([u0, u1, v0, v1]) = target.drawn_bounds() else {
-                    progress(done, total);
+                    if progress(done, total).is_break() {
+                        return None;
+                    }
                     continue;
                 };
                 let m = 8;
@@ -234,15 +255,17 @@ impl KeypointDatabase {
                         descriptor: k.descriptor,
                     });
                 }
-                progress(done, total);
+                if progress(done, total).is_break() {
+                    return None;
+                }
             }
         }
-        Self {
+        Some(Self {
             robot: robot.name.clone(),
             links: robot.links.len(),
             descriptor: DescriptorKind::of(&params.orb),
             keypoints,
-        }
+        })
     }
 
     /// Writes the database to `path` (a small binary format: magic, version, robot, then
@@ -476,7 +499,9 @@ mod tests {
     use super::*;
     use crate::model::embedded_robot;
 
-    fn small() -> (RobotModel, KeypointDatabase) {
+    /// The embedded robot, its scene, and a small build's settings: 2 configurations × 3
+    /// views.
+    fn small_setup() -> (RobotModel, RenderScene, DatabaseParams, Vec<Vec<f64>>) {
         let robot = embedded_robot();
         let scene = RenderScene::from_robot(&robot);
         let params = DatabaseParams {
@@ -484,19 +509,37 @@ mod tests {
             ..DatabaseParams::default()
         };
         let q = sample_configurations(&robot, 2, 1);
-        let db = KeypointDatabase::build(
-            &robot,
-            &scene,
-            &PinholeCamera::kinect_640x480(),
-            &q,
-            &params,
-            |_, _| {},
-        );
+        (robot, scene, params, q)
+    }
+
+    fn small() -> (RobotModel, KeypointDatabase) {
+        let (robot, scene, params, q) = small_setup();
+        let camera = PinholeCamera::kinect_640x480();
+        let db = KeypointDatabase::build(&robot, &scene, &camera, &q, &params, |_, _| {});
         (robot, db)
     }
 
     fn temp(name: &str) -> std::path::PathBuf {
         std::env::temp_dir().join(format!("glance-db-{}-{name}", std::process::id()))
+    }
+
+    #[test]
+    fn a_build_stops_when_its_progress_breaks() {
+        let (robot, scene, params, q) = small_setup();
+        let camera = PinholeCamera::kinect_640x480();
+        let mut calls = Vec::new();
+        let stopped =
+            KeypointDatabase::build_until(&robot, &scene, &camera, &q, &params, |done, total| {
+                calls.push((done, total));
+                if done == 2 {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
+            });
+        assert!(stopped.is_none());
+        // Stopped after the second of six renders, not at the end.
+        assert_eq!(calls, [(1, 6), (2, 6)]);
     }
 
     #[test]

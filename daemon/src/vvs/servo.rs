@@ -692,7 +692,8 @@ impl Tracker {
                 // No step lowers the error for these matches: at a minimum.
                 if refine && self.edge_weight == 1.0 {
                     self.edge_weight = self.params.refine_edge_weight.max(0.0);
-                    best_residual = f64::INFINITY;
+                    stalled = 0;
+                    best_residual = f64::INFINITY; // a new cost: edges weighted down
                     lambda = 1e-3;
                     continue;
                 }
@@ -730,7 +731,8 @@ impl Tracker {
             );
             // Near the edges' minimum (a step within ten times the tolerance) the refinement
             // takes over: the edges' own stall iterations would be spent on a minimum that the
-            // refinement leaves anyway.
+            // refinement leaves anyway. (Every stop below needs such a step, so the refinement
+            // always starts here, or above when no step is accepted.)
             if refine && self.edge_weight == 1.0 && self.keypoint_weight == 0.0 && small(10.0) {
                 self.edge_weight = self.params.refine_edge_weight.max(0.0);
                 stalled = 0;
@@ -746,13 +748,6 @@ impl Tracker {
                     keypoints_done = true;
                     stalled = 0;
                     best_residual = f64::INFINITY; // a new cost, without the keypoints
-                    lambda = 1e-3;
-                    continue;
-                }
-                if refine && self.edge_weight == 1.0 {
-                    self.edge_weight = self.params.refine_edge_weight.max(0.0);
-                    stalled = 0;
-                    best_residual = f64::INFINITY; // a new cost: edges weighted down
                     lambda = 1e-3;
                     continue;
                 }

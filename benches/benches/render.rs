@@ -1,8 +1,9 @@
 //! Frames per second of the CPU renderer (all three maps), one core, on the scenes of the
 //! robot-pose issue: the Franka Panda (~103k triangles) and the KUKA iiwa (~15k) filling
 //! 15–30 % of a 640×480 image, a close view, 320×240, and the embedded robot. Each scene is
-//! timed three ways in the same run: glance (its AVX2 pass where the CPU has it), glance's
-//! scalar path, and a naive scalar rasteriser.
+//! timed four ways in the same run: glance (its AVX2 pass where the CPU has it), glance
+//! without skipping the batches that face away (each triangle tested alone), glance's scalar
+//! path, and a naive scalar rasteriser.
 //!
 //! `cargo bench -p glance-benches --bench render`
 
@@ -183,8 +184,22 @@ fn bench(c: &mut Criterion) {
             scene.triangle_count(),
             100.0 * fill
         );
+        eprintln!(
+            "{}: {} batches of eight facing away skipped whole (~{:.0} % of the triangles); \
+             back faces in all {:.0} %",
+            case.name,
+            r.stats.back_facing_batches,
+            100.0 * (8 * r.stats.back_facing_batches) as f64 / r.stats.triangles as f64,
+            100.0 * r.stats.back_faces as f64 / r.stats.triangles as f64,
+        );
         group.bench_function(format!("glance/{}", case.name), |b| {
             b.iter(|| r.render(&scene, &poses, &case.view, &case.camera, &mut t))
+        });
+        let mut unskipped = Rasterizer::new(&scene);
+        unskipped.set_batch_skipping(false);
+        let mut tu = RenderTarget::new(&case.camera);
+        group.bench_function(format!("glance_no_batch_skip/{}", case.name), |b| {
+            b.iter(|| unskipped.render(&scene, &poses, &case.view, &case.camera, &mut tu))
         });
         // The same renderer with its AVX2 pass turned off: what a CPU without AVX2 gets.
         let mut scalar = Rasterizer::new(&scene);

@@ -1,6 +1,7 @@
 //! The AVX2 triangle pass against the scalar path: the same pixels, the same depth bits, the
 //! same link indices and the same counts, on robots seen near and far, cut by the near plane
 //! and the image border, and on a soup of random triangles of every size drawn double-sided.
+//! Skipping the batches that face away against testing each triangle alone: the same frame.
 
 use std::path::Path;
 
@@ -73,11 +74,54 @@ fn robot_views(robot: &RobotModel, q: &[f64], name: &str) {
     ];
     let mut near_clipped = 0;
     for (view_name, view) in views {
-        let stats = assert_paths_agree(&scene, &poses, view, &format!("{name}, {view_name}"));
-        assert!(stats.fragments > 0, "{name}, {view_name}: nothing drawn");
+        let what = format!("{name}, {view_name}");
+        let stats = assert_paths_agree(&scene, &poses, view, &what);
+        assert!(stats.fragments > 0, "{what}: nothing drawn");
         near_clipped += stats.near_clipped;
+        assert_skipping_changes_nothing(&scene, &poses, view, &what);
     }
     assert!(near_clipped > 0, "{name}: no view cut by the near plane");
+}
+
+/// Renders with and without skipping the batches that face away and asserts the same frame,
+/// with a good share of the back faces skipped whole.
+fn assert_skipping_changes_nothing(
+    scene: &RenderScene,
+    poses: &[DAffine3],
+    view: DAffine3,
+    what: &str,
+) {
+    let camera = PinholeCamera::kinect_640x480();
+    let mut skipping = Rasterizer::new(scene);
+    let mut each = Rasterizer::new(scene);
+    each.set_batch_skipping(false);
+    let (mut tk, mut te) = (RenderTarget::new(&camera), RenderTarget::new(&camera));
+    skipping.render(scene, poses, &view, &camera, &mut tk);
+    each.render(scene, poses, &view, &camera, &mut te);
+    let differing = tk
+        .inv_depth
+        .iter()
+        .zip(&te.inv_depth)
+        .filter(|(a, b)| a.to_bits() != b.to_bits())
+        .count();
+    assert_eq!(
+        differing, 0,
+        "{what}: {differing} depths differ with skipping"
+    );
+    assert!(tk.link == te.link, "{what}: link maps differ with skipping");
+    let (sk, se) = (skipping.stats, each.stats);
+    assert_eq!(each.stats.back_facing_batches, 0);
+    assert_eq!(sk.triangles, se.triangles);
+    // Skipped triangles are back faces that the triangle test finds (or would have found
+    // outside the image or without a pixel centre first).
+    assert!(sk.back_faces >= se.back_faces, "{what}: {sk:?} vs {se:?}");
+    assert!(sk.scanned <= se.scanned && sk.fragments <= se.fragments);
+    let skipped = 8 * sk.back_facing_batches;
+    assert!(
+        skipped as f64 > 0.25 * sk.triangles as f64,
+        "{what}: {skipped} of {} triangles in skipped batches",
+        sk.triangles
+    );
 }
 
 #[test]

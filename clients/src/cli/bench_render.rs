@@ -38,6 +38,10 @@ pub struct BenchRenderArgs {
     /// Time the scalar path, with the AVX2 kernels turned off (what a CPU without AVX2 runs).
     #[arg(long)]
     pub scalar: bool,
+    /// Test every triangle alone instead of first skipping the batches of eight that face
+    /// wholly away from the camera (the same frame, for comparison).
+    #[arg(long)]
+    pub no_batch_skip: bool,
 }
 
 /// Runs `glance bench render`.
@@ -75,6 +79,7 @@ pub fn run(args: &BenchRenderArgs) -> anyhow::Result<()> {
     )?;
     let mut r = Rasterizer::new(&scene);
     r.set_vector(!args.scalar);
+    r.set_batch_skipping(!args.no_batch_skip);
     println!(
         "kernels: {}",
         if r.vector() {
@@ -115,10 +120,11 @@ pub fn run(args: &BenchRenderArgs) -> anyhow::Result<()> {
     );
     let st = r.stats;
     println!(
-        "  per frame: {} triangles: {} outside, {} back faces, {} with no pixel centre, {} near-clipped, {} scanned; {} fragments",
+        "  per frame: {} triangles: {} outside, {} back faces ({} batches of eight skipped whole), {} with no pixel centre, {} near-clipped, {} scanned; {} fragments",
         st.triangles,
         st.outside,
         st.back_faces,
+        st.back_facing_batches,
         st.no_centre,
         st.near_clipped,
         st.scanned,

@@ -3,7 +3,9 @@
 //! plus an edge map from depth and link-index discontinuities.
 //!
 //! An edge-function rasteriser: fixed-point vertices (1/256 px), top-left fill rule so
-//! shared edges are covered exactly once, back faces culled, triangles clipped at the near
+//! shared edges are covered exactly once, back faces culled (a closed mesh's triangles grouped
+//! eight at a time by normal and place, so that whole groups facing away are skipped before
+//! any vertex of theirs is read), triangles clipped at the near
 //! plane, a reciprocal-depth buffer interpolated affinely in screen space (exact for
 //! perspective), all buffers allocated once. The hot loops have AVX2 kernels, chosen at run
 //! time, that give the scalar path's results to the bit.

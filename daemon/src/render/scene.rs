@@ -1,6 +1,6 @@
 use glam::{Affine3A, Vec3};
 
-use super::raster::TriangleBatches;
+use super::raster::{TriangleBatches, coherent_order};
 use crate::model::{RepairReport, RobotModel, TriMesh};
 
 /// A mesh's holes are capped when a scene is built if the caps add at most this fraction to
@@ -75,7 +75,11 @@ impl RenderScene {
         scene.meshes = robot.meshes.clone();
         scene.cull = vec![false; robot.meshes.len()];
         scene.repairs = vec![RepairReport::default(); robot.meshes.len()];
-        scene.batches = robot.meshes.iter().map(TriangleBatches::new).collect();
+        scene.batches = robot
+            .meshes
+            .iter()
+            .map(|m| TriangleBatches::new(m, false))
+            .collect();
         scene
     }
 
@@ -118,10 +122,14 @@ impl RenderScene {
     /// Adds a mesh (welded, small holes capped, culling decided from the result) and returns
     /// its index.
     pub fn add_mesh(&mut self, mesh: TriMesh) -> usize {
-        let (mesh, report) = prepare(&mesh);
+        let (mut mesh, report) = prepare(&mesh);
+        if report.closed {
+            coherent_order(&mut mesh);
+        }
         self.cull.push(report.closed);
+        self.batches
+            .push(TriangleBatches::new(&mesh, report.closed));
         self.repairs.push(report);
-        self.batches.push(TriangleBatches::new(&mesh));
         self.meshes.push(mesh);
         self.meshes.len() - 1
     }
@@ -136,16 +144,20 @@ impl RenderScene {
         };
         let mut worst = 0.0f32;
         for m in &self.meshes {
-            let (s, err) = m.simplified(max_error);
+            let (mut s, err) = m.simplified(max_error);
             worst = worst.max(err);
-            out.cull.push(s.is_closed_and_oriented());
+            let closed = s.is_closed_and_oriented();
+            if closed {
+                coherent_order(&mut s);
+            }
+            out.cull.push(closed);
             out.repairs.push(RepairReport {
                 vertices_before: m.positions.len(),
                 vertices_after: s.positions.len(),
                 closed: *out.cull.last().unwrap_or(&false),
                 ..RepairReport::default()
             });
-            out.batches.push(TriangleBatches::new(&s));
+            out.batches.push(TriangleBatches::new(&s, closed));
             out.meshes.push(s);
         }
         (out, worst)

@@ -271,6 +271,11 @@ mod x86 {
         let mut boxes = [[0i32; LANES]; 4];
         for (k, batch) in b.batches.iter().enumerate() {
             let first = k * LANES;
+            if b.faces_away(k, draw.eye) {
+                stats.back_facing_batches += 1;
+                stats.back_faces += (b.count - first).min(LANES) as u64;
+                continue;
+            }
             let live = _mm256_cmpgt_epi32(
                 _mm256_set1_epi32((b.count - first).min(LANES) as i32),
                 lane_index,

@@ -7,7 +7,7 @@ mod batches;
 
 use avx2::Avx2;
 use batches::LANES;
-pub(crate) use batches::TriangleBatches;
+pub(crate) use batches::{TriangleBatches, coherent_order};
 
 /// Sub-pixel precision of vertex positions: 8 bits.
 const SUBPIXEL: f32 = 256.0;
@@ -76,6 +76,9 @@ pub struct RasterStats {
     pub near_clipped: u64,
     /// Triangles set up and scanned.
     pub scanned: u64,
+    /// Batches of eight triangles skipped whole because their normal cone faces away from the
+    /// camera (their triangles are counted in `back_faces` too).
+    pub back_facing_batches: u64,
     /// Pixels covered before the depth test. Equal to the number of covered pixels for a
     /// single layer of geometry: the check that shared edges are drawn once.
     pub fragments: u64,
@@ -87,6 +90,9 @@ pub struct Rasterizer {
     screen: Vec<ScreenVertex>,
     /// Present when triangles go through the AVX2 pass (detected at construction).
     vector: Option<Avx2>,
+    /// Whether batches facing wholly away from the camera are skipped before any vertex of
+    /// theirs is read (on by default).
+    skip_batches: bool,
     /// Counts of the last frame.
     pub stats: RasterStats,
 }
@@ -161,6 +167,9 @@ struct PartDraw<'a> {
     /// Mesh frame to camera frame.
     camera_from_mesh: Affine3A,
     positions: &'a [Vec3],
+    /// The camera centre in the mesh frame, for skipping batches that face away (`None`:
+    /// none skipped).
+    eye: Option<Vec3>,
     cull: bool,
     width: i64,
     height: i64,
@@ -176,8 +185,16 @@ impl Rasterizer {
         Self {
             screen: vec![ScreenVertex::ZERO; scene.max_vertices().next_multiple_of(LANES)],
             vector: Avx2::detect(),
+            skip_batches: true,
             stats: RasterStats::default(),
         }
+    }
+
+    /// Turns the skipping of batches that face wholly away from the camera off (or back on).
+    /// Either way the frame is the same up to triangles seen edge-on, which round to either
+    /// side: off, each triangle is tested alone. For comparisons and benchmarks.
+    pub fn set_batch_skipping(&mut self, on: bool) {
+        self.skip_batches = on;
     }
 
     /// Turns the AVX2 triangle pass off (or back on where the CPU has it). Both paths draw
@@ -205,12 +222,16 @@ impl Rasterizer {
         let mut stats = RasterStats::default();
         for part in &scene.parts {
             let mesh = &scene.meshes()[part.mesh];
+            let camera_from_mesh =
+                Affine3A::from((*camera_from_world * link_poses[part.link]).as_affine3())
+                    * part.origin;
             let draw = PartDraw {
                 camera,
-                camera_from_mesh: Affine3A::from(
-                    (*camera_from_world * link_poses[part.link]).as_affine3(),
-                ) * part.origin,
+                camera_from_mesh,
                 positions: &mesh.positions,
+                eye: self
+                    .skip_batches
+                    .then(|| camera_from_mesh.inverse().translation.into()),
                 cull: scene.cull()[part.mesh],
                 width: target.width as i64,
                 height: target.height as i64,
@@ -228,15 +249,23 @@ impl Rasterizer {
                     avx2.transform(b, &draw, screen);
                     avx2.draw(b, &mesh.triangles, &screen[..n], &draw, target, &mut stats)
                 }
-                _ => {
+                (batches, _) => {
                     let screen = &mut self.screen[..mesh.positions.len()];
                     // Each vertex is transformed and projected once, not once per triangle
                     // using it.
                     for (s, p) in screen.iter_mut().zip(&mesh.positions) {
                         *s = to_screen(camera, draw.camera_from_mesh.transform_point3(*p));
                     }
-                    for t in &mesh.triangles {
-                        draw_triangle(t, screen, &draw, target, &mut stats);
+                    // The same batches as the vector pass skips, so that both draw the same.
+                    for (k, chunk) in mesh.triangles.chunks(LANES).enumerate() {
+                        if batches.is_some_and(|b| b.faces_away(k, draw.eye)) {
+                            stats.back_facing_batches += 1;
+                            stats.back_faces += chunk.len() as u64;
+                            continue;
+                        }
+                        for t in chunk {
+                            draw_triangle(t, screen, &draw, target, &mut stats);
+                        }
                     }
                 }
             }

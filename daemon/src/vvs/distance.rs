@@ -8,6 +8,8 @@
 use super::{EdgeMap, ORIENTATION_BINS};
 
 const NONE: u32 = u32::MAX;
+// A pixel's seeds are one bit per map in a u8.
+const _: () = assert!(ORIENTATION_BINS == 8);
 /// Larger than any squared distance in an image (at most 2¹⁵ pixels a side).
 const FAR: i32 = 1 << 30;
 
@@ -21,7 +23,8 @@ pub struct OrientedDistance {
     /// `ORIENTATION_BINS` maps of the nearest edge pixel's index (`NONE` when the bin is
     /// empty).
     nearest: Vec<u32>,
-    seeds: Vec<bool>,
+    /// Per pixel, the maps it seeds: bit b for map b (a u8 holds the eight bins).
+    seeds: Vec<u8>,
     col_d: Vec<i32>,
     col_arg: Vec<u32>,
     env_q: Vec<usize>,
@@ -41,7 +44,7 @@ impl OrientedDistance {
             height,
             roi: [1, 0, 1, 0],
             nearest: vec![NONE; n * ORIENTATION_BINS],
-            seeds: vec![false; n],
+            seeds: vec![0; n],
             col_d: vec![0; n],
             col_arg: vec![0; n],
             env_q: vec![0; m],
@@ -79,35 +82,37 @@ impl OrientedDistance {
             return;
         }
         let n = (self.width * self.height) as usize;
-        for b in 0..ORIENTATION_BINS {
-            let (prev, next) = (
-                (b + ORIENTATION_BINS - 1) % ORIENTATION_BINS,
-                (b + 1) % ORIENTATION_BINS,
-            );
-            let w = self.width as usize;
-            for v in roi[2] as usize..=roi[3] as usize {
-                for u in roi[0] as usize..=roi[1] as usize {
-                    let i = v * w + u;
-                    let e = edges.bins[i] as usize;
-                    self.seeds[i] = e != 0 && (e - 1 == b || e - 1 == prev || e - 1 == next);
-                }
+        // Which maps each pixel seeds, once for all eight.
+        let w = self.width as usize;
+        for v in roi[2] as usize..=roi[3] as usize {
+            for u in roi[0] as usize..=roi[1] as usize {
+                let i = v * w + u;
+                self.seeds[i] = match edges.bins[i] {
+                    0 => 0,
+                    // Bin e − 1 and its neighbours, wrapping round the eight.
+                    e => 0b111u8.rotate_left(u32::from(e - 1)).rotate_right(1),
+                };
             }
-            self.transform(b * n);
+        }
+        for b in 0..ORIENTATION_BINS {
+            self.transform(b, b * n);
         }
     }
 
-    fn transform(&mut self, offset: usize) {
+    /// The map of bin `bin`, written at `offset` in `nearest`.
+    fn transform(&mut self, bin: usize, offset: usize) {
         let w = self.width as usize;
         let [u0, u1, v0, v1] = self.roi.map(|x| x as usize);
         // Columns: distance to the nearest seed in the same column, two sweeps — row by row,
         // with the last seed of every column kept aside, so memory is read in order.
+        let seed = |s: u8| (s >> bin) & 1 != 0;
         let last = &mut self.last_seed[u0..=u1];
         last.fill(NONE);
         for v in v0..=v1 {
             let row = v * w;
             for (k, l) in last.iter_mut().enumerate() {
                 let i = row + u0 + k;
-                if self.seeds[i] {
+                if seed(self.seeds[i]) {
                     *l = v as u32;
                 }
                 (self.col_d[i], self.col_arg[i]) = if *l == NONE {
@@ -123,7 +128,7 @@ impl OrientedDistance {
             let row = v * w;
             for (k, l) in last.iter_mut().enumerate() {
                 let i = row + u0 + k;
-                if self.seeds[i] {
+                if seed(self.seeds[i]) {
                     *l = v as u32;
                 }
                 if *l != NONE {
@@ -231,6 +236,24 @@ mod tests {
         // Bin 5 only sees its own seed (and neighbours 4, 6: none).
         assert_eq!(d.nearest(5, 0, 0), Some((9, 15)));
         assert_eq!(d.nearest(2, 0, 0), None);
+    }
+
+    #[test]
+    fn an_edge_seeds_its_bin_and_both_neighbours_round_the_circle() {
+        let (w, h) = (16u32, 8u32);
+        for bin in 0..ORIENTATION_BINS as u8 {
+            let mut d = OrientedDistance::new(w, h);
+            d.compute(&edges_at(w, h, &[(4, 3, bin)]));
+            let n = ORIENTATION_BINS as u8;
+            for map in 0..n {
+                let seeded = map == bin || map == (bin + 1) % n || (map + 1) % n == bin;
+                let got = d.nearest(map as usize, 10, 6);
+                assert_eq!(got.is_some(), seeded, "bin {bin}, map {map}");
+                if seeded {
+                    assert_eq!(got, Some((4, 3)));
+                }
+            }
+        }
     }
 
     #[test]

@@ -30,6 +30,8 @@ pub struct OrientedDistance {
     env_q: Vec<usize>,
     last_seed: Vec<u32>,
     env_z: Vec<f64>,
+    /// The envelope's parabolas' `col_d(q) + q²`, beside `env_q`.
+    env_h: Vec<f64>,
     /// `1 / (2d)` for column gaps d (index d), so the envelope's intersections multiply.
     half_inverse: Vec<f64>,
 }
@@ -50,6 +52,7 @@ impl OrientedDistance {
             env_q: vec![0; m],
             last_seed: vec![NONE; width as usize],
             env_z: vec![0.0; m + 1],
+            env_h: vec![0.0; m],
             half_inverse: (0..=width as usize)
                 .map(|d| if d == 0 { 0.0 } else { 0.5 / d as f64 })
                 .collect(),
@@ -143,24 +146,24 @@ impl OrientedDistance {
         // Rows: lower envelope of the parabolas (x − q)² + col_d(q).
         for v in v0..=v1 {
             let row = v * w;
-            let f = |q: usize| self.col_d[row + q] as f64;
+            // The parabola's height at x = 0 less x², col_d(q) + q²: an exact integer in f64.
+            let height = |q: usize| (self.col_d[row + q] as i64 + (q * q) as i64) as f64;
             let mut k = 0usize;
             let mut found = false;
             for q in u0..=u1 {
                 if self.col_d[row + q] >= FAR {
                     continue;
                 }
+                let hq = height(q);
                 if !found {
                     self.env_q[0] = q;
+                    self.env_h[0] = hq;
                     self.env_z[0] = f64::NEG_INFINITY;
-                    self.env_z[1] = f64::INFINITY;
                     found = true;
                     continue;
                 }
                 loop {
-                    let p = self.env_q[k];
-                    let s = ((f(q) + (q * q) as f64) - (f(p) + (p * p) as f64))
-                        * self.half_inverse[q - p];
+                    let s = (hq - self.env_h[k]) * self.half_inverse[q - self.env_q[k]];
                     // z[0] = −∞, so k never goes below 0.
                     if s <= self.env_z[k] {
                         k -= 1;
@@ -168,11 +171,12 @@ impl OrientedDistance {
                     }
                     k += 1;
                     self.env_q[k] = q;
+                    self.env_h[k] = hq;
                     self.env_z[k] = s;
-                    self.env_z[k + 1] = f64::INFINITY;
                     break;
                 }
             }
+            self.env_z[k + 1] = f64::INFINITY;
             let out = &mut self.nearest[offset + row + u0..=offset + row + u1];
             if !found {
                 out.fill(NONE);

@@ -1,6 +1,6 @@
 use glam::{Affine3A, Vec3};
 
-use super::raster::{TriangleBatches, coherent_order};
+use super::raster::TriangleBatches;
 use crate::model::{RepairReport, RobotModel, TriMesh};
 
 /// A mesh's holes are capped when a scene is built if the caps add at most this fraction to
@@ -122,10 +122,7 @@ impl RenderScene {
     /// Adds a mesh (welded, small holes capped, culling decided from the result) and returns
     /// its index.
     pub fn add_mesh(&mut self, mesh: TriMesh) -> usize {
-        let (mut mesh, report) = prepare(&mesh);
-        if report.closed {
-            coherent_order(&mut mesh);
-        }
+        let (mesh, report) = prepare(&mesh);
         self.cull.push(report.closed);
         self.batches
             .push(TriangleBatches::new(&mesh, report.closed));
@@ -144,12 +141,9 @@ impl RenderScene {
         };
         let mut worst = 0.0f32;
         for m in &self.meshes {
-            let (mut s, err) = m.simplified(max_error);
+            let (s, err) = m.simplified(max_error);
             worst = worst.max(err);
             let closed = s.is_closed_and_oriented();
-            if closed {
-                coherent_order(&mut s);
-            }
             out.cull.push(closed);
             out.repairs.push(RepairReport {
                 vertices_before: m.positions.len(),

@@ -57,12 +57,10 @@ impl Avx2 {
         }
     }
 
-    /// Draws one part's triangles (their batches `b`, the same triangles as `triangles`)
-    /// through the vector pass.
+    /// Draws one part's triangles (their batches `b`) through the vector pass.
     pub(super) fn draw(
         self,
         b: &TriangleBatches,
-        triangles: &[[u32; 3]],
         screen: &[ScreenVertex],
         draw: &PartDraw,
         target: &mut RenderTarget,
@@ -71,11 +69,11 @@ impl Avx2 {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `self` proves AVX2.
         unsafe {
-            x86::draw(b, triangles, screen, draw, target, stats)
+            x86::draw(b, screen, draw, target, stats)
         };
         #[cfg(not(target_arch = "x86_64"))]
         {
-            let _ = (b, triangles, screen, draw, target, stats);
+            let _ = (b, screen, draw, target, stats);
             unreachable!("no Avx2 proof exists off x86-64")
         }
     }
@@ -246,14 +244,13 @@ mod x86 {
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn draw(
         b: &TriangleBatches,
-        triangles: &[[u32; 3]],
         screen: &[ScreenVertex],
         draw: &PartDraw,
         target: &mut RenderTarget,
         stats: &mut RasterStats,
     ) {
         // Every gather below reads vertices < `vertices_needed`; this keeps them in bounds.
-        assert!(b.vertices_needed <= screen.len() && b.count == triangles.len());
+        assert!(b.vertices_needed <= screen.len());
         let (w, h) = (draw.width as i32, draw.height as i32);
         let zero = _mm256_setzero_si256();
         let ones = _mm256_set1_epi32(-1);
@@ -273,7 +270,7 @@ mod x86 {
             let first = k * LANES;
             if b.faces_away(k, draw.eye) {
                 stats.back_facing_batches += 1;
-                stats.back_faces += (b.count - first).min(LANES) as u64;
+                stats.back_faces += b.len_of(k) as u64;
                 continue;
             }
             let live = _mm256_cmpgt_epi32(
@@ -512,7 +509,7 @@ mod x86 {
             while lanes != 0 {
                 let l = lanes.trailing_zeros() as usize;
                 lanes &= lanes - 1;
-                draw_triangle(&triangles[first + l], screen, draw, target, stats);
+                draw_triangle(&b.triangle(k, l), screen, draw, target, stats);
             }
         }
     }

@@ -38,12 +38,22 @@ pub(crate) struct TriangleBatches {
 impl TriangleBatches {
     /// The batches of `mesh`, or `None` when its indices do not fit the 32-bit gathers (a mesh
     /// of more than 2^29 vertices, drawn by the scalar path instead). With `cull` (a closed
-    /// mesh whose back faces are culled) each batch gets its normal cone; the triangles should
-    /// then be in [`coherent_order`] for the cones to be narrow.
+    /// mesh whose back faces are culled) the triangles are regrouped in [`coherent_order`] and
+    /// each batch gets its normal cone; the mesh itself keeps its order (a tracking mesh is
+    /// simplified from it, and meshoptimizer's result depends on the order).
     pub(crate) fn new(mesh: &TriMesh, cull: bool) -> Option<Self> {
+        if cull {
+            Self::in_order(mesh, &coherent_order(mesh), true)
+        } else {
+            Self::in_order(mesh, &mesh.triangles, false)
+        }
+    }
+
+    /// The batches of `triangles` (those of `mesh`, in any order).
+    fn in_order(mesh: &TriMesh, triangles: &[[u32; 3]], cull: bool) -> Option<Self> {
         let mut vertices_needed = 0usize;
-        let mut batches = Vec::with_capacity(mesh.triangles.len().div_ceil(LANES));
-        for chunk in mesh.triangles.chunks(LANES) {
+        let mut batches = Vec::with_capacity(triangles.len().div_ceil(LANES));
+        for chunk in triangles.chunks(LANES) {
             let mut b = [[0i32; LANES]; 3];
             for (lane, t) in chunk.iter().enumerate() {
                 for (corner, &i) in t.iter().enumerate() {
@@ -69,7 +79,7 @@ impl TriangleBatches {
             })
             .collect();
         let cones = if cull {
-            mesh.triangles
+            triangles
                 .chunks(LANES)
                 .map(|chunk| NormalCone::of(&mesh.positions, chunk))
                 .collect()
@@ -80,7 +90,7 @@ impl TriangleBatches {
             batches,
             positions,
             cones,
-            count: mesh.triangles.len(),
+            count: triangles.len(),
             vertices_needed,
         })
     }
@@ -93,6 +103,19 @@ impl TriangleBatches {
             && self.vertices_needed <= mesh.positions.len()
             && self.positions.len() == mesh.positions.len().div_ceil(LANES)
             && (self.cones.is_empty() || self.cones.len() == self.batches.len())
+    }
+
+    /// Triangles in batch `k`.
+    #[inline(always)]
+    pub(crate) fn len_of(&self, k: usize) -> usize {
+        (self.count - k * LANES).min(LANES)
+    }
+
+    /// Lane `lane` of batch `k` as a triangle of the mesh (its indices, undoing the ×4).
+    #[inline(always)]
+    pub(crate) fn triangle(&self, k: usize, lane: usize) -> [u32; 3] {
+        let b = &self.batches[k];
+        [0, 1, 2].map(|c| (b[c][lane] / 4) as u32)
     }
 
     /// Whether batch `k` faces wholly away from `eye` (the camera centre in the mesh frame),
@@ -181,13 +204,13 @@ impl NormalCone {
     }
 }
 
-/// Reorders a closed mesh's triangles so that each run of eight (a batch) shares a narrow
+/// A closed mesh's triangles reordered so that each run of eight (a batch) shares a narrow
 /// normal cone and a small ball: sorted by a cell of the octahedral map of their normals,
 /// then along a Morton curve of their centroids. Drawing order does not change a frame: the
 /// depth test keeps the nearest fragment whatever the order, and a mesh has one link index.
-pub(crate) fn coherent_order(mesh: &mut TriMesh) {
+pub(crate) fn coherent_order(mesh: &TriMesh) -> Vec<[u32; 3]> {
     let Some((lo, hi)) = mesh.bounds() else {
-        return;
+        return mesh.triangles.clone();
     };
     let extent = (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE));
     let key = |t: &[u32; 3]| {
@@ -203,7 +226,7 @@ pub(crate) fn coherent_order(mesh: &mut TriMesh) {
     let mut keyed: Vec<((u32, u32), [u32; 3])> =
         mesh.triangles.iter().map(|t| (key(t), *t)).collect();
     keyed.sort_by_key(|&(k, _)| k);
-    mesh.triangles = keyed.into_iter().map(|(_, t)| t).collect();
+    keyed.into_iter().map(|(_, t)| t).collect()
 }
 
 /// The cell of unit vector `n` in an octahedral map (the sphere unfolded onto a square) of
@@ -298,26 +321,24 @@ mod tests {
         // Shuffled: the order a mesh file gives is anything.
         let mut mesh = sphere_mesh(0.1, 64);
         mesh.triangles.shuffle(&mut SmallRng::seed_from_u64(5));
-        let before = mesh.triangles.clone();
-        coherent_order(&mut mesh);
-        let (mut a, mut b) = (before.clone(), mesh.triangles.clone());
+        let (mut a, mut b) = (mesh.triangles.clone(), coherent_order(&mesh));
         a.sort_unstable();
         b.sort_unstable();
         assert_eq!(a, b, "the same triangles");
         let batches = TriangleBatches::new(&mesh, true).expect("small mesh");
-        let in_order = TriangleBatches::new(
-            &TriMesh {
-                positions: mesh.positions.clone(),
-                triangles: before,
-            },
-            true,
-        )
-        .expect("small mesh");
+        let in_order = TriangleBatches::in_order(&mesh, &mesh.triangles, true).expect("small mesh");
+        // Each lane names a triangle of the mesh, every one once.
+        let mut lanes: Vec<[u32; 3]> = (0..batches.batches.len())
+            .flat_map(|k| (0..batches.len_of(k)).map(move |l| (k, l)))
+            .map(|(k, l)| batches.triangle(k, l))
+            .collect();
+        lanes.sort_unstable();
+        assert_eq!(lanes, a);
         // Triangles in skipped batches, against those that face away one by one.
         let skipped = |b: &TriangleBatches, eye: Vec3| {
             (0..b.batches.len())
                 .filter(|&k| b.faces_away(k, Some(eye)))
-                .map(|k| (b.count - k * LANES).min(LANES))
+                .map(|k| b.len_of(k))
                 .sum::<usize>()
         };
         for eye in [Vec3::new(0.0, 0.0, 1.0), Vec3::new(0.6, -0.5, 0.3)] {

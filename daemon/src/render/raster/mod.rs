@@ -7,7 +7,7 @@ mod batches;
 
 use avx2::Avx2;
 use batches::LANES;
-pub(crate) use batches::{TriangleBatches, coherent_order};
+pub(crate) use batches::TriangleBatches;
 
 /// Sub-pixel precision of vertex positions: 8 bits.
 const SUBPIXEL: f32 = 256.0;
@@ -247,7 +247,7 @@ impl Rasterizer {
                     let n = mesh.positions.len();
                     let screen = &mut self.screen[..n.next_multiple_of(LANES)];
                     avx2.transform(b, &draw, screen);
-                    avx2.draw(b, &mesh.triangles, &screen[..n], &draw, target, &mut stats)
+                    avx2.draw(b, &screen[..n], &draw, target, &mut stats)
                 }
                 (batches, _) => {
                     let screen = &mut self.screen[..mesh.positions.len()];
@@ -256,15 +256,21 @@ impl Rasterizer {
                     for (s, p) in screen.iter_mut().zip(&mesh.positions) {
                         *s = to_screen(camera, draw.camera_from_mesh.transform_point3(*p));
                     }
-                    // The same batches as the vector pass skips, so that both draw the same.
-                    for (k, chunk) in mesh.triangles.chunks(LANES).enumerate() {
-                        if batches.is_some_and(|b| b.faces_away(k, draw.eye)) {
+                    let Some(b) = batches else {
+                        for t in &mesh.triangles {
+                            draw_triangle(t, screen, &draw, target, &mut stats);
+                        }
+                        continue;
+                    };
+                    // The vector pass's batches, skipped alike, so that both draw the same.
+                    for k in 0..b.batches.len() {
+                        if b.faces_away(k, draw.eye) {
                             stats.back_facing_batches += 1;
-                            stats.back_faces += chunk.len() as u64;
+                            stats.back_faces += b.len_of(k) as u64;
                             continue;
                         }
-                        for t in chunk {
-                            draw_triangle(t, screen, &draw, target, &mut stats);
+                        for lane in 0..b.len_of(k) {
+                            draw_triangle(&b.triangle(k, lane), screen, &draw, target, &mut stats);
                         }
                     }
                 }

@@ -172,30 +172,37 @@ mod x86 {
         u64::from(bits(m).count_ones())
     }
 
-    /// Word `field` of the screen vertices at `index` (vertex index × 4).
+    /// The screen vertices of one corner of a batch, `index` being the corner's row of the
+    /// batch (vertex index × 4 per lane): x, y, 1/z and flags, eight lanes each. Each lane's
+    /// 16-byte record is one load and the four fields come apart in a 4×8 transpose: cheaper
+    /// than four gathers of eight words on this kind of CPU (AMD Zen), where a gather costs
+    /// about one micro-op per element.
     ///
     /// # Safety
-    /// Every lane of `index` must name a vertex of `screen`.
+    /// Every lane of `index` must name a vertex of `screen` (times four).
     #[inline]
     #[target_feature(enable = "avx2")]
-    unsafe fn gather(screen: &[ScreenVertex], index: __m256i, field: i32) -> __m256i {
+    unsafe fn corner(
+        screen: &[ScreenVertex],
+        index: &[i32; LANES],
+    ) -> (__m256i, __m256i, __m256, __m256i) {
         let words = screen.as_ptr().cast::<i32>();
-        // SAFETY: the caller's promise; a vertex is four 32-bit words (`repr(C)`).
-        unsafe {
-            _mm256_i32gather_epi32::<4>(words, _mm256_add_epi32(index, _mm256_set1_epi32(field)))
-        }
-    }
-
-    /// 1/z of the screen vertices at `index`.
-    ///
-    /// # Safety
-    /// As [`gather`].
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    unsafe fn gather_inv_z(screen: &[ScreenVertex], index: __m256i) -> __m256 {
-        let floats = screen.as_ptr().cast::<f32>();
-        // SAFETY: as in `gather`; word 2 is `inv_z`.
-        unsafe { _mm256_i32gather_ps::<4>(floats, _mm256_add_epi32(index, _mm256_set1_epi32(2))) }
+        // SAFETY: the caller's promise; a vertex is four 32-bit words (`repr(C)`), so a
+        // record starts at word `index` and holds 16 bytes.
+        let record =
+            |l: usize| unsafe { _mm_loadu_si128(words.add(index[l] as usize).cast::<__m128i>()) };
+        let pair = |a: usize, b: usize| _mm256_set_m128i(record(b), record(a));
+        let (a0, a1, a2, a3) = (pair(0, 4), pair(1, 5), pair(2, 6), pair(3, 7));
+        let t0 = _mm256_unpacklo_epi32(a0, a1);
+        let t1 = _mm256_unpackhi_epi32(a0, a1);
+        let t2 = _mm256_unpacklo_epi32(a2, a3);
+        let t3 = _mm256_unpackhi_epi32(a2, a3);
+        (
+            _mm256_unpacklo_epi64(t0, t2),
+            _mm256_unpackhi_epi64(t0, t2),
+            _mm256_castsi256_ps(_mm256_unpacklo_epi64(t1, t3)),
+            _mm256_unpackhi_epi64(t1, t3),
+        )
     }
 
     /// The edge function of the edge from `(ax, ay)` to `(bx, by)` at `(px, py)` (as the
@@ -249,7 +256,7 @@ mod x86 {
         target: &mut RenderTarget,
         stats: &mut RasterStats,
     ) {
-        // Every gather below reads vertices < `vertices_needed`; this keeps them in bounds.
+        // Every record read below is a vertex < `vertices_needed`; this keeps them in bounds.
         assert!(b.vertices_needed <= screen.len());
         let (w, h) = (draw.width as i32, draw.height as i32);
         let zero = _mm256_setzero_si256();
@@ -277,27 +284,13 @@ mod x86 {
                 _mm256_set1_epi32((b.count - first).min(LANES) as i32),
                 lane_index,
             );
-            // SAFETY: a batch is three rows of eight i32.
-            let (i0, i1, i2) = unsafe {
-                (
-                    _mm256_loadu_si256(batch[0].as_ptr().cast()),
-                    _mm256_loadu_si256(batch[1].as_ptr().cast()),
-                    _mm256_loadu_si256(batch[2].as_ptr().cast()),
-                )
-            };
             // SAFETY: every index is below `vertices_needed` (asserted above); padded lanes
             // name vertex 0, which exists in a mesh with triangles.
-            let (x0, y0, f0, x1, y1, f1, x2, y2, f2) = unsafe {
+            let ((x0, y0, z0, f0), (x1, y1, z1, f1), (x2, y2, z2, f2)) = unsafe {
                 (
-                    gather(screen, i0, 0),
-                    gather(screen, i0, 1),
-                    gather(screen, i0, 3),
-                    gather(screen, i1, 0),
-                    gather(screen, i1, 1),
-                    gather(screen, i1, 3),
-                    gather(screen, i2, 0),
-                    gather(screen, i2, 1),
-                    gather(screen, i2, 3),
+                    corner(screen, &batch[0]),
+                    corner(screen, &batch[1]),
+                    corner(screen, &batch[2]),
                 )
             };
             // Wholly behind the near plane or beyond the far plane.
@@ -408,14 +401,6 @@ mod x86 {
                 let v2x = _mm256_blendv_epi8(x2, x1, negative);
                 let v1y = _mm256_blendv_epi8(y1, y2, negative);
                 let v2y = _mm256_blendv_epi8(y2, y1, negative);
-                // SAFETY: as the gathers above.
-                let (z0, z1, z2) = unsafe {
-                    (
-                        gather_inv_z(screen, i0),
-                        gather_inv_z(screen, i1),
-                        gather_inv_z(screen, i2),
-                    )
-                };
                 let v1z = _mm256_blendv_ps(z1, z2, neg_ps);
                 let v2z = _mm256_blendv_ps(z2, z1, neg_ps);
                 // Edges opposite v0, v1, v2: v1→v2, v2→v0, v0→v1.

@@ -472,13 +472,12 @@ mod x86 {
                                 writes &= writes - 1;
                                 let i = (boxes[2][l] + oy) as usize * width
                                     + (boxes[0][l] + ox) as usize;
-                                // Without a branch: whether a fragment is nearer is
-                                // unpredictable where layers of a mesh overlap.
-                                let (d, iz) = (target.inv_depth[i], iz_out[l]);
-                                let pass = iz > d;
-                                target.inv_depth[i] = if pass { iz } else { d };
-                                let link = &mut target.link[i];
-                                *link = if pass { draw.id } else { *link };
+                                keep_nearer(
+                                    &mut target.inv_depth[i],
+                                    &mut target.link[i],
+                                    iz_out[l],
+                                    draw.id,
+                                );
                             }
                         }
                         for (e, s) in e.iter_mut().zip(&right) {
@@ -497,6 +496,30 @@ mod x86 {
                 draw_triangle(&b.triangle(k, l), screen, draw, target, stats);
             }
         }
+    }
+
+    /// The depth test of one fragment and its write where it passes, without a branch:
+    /// whether a fragment is nearer is unpredictable where layers of a mesh overlap. The
+    /// depth is a `max` (1/z is never NaN here); the link index is a `cmov` in assembly,
+    /// because LLVM turns any select it can see whose operand comes from memory back into a
+    /// jump (its x86 cmov conversion), which was mispredicted on about every tenth fragment.
+    #[inline(always)]
+    fn keep_nearer(depth: &mut f32, link: &mut u16, iz: f32, id: u16) {
+        let pass = u32::from(iz > *depth);
+        *depth = depth.max(iz);
+        let mut l = u32::from(*link);
+        // SAFETY: register-only arithmetic: a test and a conditional move.
+        unsafe {
+            std::arch::asm!(
+                "test {p:e}, {p:e}",
+                "cmovnz {l:e}, {n:e}",
+                p = in(reg) pass,
+                n = in(reg) u32::from(id),
+                l = inout(reg) l,
+                options(pure, nomem, nostack),
+            );
+        }
+        *link = l as u16;
     }
 
     /// The depth test of eight fragments of a narrow box and the writes of those that pass:

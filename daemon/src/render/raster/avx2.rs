@@ -147,6 +147,7 @@ pub(super) struct NarrowBox {
 mod x86 {
     use std::arch::x86_64::*;
 
+    use super::super::batches::ConeLanes;
     use super::super::batches::LANES;
     use super::super::{
         BEHIND_NEAR, BEYOND_FAR, SCREEN_LIMIT, SMALL_SPAN, SUBPIXEL, draw_triangle,
@@ -203,6 +204,28 @@ mod x86 {
             _mm256_castsi256_ps(_mm256_unpacklo_epi64(t1, t3)),
             _mm256_unpackhi_epi64(t1, t3),
         )
+    }
+
+    /// Which of eight batches face wholly away from the eye at `eye` (x, y, z in every
+    /// lane): bit k for batch k, as `NormalCone::faces_away` decides, operation for operation.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn faces_away(c: &ConeLanes, eye: [__m256; 3]) -> u32 {
+        let load = |v: &[f32; LANES]| {
+            // SAFETY: eight f32.
+            unsafe { _mm256_loadu_ps(v.as_ptr()) }
+        };
+        let d = [0, 1, 2].map(|a| _mm256_sub_ps(load(&c.center[a]), eye[a]));
+        let axis = [0, 1, 2].map(|a| load(&c.axis[a]));
+        let dot3 = |p: [__m256; 3], q: [__m256; 3]| {
+            _mm256_add_ps(
+                _mm256_add_ps(_mm256_mul_ps(p[0], q[0]), _mm256_mul_ps(p[1], q[1])),
+                _mm256_mul_ps(p[2], q[2]),
+            )
+        };
+        let length = _mm256_sqrt_ps(dot3(d, d));
+        let bound = _mm256_add_ps(_mm256_mul_ps(length, load(&c.sin)), load(&c.reach));
+        _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(dot3(d, axis), bound)) as u32
     }
 
     /// The edge function of the edge from `(ax, ay)` to `(bx, by)` at `(px, py)` (as the
@@ -273,9 +296,17 @@ mod x86 {
         let min_inv_z = _mm256_set1_ps(draw.min_inv_z);
         let mut iz_out = [0f32; LANES];
         let mut boxes = [[0i32; LANES]; 4];
+        let eye = draw
+            .eye
+            .filter(|_| !b.cone_lanes.is_empty())
+            .map(|e| e.to_array().map(|v| _mm256_set1_ps(v)));
+        let mut away = 0;
         for (k, batch) in b.batches.iter().enumerate() {
             let first = k * LANES;
-            if b.faces_away(k, draw.eye) {
+            if k % LANES == 0 {
+                away = eye.map_or(0, |e| faces_away(&b.cone_lanes[k / LANES], e));
+            }
+            if away & (1 << (k % LANES)) != 0 {
                 stats.back_facing_batches += 1;
                 stats.back_faces += b.len_of(k) as u64;
                 continue;

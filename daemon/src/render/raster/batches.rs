@@ -28,6 +28,9 @@ pub(crate) struct TriangleBatches {
     /// Per batch, the cone of its triangles' normals, for skipping batches that face wholly
     /// away from the camera; empty for meshes drawn double-sided.
     pub(crate) cones: Vec<NormalCone>,
+    /// The same cones eight batches at a time, field by field, for the vector pass's test
+    /// of eight batches at once.
+    pub(crate) cone_lanes: Vec<ConeLanes>,
     /// Triangles held.
     pub(crate) count: usize,
     /// One more than the largest vertex index, so that rendering can check, in constant
@@ -86,10 +89,12 @@ impl TriangleBatches {
         } else {
             Vec::new()
         };
+        let cone_lanes = cones.chunks(LANES).map(ConeLanes::of).collect();
         Some(Self {
             batches,
             positions,
             cones,
+            cone_lanes,
             count: triangles.len(),
             vertices_needed,
         })
@@ -103,6 +108,7 @@ impl TriangleBatches {
             && self.vertices_needed <= mesh.positions.len()
             && self.positions.len() == mesh.positions.len().div_ceil(LANES)
             && (self.cones.is_empty() || self.cones.len() == self.batches.len())
+            && self.cone_lanes.len() == self.cones.len().div_ceil(LANES)
     }
 
     /// Triangles in batch `k`.
@@ -196,11 +202,47 @@ impl NormalCone {
         }
     }
 
-    /// Whether every triangle of the batch faces away from `eye`.
+    /// Whether every triangle of the batch faces away from `eye`. (The vector pass tests
+    /// eight cones at once with the same operations in the same order: `ConeLanes`.)
     #[inline(always)]
     fn faces_away(&self, eye: Vec3) -> bool {
         let d = self.center - eye;
-        d.dot(self.axis) > d.length() * self.sin + self.reach
+        let dot = (d.x * self.axis.x + d.y * self.axis.y) + d.z * self.axis.z;
+        let length = ((d.x * d.x + d.y * d.y) + d.z * d.z).sqrt();
+        dot > length * self.sin + self.reach
+    }
+}
+
+/// The normal cones of eight batches, field by field (a missing batch never faces away).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ConeLanes {
+    /// Ball centres, x, y and z.
+    pub(crate) center: [[f32; LANES]; 3],
+    /// Cone axes, x, y and z.
+    pub(crate) axis: [[f32; LANES]; 3],
+    /// See [`NormalCone`].
+    pub(crate) sin: [f32; LANES],
+    /// See [`NormalCone`].
+    pub(crate) reach: [f32; LANES],
+}
+
+impl ConeLanes {
+    fn of(cones: &[NormalCone]) -> Self {
+        let mut l = Self {
+            center: [[0.0; LANES]; 3],
+            axis: [[0.0; LANES]; 3],
+            sin: [f32::INFINITY; LANES],
+            reach: [f32::INFINITY; LANES],
+        };
+        for (k, c) in cones.iter().enumerate() {
+            for a in 0..3 {
+                l.center[a][k] = c.center[a];
+                l.axis[a][k] = c.axis[a];
+            }
+            l.sin[k] = c.sin;
+            l.reach[k] = c.reach;
+        }
+        l
     }
 }
 

@@ -5,11 +5,15 @@
 //! between pixel centres) or cover a few pixel centres: the Panda's 105 656 triangles give
 //! about 31 000 scanned and 61 000 fragments. The scalar path spends its time in the
 //! branches that sort them. Here:
-//! - vertices are transformed and projected eight at a time;
+//! - vertices are transformed and projected eight at a time, and a batch's corners are read
+//!   back one 16-byte record per lane (no gathers: slow on AMD Zen);
+//! - the normal cones of eight batches are tested at once, and a batch facing wholly away is
+//!   skipped before its corners are read;
 //! - triangles are sorted eight at a time, with the scalar path's integer tests and fill
-//!   rule, and those whose box holds at most 4×4 centres are scanned in the same lanes, down
+//!   rule, and those whose box holds at most 10×10 centres are scanned in the same lanes, down
 //!   to the 1/z of each candidate pixel (same operations in the same order, so the same
-//!   bits); only the depth test and write are scalar, one per covered pixel;
+//!   bits); only the depth test and write are scalar (and branch-free), one per covered
+//!   pixel;
 //! - boxes up to eight columns wide that reach the scalar set-up are scanned eight pixels of
 //!   a row at a time, or eight rows of a column for tall slivers.
 //!

@@ -483,36 +483,41 @@ mod x86 {
                             ones,
                         );
                         let covered = _mm256_and_si256(inside, valid);
-                        stats.fragments += count(covered);
-                        // 1/z from the barycentric weights, bias removed: the scalar small-box
-                        // formula, operation for operation.
-                        let iz = _mm256_mul_ps(
-                            _mm256_add_ps(
+                        let covered_lanes = bits(covered);
+                        // Where a batch's boxes differ in size, most of the largest box is
+                        // outside the others' triangles: no 1/z to interpolate.
+                        if covered_lanes != 0 {
+                            stats.fragments += u64::from(covered_lanes.count_ones());
+                            // 1/z from the barycentric weights, bias removed: the scalar small-box
+                            // formula, operation for operation.
+                            let iz = _mm256_mul_ps(
                                 _mm256_add_ps(
-                                    _mm256_mul_ps(weight(e[0], b0), z0),
-                                    _mm256_mul_ps(weight(e[1], b1), v1z),
+                                    _mm256_add_ps(
+                                        _mm256_mul_ps(weight(e[0], b0), z0),
+                                        _mm256_mul_ps(weight(e[1], b1), v1z),
+                                    ),
+                                    _mm256_mul_ps(weight(e[2], b2), v2z),
                                 ),
-                                _mm256_mul_ps(weight(e[2], b2), v2z),
-                            ),
-                            inv_area,
-                        );
-                        let near_enough =
-                            _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z));
-                        let mut writes = bits(_mm256_and_si256(covered, near_enough));
-                        if writes != 0 {
-                            // SAFETY: eight f32 into an [f32; 8].
-                            unsafe { _mm256_storeu_ps(iz_out.as_mut_ptr(), iz) };
-                            while writes != 0 {
-                                let l = writes.trailing_zeros() as usize;
-                                writes &= writes - 1;
-                                let i = (boxes[2][l] + oy) as usize * width
-                                    + (boxes[0][l] + ox) as usize;
-                                keep_nearer(
-                                    &mut target.inv_depth[i],
-                                    &mut target.link[i],
-                                    iz_out[l],
-                                    draw.id,
-                                );
+                                inv_area,
+                            );
+                            let near_enough =
+                                _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z));
+                            let mut writes = bits(_mm256_and_si256(covered, near_enough));
+                            if writes != 0 {
+                                // SAFETY: eight f32 into an [f32; 8].
+                                unsafe { _mm256_storeu_ps(iz_out.as_mut_ptr(), iz) };
+                                while writes != 0 {
+                                    let l = writes.trailing_zeros() as usize;
+                                    writes &= writes - 1;
+                                    let i = (boxes[2][l] + oy) as usize * width
+                                        + (boxes[0][l] + ox) as usize;
+                                    keep_nearer(
+                                        &mut target.inv_depth[i],
+                                        &mut target.link[i],
+                                        iz_out[l],
+                                        draw.id,
+                                    );
+                                }
                             }
                         }
                         for (e, s) in e.iter_mut().zip(&right) {

@@ -299,6 +299,10 @@ mod x86 {
         let (c127, c128) = (_mm256_set1_epi32(127), _mm256_set1_epi32(128));
         let min_inv_z = _mm256_set1_ps(draw.min_inv_z);
         let mut iz_out = [0f32; LANES];
+        let mut pixel_out = [0i32; LANES];
+        // The unchecked writes below rely on this.
+        let pixels = (w as usize) * (h as usize);
+        assert!(target.inv_depth.len() == pixels && target.link.len() == pixels);
         let mut boxes = [[0i32; LANES]; 4];
         let eye = draw
             .eye
@@ -465,7 +469,11 @@ mod x86 {
                     _mm256_set1_ps(1.0),
                     _mm256_cvtepi32_ps(_mm256_abs_epi32(area)),
                 );
-                let width = w as usize;
+                // Buffer index of each lane's pixel: its box's first, one further per
+                // column, one row further per row.
+                let mut row_pixel =
+                    _mm256_add_epi32(_mm256_mullo_epi32(cy0, _mm256_set1_epi32(w)), cx0);
+                let (one, next_row) = (_mm256_set1_epi32(1), _mm256_set1_epi32(w));
                 // Every centre of the largest box of the batch, each tested in all lanes.
                 for oy in 0..=rows {
                     let in_row = _mm256_and_si256(
@@ -473,6 +481,7 @@ mod x86 {
                         _mm256_cmpgt_epi32(span_y, _mm256_set1_epi32(oy - 1)),
                     );
                     let mut e = row_start;
+                    let mut pixel = row_pixel;
                     for ox in 0..=columns {
                         let valid = _mm256_and_si256(
                             in_row,
@@ -504,26 +513,35 @@ mod x86 {
                                 _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z));
                             let mut writes = bits(_mm256_and_si256(covered, near_enough));
                             if writes != 0 {
-                                // SAFETY: eight f32 into an [f32; 8].
-                                unsafe { _mm256_storeu_ps(iz_out.as_mut_ptr(), iz) };
+                                // SAFETY: eight f32 and eight i32 into [_; 8] arrays.
+                                unsafe {
+                                    _mm256_storeu_ps(iz_out.as_mut_ptr(), iz);
+                                    _mm256_storeu_si256(pixel_out.as_mut_ptr().cast(), pixel);
+                                }
                                 while writes != 0 {
                                     let l = writes.trailing_zeros() as usize;
                                     writes &= writes - 1;
-                                    let i = (boxes[2][l] + oy) as usize * width
-                                        + (boxes[0][l] + ox) as usize;
-                                    keep_nearer(
-                                        &mut target.inv_depth[i],
-                                        &mut target.link[i],
-                                        iz_out[l],
-                                        draw.id,
-                                    );
+                                    let i = pixel_out[l] as usize;
+                                    // SAFETY: a written lane is covered, so its pixel lies in
+                                    // its box, which is clamped to the image: below w·h, the
+                                    // length of both buffers (asserted above).
+                                    unsafe {
+                                        keep_nearer(
+                                            target.inv_depth.get_unchecked_mut(i),
+                                            target.link.get_unchecked_mut(i),
+                                            iz_out[l],
+                                            draw.id,
+                                        );
+                                    }
                                 }
                             }
                         }
                         for (e, s) in e.iter_mut().zip(&right) {
                             *e = _mm256_add_epi32(*e, *s);
                         }
+                        pixel = _mm256_add_epi32(pixel, one);
                     }
+                    row_pixel = _mm256_add_epi32(row_pixel, next_row);
                     for (e, s) in row_start.iter_mut().zip(&down) {
                         *e = _mm256_add_epi32(*e, *s);
                     }
@@ -540,13 +558,14 @@ mod x86 {
 
     /// The depth test of one fragment and its write where it passes, without a branch:
     /// whether a fragment is nearer is unpredictable where layers of a mesh overlap. The
-    /// depth is a `max` (1/z is never NaN here); the link index is a `cmov` in assembly,
+    /// depth is a `maxss`; the link index is a `cmov` in assembly,
     /// because LLVM turns any select it can see whose operand comes from memory back into a
     /// jump (its x86 cmov conversion), which was mispredicted on about every tenth fragment.
     #[inline(always)]
     fn keep_nearer(depth: &mut f32, link: &mut u16, iz: f32, id: u16) {
-        let pass = u32::from(iz > *depth);
-        *depth = depth.max(iz);
+        let d = *depth;
+        let pass = u32::from(iz > d);
+        *depth = if iz > d { iz } else { d }; // maxss
         let mut l = u32::from(*link);
         // SAFETY: register-only arithmetic: a test and a conditional move.
         unsafe {

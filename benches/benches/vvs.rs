@@ -63,10 +63,9 @@ fn bench(c: &mut Criterion) {
         let mut frame = RgbdFrame::boxed_zeroed();
         sim.render_into(&q, &mut frame);
         let camera = *sim.camera();
-        let n = (camera.width * camera.height) as usize;
         let input = TrackerInput {
-            rgb: &frame.rgb[..3 * n],
-            depth: &frame.depth[..n],
+            rgb: frame.rgb_image(),
+            depth: frame.depth_image(),
             depth_scale: frame.depth_scale as f32,
         };
         let mut scene = RenderScene::from_robot(&case.model);

@@ -56,6 +56,25 @@ impl RgbdFrame {
         unsafe { b.assume_init() }
     }
 
+    /// Pixels of the image the intrinsics describe (width × height, at most the frame's
+    /// capacity: a frame that claims more is cut, and a consumer checking the size sees it).
+    fn pixels(&self) -> usize {
+        let n = self.intrinsics.width as usize * self.intrinsics.height as usize;
+        n.min(MAX_IMAGE_WIDTH * MAX_IMAGE_HEIGHT)
+    }
+
+    /// The RGB image itself, row-major, three bytes per pixel: the part of `rgb` that the
+    /// intrinsics' width and height cover.
+    pub fn rgb_image(&self) -> &[u8] {
+        &self.rgb[..3 * self.pixels()]
+    }
+
+    /// The depth image itself, row-major, in `depth_scale` units: the part of `depth` that
+    /// the intrinsics' width and height cover.
+    pub fn depth_image(&self) -> &[u16] {
+        &self.depth[..self.pixels()]
+    }
+
     /// Depth of pixel (u, v) in metres; `None` when missing or outside the image.
     pub fn depth_m(&self, u: u32, v: u32) -> Option<f64> {
         let (w, h) = (self.intrinsics.width, self.intrinsics.height);
@@ -94,4 +113,27 @@ pub struct CameraPoseTruth {
     pub header: Header,
     /// Camera optical frame (x right, y down, z forward) in the robot base frame.
     pub camera_in_base: Pose,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_images_are_the_pixels_the_intrinsics_describe_and_never_more_than_the_frame() {
+        let mut f = RgbdFrame::boxed_zeroed();
+        f.intrinsics.width = 320;
+        f.intrinsics.height = 240;
+        f.rgb[3 * 320 * 240 - 1] = 7;
+        f.depth[320 * 240 - 1] = 9;
+        assert_eq!(f.rgb_image().len(), 3 * 320 * 240);
+        assert_eq!(f.depth_image().len(), 320 * 240);
+        assert_eq!(f.rgb_image().last(), Some(&7));
+        assert_eq!(f.depth_image().last(), Some(&9));
+        // A frame that claims more than it holds is cut to its capacity, not read past it.
+        f.intrinsics.width = u32::MAX;
+        f.intrinsics.height = 2;
+        assert_eq!(f.depth_image().len(), MAX_IMAGE_WIDTH * MAX_IMAGE_HEIGHT);
+        assert_eq!(f.rgb_image().len(), 3 * MAX_IMAGE_WIDTH * MAX_IMAGE_HEIGHT);
+    }
 }

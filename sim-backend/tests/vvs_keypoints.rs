@@ -85,15 +85,14 @@ fn keypoints_bring_starts_10_cm_and_10_degrees_off_into_convergence() {
     let mut frame = RgbdFrame::boxed_zeroed();
     let mut q = vec![0.0; robot.dof()];
     let mut rng = SmallRng::seed_from_u64(11);
-    let n = 640 * 480;
     let (mut ok_with, mut ok_without, mut runs) = (0, 0, 0);
     for t in [1.0, 4.0, 7.0] {
         trajectory.position(t, &mut q);
         cam.render_into(&q, &mut frame);
         let input = TrackerInput {
-            rgb: &frame.rgb[..3 * n],
-            depth: &frame.depth[..n],
-            depth_scale: 0.001,
+            rgb: frame.rgb_image(),
+            depth: frame.depth_image(),
+            depth_scale: frame.depth_scale as f32,
         };
         with.set_image(input).unwrap();
         without.set_image(input).unwrap();

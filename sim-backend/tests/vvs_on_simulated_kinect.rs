@@ -60,7 +60,6 @@ fn edge_residuals_at_truth(
     let trajectory = ArmTrajectory::for_robot(tracker.robot());
     let mut q = vec![0.0; tracker.robot().dof()];
     let mut frame = RgbdFrame::boxed_zeroed();
-    let n = 640 * 480;
     [0.5, 2.0, 3.5, 6.0, 10.0]
         .into_iter()
         .map(|t| {
@@ -68,9 +67,9 @@ fn edge_residuals_at_truth(
             cam.render_into(&q, &mut frame);
             tracker
                 .set_image(TrackerInput {
-                    rgb: &frame.rgb[..3 * n],
-                    depth: &frame.depth[..n],
-                    depth_scale: 0.001,
+                    rgb: frame.rgb_image(),
+                    depth: frame.depth_image(),
+                    depth_scale: frame.depth_scale as f32,
                 })
                 .unwrap();
             let e: Vec<f64> = tracker
@@ -163,7 +162,6 @@ fn with_edges_weighted_to_zero_the_refinement_converges_on_depth_near_the_truth(
     let trajectory = ArmTrajectory::for_robot(&robot);
     let mut q = vec![0.0; robot.dof()];
     let mut frame = RgbdFrame::boxed_zeroed();
-    let n = 640 * 480;
     let apart = |a: &DAffine3, b: &DAffine3| {
         let (_, r, t) = (*a * b.inverse()).to_scale_rotation_translation();
         (t.length(), r.to_axis_angle().1.abs().to_degrees())
@@ -172,9 +170,9 @@ fn with_edges_weighted_to_zero_the_refinement_converges_on_depth_near_the_truth(
         trajectory.position(t, &mut q);
         cam.render_into(&q, &mut frame);
         let input = TrackerInput {
-            rgb: &frame.rgb[..3 * n],
-            depth: &frame.depth[..n],
-            depth_scale: 0.001,
+            rgb: frame.rgb_image(),
+            depth: frame.depth_image(),
+            depth_scale: frame.depth_scale as f32,
         };
         for tr in [&mut refined, &mut unrefined] {
             tr.set_image(input).unwrap();

@@ -413,10 +413,9 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
             let q = configuration(model, &mut rng, *arm);
             configs.push(q.clone());
             sim.render_into(&q, &mut frame);
-            let n = (camera.width * camera.height) as usize;
             let input = TrackerInput {
-                rgb: &frame.rgb[..3 * n],
-                depth: &frame.depth[..n],
+                rgb: frame.rgb_image(),
+                depth: frame.depth_image(),
                 depth_scale: frame.depth_scale as f32,
             };
             for (_, t) in &mut trackers {
@@ -475,7 +474,6 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
         if args.convergence_runs > 0 {
             // Fig. 5: offsets of growing size in random directions, the runs spread over the
             // five configurations (tracking quality depends on the configuration).
-            let n = (camera.width * camera.height) as usize;
             let tracker = &mut trackers[1].1;
             let mut current = usize::MAX;
             for kind in ["rotation", "translation", "both"] {
@@ -492,8 +490,8 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                         if c != current {
                             sim.render_into(&configs[c], &mut frame);
                             tracker.set_image(TrackerInput {
-                                rgb: &frame.rgb[..3 * n],
-                                depth: &frame.depth[..n],
+                                rgb: frame.rgb_image(),
+                                depth: frame.depth_image(),
                                 depth_scale: frame.depth_scale as f32,
                             })?;
                             current = c;
@@ -559,10 +557,9 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
             let mut tracker = Tracker::new(model.clone(), scene.clone(), camera, params);
             for (c, q) in configs.iter().enumerate() {
                 sim.render_into(q, &mut frame);
-                let n = (camera.width * camera.height) as usize;
                 tracker.set_image(TrackerInput {
-                    rgb: &frame.rgb[..3 * n],
-                    depth: &frame.depth[..n],
+                    rgb: frame.rgb_image(),
+                    depth: frame.depth_image(),
                     depth_scale: frame.depth_scale as f32,
                 })?;
                 let bounds = tracker.joint_bounds(cam, q).unwrap_or_default();

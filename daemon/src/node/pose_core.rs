@@ -327,7 +327,6 @@ impl PoseCore {
                     ..self.params
                 });
             }
-            let n = (k.width * k.height) as usize;
             // Joints nearest in time to the frame.
             match self
                 .history
@@ -341,8 +340,8 @@ impl PoseCore {
                 }
             }
             let input = TrackerInput {
-                rgb: &f.rgb[..3 * n],
-                depth: &f.depth[..n],
+                rgb: f.rgb_image(),
+                depth: f.depth_image(),
                 depth_scale: f.depth_scale as f32,
             };
             estimated = t.set_image(input).is_ok()

@@ -112,6 +112,42 @@ impl Matcher {
                 camera_point: x,
             });
         }
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("popcnt") {
+            // SAFETY: the CPU has POPCNT (just detected).
+            unsafe { self.match_candidates_popcnt(db, image, params, out) };
+            return;
+        }
+        self.match_candidates(db, image, params, out);
+    }
+
+    /// [`Self::match_candidates`] compiled with the POPCNT instruction: the Hamming distances
+    /// are most of the matching, and the x86-64 baseline counts bits in a dozen instructions
+    /// per word instead of one.
+    ///
+    /// # Safety
+    /// The CPU must have POPCNT.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "popcnt")]
+    unsafe fn match_candidates_popcnt(
+        &self,
+        db: &KeypointDatabase,
+        image: &[Keypoint],
+        params: &MatchParams,
+        out: &mut Vec<KeypointMatch>,
+    ) {
+        self.match_candidates(db, image, params, out);
+    }
+
+    /// Each image keypoint's best candidate, kept when it passes the tests.
+    #[inline(always)]
+    fn match_candidates(
+        &self,
+        db: &KeypointDatabase,
+        image: &[Keypoint],
+        params: &MatchParams,
+        out: &mut Vec<KeypointMatch>,
+    ) {
         let r2 = params.max_pixel_distance * params.max_pixel_distance;
         let same2 = (params.same_place_m as f64).powi(2);
         for (ii, kp) in image.iter().enumerate() {

@@ -113,6 +113,7 @@ pub struct Keypoint {
 }
 
 /// Hamming distance of two descriptors: the number of differing bits (0 to 256).
+#[inline(always)]
 pub fn hamming(a: &[u64; 4], b: &[u64; 4]) -> u32 {
     a.iter().zip(b).map(|(x, y)| (x ^ y).count_ones()).sum()
 }

@@ -56,6 +56,9 @@ pub struct KeypointMatch {
 /// A model keypoint the current estimate says could be seen: where and how large.
 #[derive(Debug, Clone, Copy)]
 struct Candidate {
+    /// The model keypoint's descriptor, copied: read for every image keypoint, and the
+    /// database entries it came from are scattered over megabytes.
+    descriptor: [u64; 4],
     model: usize,
     pixel: [f32; 2],
     size_px: f32,
@@ -106,6 +109,7 @@ impl Matcher {
             }
             let p = camera.project(x.as_vec3());
             self.candidates.push(Candidate {
+                descriptor: k.descriptor,
                 model: i,
                 pixel: [p.x, p.y],
                 size_px: k.metric_size * camera.fx / x.z as f32,
@@ -115,10 +119,10 @@ impl Matcher {
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("popcnt") {
             // SAFETY: the CPU has POPCNT (just detected).
-            unsafe { self.match_candidates_popcnt(db, image, params, out) };
+            unsafe { self.match_candidates_popcnt(image, params, out) };
             return;
         }
-        self.match_candidates(db, image, params, out);
+        self.match_candidates(image, params, out);
     }
 
     /// [`Self::match_candidates`] compiled with the POPCNT instruction: the Hamming distances
@@ -131,19 +135,17 @@ impl Matcher {
     #[target_feature(enable = "popcnt")]
     unsafe fn match_candidates_popcnt(
         &self,
-        db: &KeypointDatabase,
         image: &[Keypoint],
         params: &MatchParams,
         out: &mut Vec<KeypointMatch>,
     ) {
-        self.match_candidates(db, image, params, out);
+        self.match_candidates(image, params, out);
     }
 
     /// Each image keypoint's best candidate, kept when it passes the tests.
     #[inline(always)]
     fn match_candidates(
         &self,
-        db: &KeypointDatabase,
         image: &[Keypoint],
         params: &MatchParams,
         out: &mut Vec<KeypointMatch>,
@@ -162,7 +164,7 @@ impl Matcher {
                 if !(s <= params.scale_tolerance && s * params.scale_tolerance >= 1.0) {
                     continue;
                 }
-                let d = hamming(&kp.descriptor, &db.keypoints[c.model].descriptor);
+                let d = hamming(&kp.descriptor, &c.descriptor);
                 // The second best counts only at another place than the best.
                 let elsewhere = |bi: usize| {
                     self.candidates[bi]

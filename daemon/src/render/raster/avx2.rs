@@ -300,9 +300,11 @@ mod x86 {
         let min_inv_z = _mm256_set1_ps(draw.min_inv_z);
         let mut iz_out = [0f32; LANES];
         let mut pixel_out = [0i32; LANES];
-        // The unchecked writes below rely on this.
+        // The unchecked writes below rely on this (and the pixel indices, kept in i32 lanes,
+        // on the image having fewer than 2^31 pixels).
         let pixels = (w as usize) * (h as usize);
         assert!(target.inv_depth.len() == pixels && target.link.len() == pixels);
+        assert!(pixels <= i32::MAX as usize);
         let mut boxes = [[0i32; LANES]; 4];
         let eye = draw
             .eye

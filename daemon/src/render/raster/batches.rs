@@ -26,10 +26,8 @@ pub(crate) struct TriangleBatches {
     /// the first vertex), for the vector vertex transform.
     pub(crate) positions: Vec<[[f32; LANES]; 3]>,
     /// Per batch, the cone of its triangles' normals, for skipping batches that face wholly
-    /// away from the camera; empty for meshes drawn double-sided.
-    pub(crate) cones: Vec<NormalCone>,
-    /// The same cones eight batches at a time, field by field, for the vector pass's test
-    /// of eight batches at once.
+    /// away from the camera, stored eight batches at a time field by field (the vector pass
+    /// tests eight at once, the scalar path one lane); empty for meshes drawn double-sided.
     pub(crate) cone_lanes: Vec<ConeLanes>,
     /// Triangles held.
     pub(crate) count: usize,
@@ -81,7 +79,7 @@ impl TriangleBatches {
                 b
             })
             .collect();
-        let cones = if cull {
+        let cones: Vec<NormalCone> = if cull {
             triangles
                 .chunks(LANES)
                 .map(|chunk| NormalCone::of(&mesh.positions, chunk))
@@ -93,7 +91,6 @@ impl TriangleBatches {
         Some(Self {
             batches,
             positions,
-            cones,
             cone_lanes,
             count: triangles.len(),
             vertices_needed,
@@ -107,8 +104,8 @@ impl TriangleBatches {
         self.count == mesh.triangles.len()
             && self.vertices_needed <= mesh.positions.len()
             && self.positions.len() == mesh.positions.len().div_ceil(LANES)
-            && (self.cones.is_empty() || self.cones.len() == self.batches.len())
-            && self.cone_lanes.len() == self.cones.len().div_ceil(LANES)
+            && (self.cone_lanes.is_empty()
+                || self.cone_lanes.len() == self.batches.len().div_ceil(LANES))
     }
 
     /// Triangles in batch `k`.
@@ -129,7 +126,11 @@ impl TriangleBatches {
     /// without an eye.
     #[inline(always)]
     pub(crate) fn faces_away(&self, k: usize, eye: Option<Vec3>) -> bool {
-        eye.is_some_and(|e| self.cones.get(k).is_some_and(|c| c.faces_away(e)))
+        eye.is_some_and(|e| {
+            self.cone_lanes
+                .get(k / LANES)
+                .is_some_and(|c| c.lane(k % LANES).faces_away(e))
+        })
     }
 }
 
@@ -243,6 +244,17 @@ impl ConeLanes {
             l.reach[k] = c.reach;
         }
         l
+    }
+
+    /// The cone of the batch in lane `k`.
+    #[inline(always)]
+    fn lane(&self, k: usize) -> NormalCone {
+        NormalCone {
+            center: Vec3::new(self.center[0][k], self.center[1][k], self.center[2][k]),
+            axis: Vec3::new(self.axis[0][k], self.axis[1][k], self.axis[2][k]),
+            sin: self.sin[k],
+            reach: self.reach[k],
+        }
     }
 }
 

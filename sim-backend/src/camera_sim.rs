@@ -241,11 +241,12 @@ impl CameraSim {
         frame.intrinsics = c.intrinsics();
         frame.depth_scale = 0.001;
         let (w, h) = (c.width, c.height);
+        self.sensor.begin_frame();
         for v in 0..h {
             for u in 0..w {
                 let i = (v * w + u) as usize;
                 let z = self.target.depth(u, v).map(f64::from);
-                frame.depth[i] = self.sensor.measure_mm(z, self.target.edges[i] != 0);
+                frame.depth[i] = self.sensor.measure_mm(z, self.target.edges[i] != 0, i);
                 let rgb = match self.target.link_at(u, v) {
                     None => BACKGROUND_RGB.map(|x| x * (0.85 + 0.15 * v as f32 / h as f32)),
                     Some(l) => {

@@ -10,7 +10,7 @@
 //! - the normal cones of eight batches are tested at once, and a batch facing wholly away is
 //!   skipped before its corners are read;
 //! - triangles are sorted eight at a time, with the scalar path's integer tests and fill
-//!   rule, and those whose box holds at most 4×4 centres are scanned in the same lanes, down
+//!   rule, and those whose box holds at most 10×10 centres are scanned in the same lanes, down
 //!   to the 1/z of each candidate pixel (same operations in the same order, so the same
 //!   bits); only the depth test and write are scalar (and branch-free), one per covered
 //!   pixel;

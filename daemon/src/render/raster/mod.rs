@@ -14,12 +14,12 @@ const SUBPIXEL: f32 = 256.0;
 const SUBPIXEL_I: i64 = 256;
 
 /// Triangles whose pixel box spans at most this many columns and rows beyond its first
-/// (4×4 centres) are scanned without plane set-up, by both paths. (10×10 took the Panda's
-/// frame from 1.62 to 1.52 ms and the iiwa's from 0.78 to 0.67 ms, with depth against ray
-/// casting unchanged, but moved `glance experiment vvs`'s Table I: rotation over seeds 1–3
-/// 0.39° → 0.45° on the embedded robot, 0.41° → 0.43° on the iiwa. Not kept until that is
-/// understood.)
-const SMALL_SPAN: i64 = 3;
+/// (10×10 centres) are scanned without plane set-up, by both paths. (The vector pass scans
+/// these in lanes over the largest box of a batch; 10×10 against 4×4 took the Panda's frame
+/// from 1.69 to 1.56 ms and the iiwa's from 0.80 to 0.68 ms: fewer triangles reach the
+/// scalar set-up, and 8×8 or 16×16 were no better. The two 1/z formulas differ in the last
+/// bits, which moves single VVS runs but not their means; README, "10×10 boxes".)
+const SMALL_SPAN: i64 = 9;
 
 /// Largest |screen coordinate| kept, 1/256 px: 2^30, so that 32-bit coordinates never wrap.
 const SCREEN_LIMIT: f32 = (1i64 << 30) as f32;
@@ -416,7 +416,7 @@ fn fill(
     let mut fragments = 0;
     target.mark_dirty(min_x as u16, max_x as u16, min_y as usize, max_y as usize);
     if width as i64 <= SMALL_SPAN && max_y - min_y <= SMALL_SPAN {
-        // At most 4×4 centres, the common case of a dense mesh: test them and interpolate
+        // At most 10×10 centres, the common case of a dense mesh: test them and interpolate
         // 1/z from the barycentric weights, with no plane set-up. (The vector pass draws
         // these boxes itself, with the same operations.)
         let inv_area = 1.0 / edge(&v0, &v1, v2.xi(), v2.yi()) as f32;

@@ -170,6 +170,24 @@ mod x86 {
         _mm256_movemask_ps(_mm256_castsi256_ps(m)) as u32
     }
 
+    /// The largest of the eight lanes.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn max_lane(v: __m256i) -> i32 {
+        let m = _mm_max_epi32(_mm256_castsi256_si128(v), _mm256_extracti128_si256::<1>(v));
+        let m = _mm_max_epi32(m, _mm_shuffle_epi32::<0b01_00_11_10>(m));
+        _mm_cvtsi128_si32(_mm_max_epi32(m, _mm_shuffle_epi32::<0b10_11_00_01>(m)))
+    }
+
+    /// The smallest of the eight lanes.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn min_lane(v: __m256i) -> i32 {
+        let m = _mm_min_epi32(_mm256_castsi256_si128(v), _mm256_extracti128_si256::<1>(v));
+        let m = _mm_min_epi32(m, _mm_shuffle_epi32::<0b01_00_11_10>(m));
+        _mm_cvtsi128_si32(_mm_min_epi32(m, _mm_shuffle_epi32::<0b10_11_00_01>(m)))
+    }
+
     /// Lanes set in `m`, counted.
     #[inline]
     #[target_feature(enable = "avx2")]
@@ -305,7 +323,6 @@ mod x86 {
         let pixels = (w as usize) * (h as usize);
         assert!(target.inv_depth.len() == pixels && target.link.len() == pixels);
         assert!(pixels <= i32::MAX as usize);
-        let mut boxes = [[0i32; LANES]; 4];
         let eye = draw
             .eye
             .filter(|_| !b.cone_lanes.is_empty())
@@ -414,27 +431,18 @@ mod x86 {
             let scanned = bits(cand);
             stats.scanned += u64::from(scanned.count_ones());
             if scanned != 0 {
-                // SAFETY: eight i32 into each [i32; 8].
-                unsafe {
-                    _mm256_storeu_si256(boxes[0].as_mut_ptr().cast(), cx0);
-                    _mm256_storeu_si256(boxes[1].as_mut_ptr().cast(), cx1);
-                    _mm256_storeu_si256(boxes[2].as_mut_ptr().cast(), cy0);
-                    _mm256_storeu_si256(boxes[3].as_mut_ptr().cast(), cy1);
-                }
-                let (mut columns, mut rows) = (0, 0);
-                let mut lanes = scanned;
-                while lanes != 0 {
-                    let l = lanes.trailing_zeros() as usize;
-                    lanes &= lanes - 1;
-                    columns = columns.max(boxes[1][l] - boxes[0][l]);
-                    rows = rows.max(boxes[3][l] - boxes[2][l]);
-                    target.mark_dirty(
-                        boxes[0][l] as u16,
-                        boxes[1][l] as u16,
-                        boxes[2][l] as usize,
-                        boxes[3][l] as usize,
-                    );
-                }
+                // The largest box of the batch, and the union of the boxes marked dirty
+                // once: a batch's triangles are neighbours (`coherent_order`), so the union
+                // adds little to clear, and one mark per batch instead of one per row of
+                // every triangle was about 10 % of this pass.
+                let (low, high) = (_mm256_set1_epi32(i32::MIN), _mm256_set1_epi32(i32::MAX));
+                let columns = max_lane(_mm256_blendv_epi8(low, span_x, cand));
+                let rows = max_lane(_mm256_blendv_epi8(low, span_y, cand));
+                let first = min_lane(_mm256_blendv_epi8(high, cx0, cand));
+                let last = max_lane(_mm256_blendv_epi8(low, cx1, cand));
+                let top = min_lane(_mm256_blendv_epi8(high, cy0, cand));
+                let bottom = max_lane(_mm256_blendv_epi8(low, cy1, cand));
+                target.mark_dirty(first as u16, last as u16, top as usize, bottom as usize);
                 // Fill order (edge(v0, v1, v2) > 0): swap the second and third corners where
                 // the area is negative.
                 let neg_ps = _mm256_castsi256_ps(negative);

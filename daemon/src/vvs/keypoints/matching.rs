@@ -53,15 +53,15 @@ pub struct KeypointMatch {
     pub distance: u32,
 }
 
-/// A model keypoint the current estimate says could be seen: where and how large.
+/// A model keypoint the current estimate says could be seen. Where and how large it would
+/// be are kept apart, in [`Matcher`]'s columns: the tests on them reject most candidates, and
+/// read from columns they run eight at a time.
 #[derive(Debug, Clone, Copy)]
 struct Candidate {
     /// The model keypoint's descriptor, copied: read for every image keypoint, and the
     /// database entries it came from are scattered over megabytes.
     descriptor: [u64; 4],
     model: usize,
-    pixel: [f32; 2],
-    size_px: f32,
     camera_point: DVec3,
 }
 
@@ -69,7 +69,51 @@ struct Candidate {
 #[derive(Debug, Clone, Default)]
 pub struct Matcher {
     candidates: Vec<Candidate>,
+    /// Predicted pixel column, row and detection size of each candidate, px.
+    pixel_x: Vec<f32>,
+    pixel_y: Vec<f32>,
+    size_px: Vec<f32>,
     link_eyes: Vec<DVec3>,
+}
+
+/// The best and second-best candidate of one image keypoint so far.
+struct Best {
+    best: Option<(u32, usize)>,
+    second: u32,
+}
+
+impl Best {
+    const NONE: Self = Self {
+        best: None,
+        second: u32::MAX,
+    };
+
+    /// Offers candidate `ci` at Hamming distance `d`; the second best counts only at another
+    /// place than the best.
+    #[inline(always)]
+    fn offer(&mut self, d: u32, ci: usize, candidates: &[Candidate], same2: f64) {
+        let elsewhere = |bi: usize| {
+            candidates[bi]
+                .camera_point
+                .distance_squared(candidates[ci].camera_point)
+                > same2
+        };
+        match self.best {
+            Some((bd, bi)) if d >= bd => {
+                if elsewhere(bi) {
+                    self.second = self.second.min(d);
+                }
+            }
+            _ => {
+                if let Some((bd, bi)) = self.best
+                    && elsewhere(bi)
+                {
+                    self.second = self.second.min(bd);
+                }
+                self.best = Some((d, ci));
+            }
+        }
+    }
 }
 
 impl Matcher {
@@ -93,6 +137,9 @@ impl Matcher {
         );
         let cos_max = params.max_view_angle_deg.to_radians().cos() as f64;
         self.candidates.clear();
+        self.pixel_x.clear();
+        self.pixel_y.clear();
+        self.size_px.clear();
         for (i, k) in db.keypoints.iter().enumerate() {
             let l = k.link as usize;
             let Some(c) = camera_from_link.get(l) else {
@@ -111,10 +158,17 @@ impl Matcher {
             self.candidates.push(Candidate {
                 descriptor: k.descriptor,
                 model: i,
-                pixel: [p.x, p.y],
-                size_px: k.metric_size * camera.fx / x.z as f32,
                 camera_point: x,
             });
+            self.pixel_x.push(p.x);
+            self.pixel_y.push(p.y);
+            self.size_px.push(k.metric_size * camera.fx / x.z as f32);
+        }
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("popcnt") {
+            // SAFETY: the CPU has AVX2 and POPCNT (just detected).
+            unsafe { self.match_candidates_avx2(image, params, out) };
+            return;
         }
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("popcnt") {
@@ -123,6 +177,99 @@ impl Matcher {
             return;
         }
         self.match_candidates(image, params, out);
+    }
+
+    /// Whether candidate `ci` passes the position and size tests for image keypoint `kp`.
+    #[inline(always)]
+    fn plausible(&self, kp: &Keypoint, ci: usize, r2: f32, tolerance: f32) -> bool {
+        let (dx, dy) = (self.pixel_x[ci] - kp.x, self.pixel_y[ci] - kp.y);
+        if dx * dx + dy * dy > r2 {
+            return false;
+        }
+        let s = kp.size / self.size_px[ci];
+        s <= tolerance && s * tolerance >= 1.0
+    }
+
+    /// [`Self::match_candidates`] with the position and size tests run on eight candidates at
+    /// once (the same operations in the same order, so the same matches), and POPCNT for the
+    /// Hamming distances of those that pass.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and POPCNT.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,popcnt")]
+    unsafe fn match_candidates_avx2(
+        &self,
+        image: &[Keypoint],
+        params: &MatchParams,
+        out: &mut Vec<KeypointMatch>,
+    ) {
+        use std::arch::x86_64::*;
+        let r2 = params.max_pixel_distance * params.max_pixel_distance;
+        let same2 = (params.same_place_m as f64).powi(2);
+        let n = self.candidates.len();
+        let whole = n - n % 8;
+        let (vr2, tol, one) = (
+            _mm256_set1_ps(r2),
+            _mm256_set1_ps(params.scale_tolerance),
+            _mm256_set1_ps(1.0),
+        );
+        for (ii, kp) in image.iter().enumerate() {
+            let mut best = Best::NONE;
+            let (kx, ky, ks) = (
+                _mm256_set1_ps(kp.x),
+                _mm256_set1_ps(kp.y),
+                _mm256_set1_ps(kp.size),
+            );
+            for base in (0..whole).step_by(8) {
+                // SAFETY: base + 8 <= n, the length of the three columns.
+                let (x, y, size) = unsafe {
+                    (
+                        _mm256_loadu_ps(self.pixel_x.as_ptr().add(base)),
+                        _mm256_loadu_ps(self.pixel_y.as_ptr().add(base)),
+                        _mm256_loadu_ps(self.size_px.as_ptr().add(base)),
+                    )
+                };
+                let (dx, dy) = (_mm256_sub_ps(x, kx), _mm256_sub_ps(y, ky));
+                let d2 = _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy));
+                // `!(d2 > r2)`, as the scalar test: unordered (NaN) passes it.
+                let near = _mm256_cmp_ps::<_CMP_NGT_UQ>(d2, vr2);
+                let s = _mm256_div_ps(ks, size);
+                let sized = _mm256_and_ps(
+                    _mm256_cmp_ps::<_CMP_LE_OQ>(s, tol),
+                    _mm256_cmp_ps::<_CMP_GE_OQ>(_mm256_mul_ps(s, tol), one),
+                );
+                let mut lanes = _mm256_movemask_ps(_mm256_and_ps(near, sized)) as u32;
+                while lanes != 0 {
+                    let ci = base + lanes.trailing_zeros() as usize;
+                    lanes &= lanes - 1;
+                    let d = hamming(&kp.descriptor, &self.candidates[ci].descriptor);
+                    best.offer(d, ci, &self.candidates, same2);
+                }
+            }
+            for ci in whole..n {
+                if self.plausible(kp, ci, r2, params.scale_tolerance) {
+                    let d = hamming(&kp.descriptor, &self.candidates[ci].descriptor);
+                    best.offer(d, ci, &self.candidates, same2);
+                }
+            }
+            self.keep(ii, best, params, out);
+        }
+    }
+
+    /// Keeps image keypoint `ii`'s best candidate when it passes the distance and ratio tests.
+    #[inline(always)]
+    fn keep(&self, ii: usize, best: Best, params: &MatchParams, out: &mut Vec<KeypointMatch>) {
+        if let Some((d, ci)) = best.best
+            && d <= params.max_distance
+            && (best.second == u32::MAX || (d as f32) < params.ratio * best.second as f32)
+        {
+            out.push(KeypointMatch {
+                image: ii,
+                model: self.candidates[ci].model,
+                distance: d,
+            });
+        }
     }
 
     /// [`Self::match_candidates`] compiled with the POPCNT instruction: the Hamming distances
@@ -153,51 +300,14 @@ impl Matcher {
         let r2 = params.max_pixel_distance * params.max_pixel_distance;
         let same2 = (params.same_place_m as f64).powi(2);
         for (ii, kp) in image.iter().enumerate() {
-            let mut best: Option<(u32, usize)> = None;
-            let mut second = u32::MAX;
-            for (ci, c) in self.candidates.iter().enumerate() {
-                let (dx, dy) = (c.pixel[0] - kp.x, c.pixel[1] - kp.y);
-                if dx * dx + dy * dy > r2 {
-                    continue;
-                }
-                let s = kp.size / c.size_px;
-                if !(s <= params.scale_tolerance && s * params.scale_tolerance >= 1.0) {
-                    continue;
-                }
-                let d = hamming(&kp.descriptor, &c.descriptor);
-                // The second best counts only at another place than the best.
-                let elsewhere = |bi: usize| {
-                    self.candidates[bi]
-                        .camera_point
-                        .distance_squared(c.camera_point)
-                        > same2
-                };
-                match best {
-                    Some((bd, bi)) if d >= bd => {
-                        if elsewhere(bi) {
-                            second = second.min(d);
-                        }
-                    }
-                    _ => {
-                        if let Some((bd, bi)) = best
-                            && elsewhere(bi)
-                        {
-                            second = second.min(bd);
-                        }
-                        best = Some((d, ci));
-                    }
+            let mut best = Best::NONE;
+            for ci in 0..self.candidates.len() {
+                if self.plausible(kp, ci, r2, params.scale_tolerance) {
+                    let d = hamming(&kp.descriptor, &self.candidates[ci].descriptor);
+                    best.offer(d, ci, &self.candidates, same2);
                 }
             }
-            if let Some((d, ci)) = best
-                && d <= params.max_distance
-                && (second == u32::MAX || (d as f32) < params.ratio * second as f32)
-            {
-                out.push(KeypointMatch {
-                    image: ii,
-                    model: self.candidates[ci].model,
-                    distance: d,
-                });
-            }
+            self.keep(ii, best, params, out);
         }
     }
 }
@@ -304,5 +414,65 @@ mod tests {
         db.keypoints[1].position = db.keypoints[0].position;
         Matcher::default().match_into(&db, &image, &poses, &camera, &strict, &mut out);
         assert_eq!(out.len(), 1);
+    }
+
+    #[test]
+    fn the_vector_tests_keep_the_same_matches_as_the_scalar_ones() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if !(std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("popcnt")) {
+                eprintln!("no AVX2 and POPCNT on this CPU: one path only, nothing to compare");
+                return;
+            }
+            // 1003 candidates (not a multiple of eight) over the image, descriptors from 60
+            // prototypes so that the ratio test has rivals; image keypoints near some of them.
+            let mut rng = 0x2545_f491_4f6c_dd1du64;
+            let mut next = move || {
+                rng ^= rng << 13;
+                rng ^= rng >> 7;
+                rng ^= rng << 17;
+                (rng >> 11) as f32 / (1u64 << 53) as f32
+            };
+            let mut m = Matcher::default();
+            for ci in 0..1003 {
+                let mut d = descriptor((next() * 60.0) as u64);
+                d[(ci % 4) as usize] ^= 1 << (ci % 64);
+                m.candidates.push(Candidate {
+                    descriptor: d,
+                    model: ci,
+                    camera_point: DVec3::new(next() as f64, next() as f64, 1.0 + next() as f64),
+                });
+                m.pixel_x.push(640.0 * next());
+                m.pixel_y.push(480.0 * next());
+                m.size_px.push(8.0 + 40.0 * next());
+            }
+            let image: Vec<Keypoint> = (0..300)
+                .map(|i| {
+                    let c = (next() * 1003.0) as usize;
+                    let mut descriptor = m.candidates[c].descriptor;
+                    descriptor[1] ^= (i as u64) & 0xff;
+                    Keypoint {
+                        x: m.pixel_x[c] + 300.0 * (next() - 0.5),
+                        y: m.pixel_y[c] + 300.0 * (next() - 0.5),
+                        level: 0,
+                        size: m.size_px[c] * (0.5 + 1.5 * next()),
+                        angle: 0.0,
+                        response: 1.0,
+                        descriptor,
+                    }
+                })
+                .collect();
+            let params = MatchParams::default();
+            let (mut scalar, mut vector) = (Vec::new(), Vec::new());
+            m.match_candidates(&image, &params, &mut scalar);
+            // SAFETY: the CPU has AVX2 and POPCNT (checked above).
+            unsafe { m.match_candidates_avx2(&image, &params, &mut vector) };
+            assert!(
+                scalar.len() > 50,
+                "{} matches: too few to compare",
+                scalar.len()
+            );
+            assert_eq!(scalar, vector);
+        }
     }
 }

@@ -436,7 +436,7 @@ mod tests {
             let mut m = Matcher::default();
             for ci in 0..1003 {
                 let mut d = descriptor((next() * 60.0) as u64);
-                d[(ci % 4) as usize] ^= 1 << (ci % 64);
+                d[ci % 4] ^= 1 << (ci % 64);
                 m.candidates.push(Candidate {
                     descriptor: d,
                     model: ci,

@@ -179,15 +179,28 @@ impl Matcher {
         self.match_candidates(image, params, out);
     }
 
-    /// Whether candidate `ci` passes the position and size tests for image keypoint `kp`.
+    /// Offers `kp` each candidate of `range` that passes the position and size tests.
     #[inline(always)]
-    fn plausible(&self, kp: &Keypoint, ci: usize, r2: f32, tolerance: f32) -> bool {
-        let (dx, dy) = (self.pixel_x[ci] - kp.x, self.pixel_y[ci] - kp.y);
-        if dx * dx + dy * dy > r2 {
-            return false;
+    fn offer_each(
+        &self,
+        kp: &Keypoint,
+        range: std::ops::Range<usize>,
+        params: &MatchParams,
+        best: &mut Best,
+    ) {
+        let r2 = params.max_pixel_distance * params.max_pixel_distance;
+        let (tolerance, same2) = (params.scale_tolerance, (params.same_place_m as f64).powi(2));
+        for ci in range {
+            let (dx, dy) = (self.pixel_x[ci] - kp.x, self.pixel_y[ci] - kp.y);
+            if dx * dx + dy * dy > r2 {
+                continue;
+            }
+            let s = kp.size / self.size_px[ci];
+            if s <= tolerance && s * tolerance >= 1.0 {
+                let d = hamming(&kp.descriptor, &self.candidates[ci].descriptor);
+                best.offer(d, ci, &self.candidates, same2);
+            }
         }
-        let s = kp.size / self.size_px[ci];
-        s <= tolerance && s * tolerance >= 1.0
     }
 
     /// [`Self::match_candidates`] with the position and size tests run on eight candidates at
@@ -247,12 +260,7 @@ impl Matcher {
                     best.offer(d, ci, &self.candidates, same2);
                 }
             }
-            for ci in whole..n {
-                if self.plausible(kp, ci, r2, params.scale_tolerance) {
-                    let d = hamming(&kp.descriptor, &self.candidates[ci].descriptor);
-                    best.offer(d, ci, &self.candidates, same2);
-                }
-            }
+            self.offer_each(kp, whole..n, params, &mut best);
             self.keep(ii, best, params, out);
         }
     }
@@ -297,16 +305,9 @@ impl Matcher {
         params: &MatchParams,
         out: &mut Vec<KeypointMatch>,
     ) {
-        let r2 = params.max_pixel_distance * params.max_pixel_distance;
-        let same2 = (params.same_place_m as f64).powi(2);
         for (ii, kp) in image.iter().enumerate() {
             let mut best = Best::NONE;
-            for ci in 0..self.candidates.len() {
-                if self.plausible(kp, ci, r2, params.scale_tolerance) {
-                    let d = hamming(&kp.descriptor, &self.candidates[ci].descriptor);
-                    best.offer(d, ci, &self.candidates, same2);
-                }
-            }
+            self.offer_each(kp, 0..self.candidates.len(), params, &mut best);
             self.keep(ii, best, params, out);
         }
     }

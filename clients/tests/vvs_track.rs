@@ -178,3 +178,63 @@ fn experiment_vvs_writes_the_table_and_mostly_succeeds_with_depth() {
     assert!(table.contains("## Joint estimation"));
     assert!(dir.path().join("joints.csv").is_file());
 }
+
+#[test]
+fn experiment_vvs_pools_seeds_and_each_seed_runs_as_it_would_alone() {
+    let run = |seeds: &str, dir: &std::path::Path| {
+        let out = Command::new(env!("CARGO_BIN_EXE_glance"))
+            .args([
+                "experiment",
+                "vvs",
+                "--offsets",
+                "1",
+                "--convergence-runs",
+                "0",
+                "--joint-runs",
+                "0",
+                "--no-keypoints",
+                "--seed",
+                "4",
+                "--seeds",
+                seeds,
+                "--out",
+            ])
+            .arg(dir)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        std::fs::read_to_string(dir.join("trials.csv")).unwrap()
+    };
+    let (one, two) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let alone = run("1", one.path());
+    let pooled = run("2", two.path());
+    let header = pooled.lines().next().unwrap();
+    let seed_col = header.split(',').position(|c| c == "seed").unwrap();
+    let seed_of = |l: &str| l.split(',').nth(seed_col).unwrap().to_string();
+    // 5 configurations × 1 offset × 2 feature sets per seed.
+    let rows: Vec<&str> = pooled.lines().skip(1).collect();
+    assert_eq!(rows.len(), 20);
+    assert_eq!(rows.iter().filter(|l| seed_of(l) == "5").count(), 10);
+    // Seed 4's runs in the pool are the runs of seed 4 alone.
+    let first: Vec<&str> = rows.iter().copied().filter(|l| seed_of(l) == "4").collect();
+    assert_eq!(first, alone.lines().skip(1).collect::<Vec<_>>());
+    let table = std::fs::read_to_string(two.path().join("table.md")).unwrap();
+    assert!(table.contains("| embedded | 2-D + 3-D | "), "{table}");
+    assert!(table.contains("/10 |"), "{table}");
+    assert!(table.contains("seeds 4–5 pooled"), "{table}");
+}
+
+#[test]
+fn experiment_vvs_refuses_zero_seeds() {
+    let out = Command::new(env!("CARGO_BIN_EXE_glance"))
+        .args(["experiment", "vvs", "--seeds", "0"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--seeds"), "{err}");
+}

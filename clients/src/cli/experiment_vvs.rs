@@ -44,6 +44,12 @@ pub struct ExperimentVvsArgs {
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Table I over this many seeds (`--seed`, `--seed` + 1, …; each its own configurations,
+    /// offsets, camera noise and keypoint database), pooled: one seed's 50 runs move by about
+    /// ±0.1° of rotation with any last-bit change of the renders. The convergence and joint
+    /// studies run on the first seed.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    pub seeds: u64,
     /// Runs per level of the convergence study (paper C, Fig. 5: rotation only,
     /// translation only and both, 2–10 cm and 2–10°); 0 skips it.
     #[arg(long, default_value_t = 10)]
@@ -239,6 +245,7 @@ fn convergence_plot(path: &std::path::Path, robot: &str, levels: &[&Level]) -> a
 #[derive(Debug, Serialize)]
 struct Trial {
     robot: String,
+    seed: u64,
     config: usize,
     offset: usize,
     features: &'static str,
@@ -337,6 +344,188 @@ fn write_outlines(
     Ok(())
 }
 
+/// One robot of the experiment: what every seed's runs share.
+struct RobotRun<'a> {
+    /// Position in the robot list (each robot its own random stream).
+    index: usize,
+    name: &'a str,
+    /// The simulator's model (finer than the tracker's for the embedded robot).
+    sim_robot: &'a RobotModel,
+    /// The tracker's model and its rendering scene.
+    model: &'a RobotModel,
+    scene: &'a RenderScene,
+    /// Arm joints varied by the configurations.
+    arm: usize,
+    /// True camera-from-base pose.
+    cam: DAffine3,
+}
+
+/// One seed's simulated camera, random stream, trackers (2-D and 2-D + 3-D) and the five
+/// joint configurations its Table I runs drew.
+struct SeedRun {
+    seed: u64,
+    rng: SmallRng,
+    sim: CameraSim,
+    trackers: Vec<(&'static str, Tracker)>,
+    configs: Vec<Vec<f64>>,
+}
+
+impl SeedRun {
+    fn new(args: &ExperimentVvsArgs, robot: &RobotRun, seed: u64) -> anyhow::Result<Self> {
+        let RobotRun {
+            index,
+            name,
+            sim_robot,
+            model,
+            scene,
+            cam,
+            ..
+        } = *robot;
+        // One random stream per robot: adding a robot leaves the others' runs unchanged.
+        let rng =
+            SmallRng::seed_from_u64(seed ^ (index as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        let mut sim = CameraSim::with_robot(sim_robot.clone(), cam, seed);
+        if args.flat_shading {
+            sim.set_shading(Shading::Flat);
+        }
+        let camera = *sim.camera();
+        let database = (!args.no_keypoints).then(|| {
+            let configs = sample_configurations(model, args.keypoint_configurations, seed ^ 0x6b70);
+            let params = DatabaseParams {
+                views: args.keypoint_views,
+                ..DatabaseParams::default()
+            };
+            let t0 = std::time::Instant::now();
+            let db = KeypointDatabase::build(model, scene, &camera, &configs, &params, |_, _| {});
+            eprintln!(
+                "{name}, seed {seed}: keypoint database of {} keypoints from {} renders in {:.1} s",
+                db.keypoints.len(),
+                configs.len() * params.views,
+                t0.elapsed().as_secs_f64()
+            );
+            db
+        });
+        let trackers: Vec<(&'static str, Tracker)> = [("2-D", 0usize), ("2-D + 3-D", 400)]
+            .into_iter()
+            .map(|(label, surface)| {
+                let params = ServoParams {
+                    surface_points: surface,
+                    refine_edge_weight: args.refine_edge_weight,
+                    coarse_search: args.coarse_search,
+                    ..ServoParams::default()
+                };
+                let mut t = Tracker::new(model.clone(), scene.clone(), camera, params);
+                if let Some(db) = &database {
+                    t.set_keypoints(db.clone(), KeypointParams::default())
+                        .context("keypoint database")?;
+                }
+                Ok((label, t))
+            })
+            .collect::<anyhow::Result<_>>()?;
+        Ok(Self {
+            seed,
+            rng,
+            sim,
+            trackers,
+            configs: Vec::new(),
+        })
+    }
+
+    /// Table I for this seed: five configurations × `--offsets` starts, both feature sets,
+    /// into `trials`; the edges' bias at the true pose of each configuration into
+    /// `edge_bias` when given. The first seed also draws the outlines of its first run.
+    fn table(
+        &mut self,
+        args: &ExperimentVvsArgs,
+        robot: &RobotRun,
+        frame: &mut RgbdFrame,
+        trials: &mut Vec<Trial>,
+        mut edge_bias: Option<&mut Vec<(String, f64)>>,
+    ) -> anyhow::Result<()> {
+        let RobotRun {
+            name,
+            model,
+            scene,
+            arm,
+            cam,
+            ..
+        } = *robot;
+        let Self {
+            seed,
+            rng,
+            sim,
+            trackers,
+            configs,
+        } = self;
+        for c in 0..5 {
+            let q = configuration(model, rng, arm);
+            configs.push(q.clone());
+            sim.render_into(&q, frame);
+            let input = TrackerInput {
+                rgb: frame.rgb_image(),
+                depth: frame.depth_image(),
+                depth_scale: frame.depth_scale as f32,
+            };
+            for (_, t) in trackers.iter_mut() {
+                t.set_image(input)?;
+            }
+            // The edges' bias: mean edge residual at the true pose (the Huber core only).
+            let at_truth: Vec<f64> = trackers[1]
+                .1
+                .residuals_at(cam, &q)
+                .into_iter()
+                .filter(|m| m.edge && m.residual_px.abs() < 3.0)
+                .map(|m| m.residual_px)
+                .collect();
+            if let Some(bias) = edge_bias.as_deref_mut() {
+                bias.push((
+                    name.to_string(),
+                    at_truth.iter().sum::<f64>() / at_truth.len().max(1) as f64,
+                ));
+            }
+            for o in 0..args.offsets {
+                let start = random_offset(
+                    rng,
+                    args.max_offset_mm * 1e-3,
+                    args.max_offset_deg.to_radians(),
+                ) * cam;
+                let (p0, z0, r0) = errors(&start, &cam);
+                for (label, t) in trackers.iter_mut() {
+                    let e = estimate_from(t, start, &q)?;
+                    let (par, perp, rot) = errors(&e.camera_from_base, &cam);
+                    if c == 0 && o == 0 && *label == "2-D + 3-D" && *seed == args.seed {
+                        write_outlines(
+                            &args.out.join(format!("outlines_{name}.png")),
+                            frame,
+                            scene,
+                            &model.forward_kinematics(&q),
+                            &start,
+                            &e.camera_from_base,
+                        )?;
+                    }
+                    trials.push(Trial {
+                        robot: name.to_string(),
+                        seed: *seed,
+                        config: c,
+                        offset: o,
+                        features: label,
+                        initial_mm: (p0 * p0 + z0 * z0).sqrt() * 1e3,
+                        initial_deg: r0,
+                        parallel_mm: par * 1e3,
+                        perpendicular_mm: perp * 1e3,
+                        rotation_deg: rot,
+                        iterations: e.iterations,
+                        converged_flag: e.converged,
+                        success: (par * par + perp * perp).sqrt() < 0.02 && rot < 2.0,
+                    });
+                }
+            }
+            eprintln!("{name}, seed {seed}: configuration {} of 5 done", c + 1);
+        }
+        Ok(())
+    }
+}
+
 /// Runs `glance experiment vvs`.
 pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out)
@@ -362,115 +551,38 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
     let cam = look_at(DVec3::new(1.5, 0.9, 1.1), DVec3::new(0.1, 0.0, 0.55))
         .context("camera placement")?;
     for (index, (name, sim_robot, model, arm)) in robots.iter().enumerate() {
-        // One random stream per robot: adding a robot leaves the others' runs unchanged.
-        let mut rng =
-            SmallRng::seed_from_u64(args.seed ^ (index as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
-        let mut sim = CameraSim::with_robot(sim_robot.clone(), cam, args.seed);
-        if args.flat_shading {
-            sim.set_shading(Shading::Flat);
-        }
         let mut scene = RenderScene::from_robot(model);
         if model.visual_triangle_count() > 20_000 {
             scene = scene.simplified(0.001).0;
         }
-        let camera = *sim.camera();
-        let database = (!args.no_keypoints).then(|| {
-            let configs =
-                sample_configurations(model, args.keypoint_configurations, args.seed ^ 0x6b70);
-            let params = DatabaseParams {
-                views: args.keypoint_views,
-                ..DatabaseParams::default()
-            };
-            let t0 = std::time::Instant::now();
-            let db = KeypointDatabase::build(model, &scene, &camera, &configs, &params, |_, _| {});
-            eprintln!(
-                "{name}: keypoint database of {} keypoints from {} renders in {:.1} s",
-                db.keypoints.len(),
-                configs.len() * params.views,
-                t0.elapsed().as_secs_f64()
-            );
-            db
-        });
-        let mut trackers: Vec<(&'static str, Tracker)> = [("2-D", 0usize), ("2-D + 3-D", 400)]
-            .into_iter()
-            .map(|(label, surface)| {
-                let params = ServoParams {
-                    surface_points: surface,
-                    refine_edge_weight: args.refine_edge_weight,
-                    coarse_search: args.coarse_search,
-                    ..ServoParams::default()
-                };
-                let mut t = Tracker::new(model.clone(), scene.clone(), camera, params);
-                if let Some(db) = &database {
-                    t.set_keypoints(db.clone(), KeypointParams::default())
-                        .context("keypoint database")?;
-                }
-                Ok((label, t))
-            })
-            .collect::<anyhow::Result<_>>()?;
-        let mut configs = Vec::new();
-        for c in 0..5 {
-            let q = configuration(model, &mut rng, *arm);
-            configs.push(q.clone());
-            sim.render_into(&q, &mut frame);
-            let input = TrackerInput {
-                rgb: frame.rgb_image(),
-                depth: frame.depth_image(),
-                depth_scale: frame.depth_scale as f32,
-            };
-            for (_, t) in &mut trackers {
-                t.set_image(input)?;
-            }
-            // The edges' bias: mean edge residual at the true pose (the Huber core only).
-            let at_truth: Vec<f64> = trackers[1]
-                .1
-                .residuals_at(cam, &q)
-                .into_iter()
-                .filter(|m| m.edge && m.residual_px.abs() < 3.0)
-                .map(|m| m.residual_px)
-                .collect();
-            edge_bias.push((
-                name.clone(),
-                at_truth.iter().sum::<f64>() / at_truth.len().max(1) as f64,
-            ));
-            for o in 0..args.offsets {
-                let start = random_offset(
-                    &mut rng,
-                    args.max_offset_mm * 1e-3,
-                    args.max_offset_deg.to_radians(),
-                ) * cam;
-                let (p0, z0, r0) = errors(&start, &cam);
-                for (label, t) in &mut trackers {
-                    let e = estimate_from(t, start, &q)?;
-                    let (par, perp, rot) = errors(&e.camera_from_base, &cam);
-                    if c == 0 && o == 0 && *label == "2-D + 3-D" {
-                        write_outlines(
-                            &args.out.join(format!("outlines_{name}.png")),
-                            &frame,
-                            &scene,
-                            &model.forward_kinematics(&q),
-                            &start,
-                            &e.camera_from_base,
-                        )?;
-                    }
-                    trials.push(Trial {
-                        robot: name.clone(),
-                        config: c,
-                        offset: o,
-                        features: label,
-                        initial_mm: (p0 * p0 + z0 * z0).sqrt() * 1e3,
-                        initial_deg: r0,
-                        parallel_mm: par * 1e3,
-                        perpendicular_mm: perp * 1e3,
-                        rotation_deg: rot,
-                        iterations: e.iterations,
-                        converged_flag: e.converged,
-                        success: (par * par + perp * perp).sqrt() < 0.02 && rot < 2.0,
-                    });
-                }
-            }
-            eprintln!("{name}: configuration {} of 5 done", c + 1);
+        let robot = RobotRun {
+            index,
+            name,
+            sim_robot,
+            model,
+            scene: &scene,
+            arm: *arm,
+            cam,
+        };
+        let mut first = SeedRun::new(args, &robot, args.seed)?;
+        first.table(args, &robot, &mut frame, &mut trials, Some(&mut edge_bias))?;
+        for k in 1..args.seeds {
+            SeedRun::new(args, &robot, args.seed + k)?.table(
+                args,
+                &robot,
+                &mut frame,
+                &mut trials,
+                None,
+            )?;
         }
+        let camera = *first.sim.camera();
+        let SeedRun {
+            mut rng,
+            mut sim,
+            mut trackers,
+            configs,
+            ..
+        } = first;
         if args.convergence_runs > 0 {
             // Fig. 5: offsets of growing size in random directions, the runs spread over the
             // five configurations (tracking quality depends on the configuration).
@@ -680,13 +792,25 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
     }
     writeln!(
         md,
-        "\nInitial offsets: translation up to {} mm, rotation up to {}°, uniform in magnitude, random directions; seed {}.",
-        args.max_offset_mm, args.max_offset_deg, args.seed
+        "\nInitial offsets: translation up to {} mm, rotation up to {}°, uniform in magnitude, random directions; {}.",
+        args.max_offset_mm,
+        args.max_offset_deg,
+        if args.seeds == 1 {
+            format!("seed {}", args.seed)
+        } else {
+            format!(
+                "seeds {}–{} pooled (each its own configurations, offsets, camera noise and keypoint database)",
+                args.seed,
+                args.seed + args.seeds - 1
+            )
+        }
     )?;
     writeln!(
         md,
-        "\nEdge bias: the mean edge residual at the true pose per configuration (matches within \
-         3 px; positive: the image edges lie inside the model's outline; {} shading):\n",
+        "\nEdge bias: the mean edge residual at the true pose per configuration of seed {} \
+         (matches within 3 px; positive: the image edges lie inside the model's outline; {} \
+         shading):\n",
+        args.seed,
         if args.flat_shading { "flat" } else { "Lambert" }
     )?;
     for (name, ..) in &robots {

@@ -433,8 +433,8 @@ mod x86 {
             if scanned != 0 {
                 // The largest box of the batch, and the union of the boxes marked dirty
                 // once: a batch's triangles are neighbours (`coherent_order`), so the union
-                // adds little to clear, and one mark per batch instead of one per row of
-                // every triangle was about 10 % of this pass.
+                // adds little to clear. Marking every row of every triangle's box, and the
+                // per-lane loop that took the largest box, were about 15 % of this pass.
                 let (low, high) = (_mm256_set1_epi32(i32::MIN), _mm256_set1_epi32(i32::MAX));
                 let columns = max_lane(_mm256_blendv_epi8(low, span_x, cand));
                 let rows = max_lane(_mm256_blendv_epi8(low, span_y, cand));

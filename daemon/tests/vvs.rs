@@ -5,7 +5,9 @@
 use glam::{DAffine3, DQuat, DVec3};
 use glance::model::{embedded_robot, embedded_robot_fine};
 use glance::render::{PinholeCamera, RenderScene, look_at};
-use glance::vvs::{Sampling, ServoParams, Tracker, TrackerInput};
+use glance::vvs::{DepthMatch, Sampling, ServoParams, Tracker, TrackerInput};
+use rand::{SeedableRng, rngs::SmallRng};
+use rand_distr::{Distribution, Normal};
 
 #[path = "support/synthetic_frame.rs"]
 mod synthetic_frame;
@@ -300,4 +302,60 @@ fn with_the_camera_pose_known_the_observable_joints_converge() {
         }
     }
     assert!(observable >= 4, "bounds {bounds:?}");
+}
+
+/// Why the refinement matches surface points on their own pixel: under a Kinect's axial noise
+/// at 2 m (σ ≈ 6 mm, twice the spacing of its points) the nearest observed point is the one
+/// whose noise brings it closest, so a depth offset of the model shows as a much smaller
+/// residual than it is; the point on the model point's own pixel shows it in full. Measured as
+/// the gain d(mean residual)/d(offset) by ±8 mm along the optical axis, against the noise-free
+/// image's.
+#[test]
+fn nearest_depth_matches_shrink_an_offset_under_sensor_noise_and_same_pixel_matches_do_not() {
+    let camera = PinholeCamera::kinect_640x480();
+    let (cam, q) = truth();
+    let (rgb, depth) = synthetic_frame(&embedded_robot_fine(), &q, cam, &camera);
+    let noise = Normal::new(0.0, 6.0).unwrap();
+    let mut rng = SmallRng::seed_from_u64(7);
+    let noisy: Vec<u16> = depth
+        .iter()
+        .map(|&d| {
+            if d == 0 {
+                0
+            } else {
+                (d as f64 + noise.sample(&mut rng)).round() as u16
+            }
+        })
+        .collect();
+    let gain = |depth: &[u16], depth_match| {
+        let params = ServoParams {
+            edge_points: 0,
+            surface_points: 4000,
+            depth_match,
+            ..ServoParams::default()
+        };
+        let mut tracker = tracker_on(params, &rgb, depth);
+        let mut mean = |dz: f64| {
+            let shifted = DAffine3::from_translation(DVec3::new(0.0, 0.0, dz)) * cam;
+            let r: Vec<f64> = tracker
+                .residuals_at(shifted, &q)
+                .iter()
+                .filter(|m| !m.edge)
+                .map(|m| m.residual_px)
+                .collect();
+            assert!(r.len() > 1000, "{} depth matches", r.len());
+            r.iter().sum::<f64>() / r.len() as f64
+        };
+        (mean(0.008) - mean(-0.008)) / 0.016
+    };
+    let exact = gain(&depth, DepthMatch::Nearest);
+    let nearest = gain(&noisy, DepthMatch::Nearest);
+    let same_pixel = gain(&noisy, DepthMatch::SamePixel);
+    let msg = format!(
+        "gain px/m: noise-free {exact:.0}, noisy nearest {nearest:.0}, noisy same pixel {same_pixel:.0}"
+    );
+    assert!(exact.abs() > 100.0, "{msg}");
+    assert!((same_pixel / exact - 1.0).abs() < 0.1, "{msg}");
+    assert!(nearest / exact < 0.5, "{msg}");
+    eprintln!("{msg}");
 }

@@ -17,7 +17,7 @@ use glance::render::{Rasterizer, RenderScene, RenderTarget, look_at};
 use glance::vvs::keypoints::{
     DatabaseParams, KeypointDatabase, KeypointParams, sample_configurations,
 };
-use glance::vvs::{Estimate, Sampling, ServoParams, Tracker, TrackerInput};
+use glance::vvs::{DepthMatch, Estimate, Sampling, ServoParams, Tracker, TrackerInput};
 use glance_ipc::RgbdFrame;
 use glance_sim::camera_sim::{CameraSim, Shading};
 use rand::{Rng, SeedableRng, rngs::SmallRng};
@@ -93,6 +93,11 @@ pub struct ExperimentVvsArgs {
     /// refine_edge_weight`, the tracker's default; 1: no refinement, the baseline).
     #[arg(long, default_value_t = ServoParams::default().refine_edge_weight)]
     pub refine_edge_weight: f64,
+    /// With 2-D + 3-D features: how surface points find their observed points
+    /// (`ServoParams::depth_match`, the tracker's default; `nearest` throughout is paper C's
+    /// 3-D distance and the baseline).
+    #[arg(long, value_enum, default_value_t = ServoParams::default().depth_match)]
+    pub depth_match: DepthMatch,
     /// Draw the simulated camera's images in flat colours instead of Lambert shading (an
     /// ablation: the shading moves the image edges of curved links inward).
     #[arg(long)]
@@ -411,6 +416,7 @@ impl SeedRun {
                 let params = ServoParams {
                     surface_points: surface,
                     refine_edge_weight: args.refine_edge_weight,
+                    depth_match: args.depth_match,
                     coarse_search: args.coarse_search,
                     ..ServoParams::default()
                 };
@@ -659,6 +665,7 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                     _ => args.joint_points,
                 },
                 refine_edge_weight: args.refine_edge_weight,
+                depth_match: args.depth_match,
                 sampling: if args.even_sampling {
                     Sampling::Even
                 } else {
@@ -728,7 +735,8 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                         final_rms_observable_deg: rms_seen(&e.joints),
                         iterations: e.iterations,
                         success: fin < 1.0,
-                        success_observable: rms_seen(&e.joints) < 1.0,
+                        // A view that fixes no joint tells nothing: not a success.
+                        success_observable: observable > 0 && rms_seen(&e.joints) < 1.0,
                         initial_errors_deg: errors_deg(&start, q, *arm),
                         final_errors_deg: errors_deg(&e.joints, q, *arm),
                         bounds_deg: bounds_deg.clone(),
@@ -743,7 +751,10 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
         w.serialize(t)?;
     }
     w.flush()?;
-    let mut md = String::from(
+    let mut md = String::new();
+    // Table I (none with `--offsets 0`, which runs the other studies only).
+    if !trials.is_empty() {
+        md.push_str(
         "# Paper C, Table I, in simulation\n\n\
          Errors of the robot base in the camera frame after tracking: the share of runs that \
          ended within 20 mm and 2° (\"success\"), the mean errors of those runs, and the \
@@ -752,74 +763,75 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
          | robot | features | success | parallel | perpendicular | rotation | median of all runs | iterations | paper: parallel / perpendicular / rotation |\n\
          |---|---|---|---|---|---|---|---|---|\n",
     );
-    for (name, ..) in &robots {
-        for (label, paper) in [
-            ("2-D", "11.3 mm / 40.1 mm / 1.01°"),
-            ("2-D + 3-D", "9.8 mm / 9.2 mm / 0.63°"),
-        ] {
-            let all: Vec<&Trial> = trials
-                .iter()
-                .filter(|t| &t.robot == name && t.features == label)
-                .collect();
-            let ok: Vec<&&Trial> = all.iter().filter(|t| t.success).collect();
-            let mean = |f: &dyn Fn(&Trial) -> f64, unit: &str, digits: usize| {
-                if ok.is_empty() {
-                    "—".to_string()
-                } else {
-                    let m = ok.iter().map(|t| f(t)).sum::<f64>() / ok.len() as f64;
-                    format!("{m:.digits$}{unit}")
-                }
-            };
-            let median = |f: &dyn Fn(&Trial) -> f64| {
-                let mut v: Vec<f64> = all.iter().map(|t| f(t)).collect();
-                v.sort_by(f64::total_cmp);
-                v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
-            };
-            writeln!(
-                md,
-                "| {name} | {label} | {}/{} | {} | {} | {} | {:.1} mm / {:.1} mm / {:.2}° | {:.1} | {paper} |",
-                ok.len(),
-                all.len(),
-                mean(&|t| t.parallel_mm, " mm", 1),
-                mean(&|t| t.perpendicular_mm, " mm", 1),
-                mean(&|t| t.rotation_deg, "°", 2),
-                median(&|t| t.parallel_mm),
-                median(&|t| t.perpendicular_mm),
-                median(&|t| t.rotation_deg),
-                all.iter().map(|t| t.iterations as f64).sum::<f64>() / all.len().max(1) as f64,
-            )?;
+        for (name, ..) in &robots {
+            for (label, paper) in [
+                ("2-D", "11.3 mm / 40.1 mm / 1.01°"),
+                ("2-D + 3-D", "9.8 mm / 9.2 mm / 0.63°"),
+            ] {
+                let all: Vec<&Trial> = trials
+                    .iter()
+                    .filter(|t| &t.robot == name && t.features == label)
+                    .collect();
+                let ok: Vec<&&Trial> = all.iter().filter(|t| t.success).collect();
+                let mean = |f: &dyn Fn(&Trial) -> f64, unit: &str, digits: usize| {
+                    if ok.is_empty() {
+                        "—".to_string()
+                    } else {
+                        let m = ok.iter().map(|t| f(t)).sum::<f64>() / ok.len() as f64;
+                        format!("{m:.digits$}{unit}")
+                    }
+                };
+                let median = |f: &dyn Fn(&Trial) -> f64| {
+                    let mut v: Vec<f64> = all.iter().map(|t| f(t)).collect();
+                    v.sort_by(f64::total_cmp);
+                    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+                };
+                writeln!(
+                    md,
+                    "| {name} | {label} | {}/{} | {} | {} | {} | {:.1} mm / {:.1} mm / {:.2}° | {:.1} | {paper} |",
+                    ok.len(),
+                    all.len(),
+                    mean(&|t| t.parallel_mm, " mm", 1),
+                    mean(&|t| t.perpendicular_mm, " mm", 1),
+                    mean(&|t| t.rotation_deg, "°", 2),
+                    median(&|t| t.parallel_mm),
+                    median(&|t| t.perpendicular_mm),
+                    median(&|t| t.rotation_deg),
+                    all.iter().map(|t| t.iterations as f64).sum::<f64>() / all.len().max(1) as f64,
+                )?;
+            }
         }
-    }
-    writeln!(
-        md,
-        "\nInitial offsets: translation up to {} mm, rotation up to {}°, uniform in magnitude, random directions; {}.",
-        args.max_offset_mm,
-        args.max_offset_deg,
-        if args.seeds == 1 {
-            format!("seed {}", args.seed)
-        } else {
-            format!(
-                "seeds {}–{} pooled (each its own configurations, offsets, camera noise and keypoint database)",
-                args.seed,
-                args.seed + args.seeds - 1
-            )
-        }
-    )?;
-    writeln!(
-        md,
-        "\nEdge bias: the mean edge residual at the true pose per configuration of seed {} \
+        writeln!(
+            md,
+            "\nInitial offsets: translation up to {} mm, rotation up to {}°, uniform in magnitude, random directions; {}.",
+            args.max_offset_mm,
+            args.max_offset_deg,
+            if args.seeds == 1 {
+                format!("seed {}", args.seed)
+            } else {
+                format!(
+                    "seeds {}–{} pooled (each its own configurations, offsets, camera noise and keypoint database)",
+                    args.seed,
+                    args.seed + args.seeds - 1
+                )
+            }
+        )?;
+        writeln!(
+            md,
+            "\nEdge bias: the mean edge residual at the true pose per configuration of seed {} \
          (matches within 3 px; positive: the image edges lie inside the model's outline; {} \
          shading):\n",
-        args.seed,
-        if args.flat_shading { "flat" } else { "Lambert" }
-    )?;
-    for (name, ..) in &robots {
-        let bias: Vec<String> = edge_bias
-            .iter()
-            .filter(|b| &b.0 == name)
-            .map(|b| format!("{:+.2}", b.1))
-            .collect();
-        writeln!(md, "- {name}: {} px", bias.join(", "))?;
+            args.seed,
+            if args.flat_shading { "flat" } else { "Lambert" }
+        )?;
+        for (name, ..) in &robots {
+            let bias: Vec<String> = edge_bias
+                .iter()
+                .filter(|b| &b.0 == name)
+                .map(|b| format!("{:+.2}", b.1))
+                .collect();
+            writeln!(md, "- {name}: {} px", bias.join(", "))?;
+        }
     }
     if !levels.is_empty() {
         let mut w = csv::Writer::from_path(args.out.join("convergence.csv"))?;

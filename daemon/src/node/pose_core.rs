@@ -118,6 +118,7 @@ impl PoseCore {
             max_iterations: config.max_iterations,
             surface_points: if config.use_depth { 400 } else { 0 },
             refine_edge_weight: config.refine_edge_weight,
+            depth_match: config.depth_match,
             estimate_joints: config.estimate_joints,
             ..ServoParams::default()
         };

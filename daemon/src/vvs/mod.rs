@@ -24,5 +24,6 @@ pub use features::{ModelFeatures, ModelPoint, Sampling};
 pub use fusion::StaticCameraFilter;
 pub use image::{GrayImage, luma};
 pub use servo::{
-    COARSE_SEARCH_FROM_GUESS, Estimate, MatchResidual, ServoParams, Solver, Tracker, TrackerInput,
+    COARSE_SEARCH_FROM_GUESS, DepthMatch, Estimate, MatchResidual, ServoParams, Solver, Tracker,
+    TrackerInput,
 };

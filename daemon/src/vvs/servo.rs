@@ -27,6 +27,32 @@ pub enum Solver {
     LevenbergMarquardt,
 }
 
+/// How a model surface point finds the observed point its 3-D residual is measured to.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum DepthMatch {
+    /// The nearest observed point in 3-D (paper C, Section III-C.2, a 3-D distance
+    /// transform): a basin as wide as the search radius. But where the sensor's axial noise
+    /// exceeds the spacing of its points (a Kinect at 2 m: σ ≈ 6 mm against 3.3 mm between
+    /// pixels), the nearest point is the one whose noise happens to bring it closest, so an
+    /// offset of the model shows as a smaller residual than it is (a quarter of it at σ = 6 mm
+    /// in the test
+    /// `nearest_depth_matches_shrink_an_offset_under_sensor_noise_and_same_pixel_matches_do_not`):
+    /// the depth pulls less than its Jacobian says, and the edges' sub-pixel bias wins.
+    Nearest,
+    /// The observed point on the model point's own pixel (projective association, as dense
+    /// RGB-D tracking does): unbiased under axial noise, but only meaningful once the model
+    /// lies within a few millimetres of the data.
+    SamePixel,
+    /// [`Self::Nearest`] until the estimate first converges, then [`Self::SamePixel`] in the
+    /// refinement (the default). In `glance experiment vvs` (seeds 1–3) this took Table I's
+    /// rotation error from 0.46° / 0.40° to 0.34° / 0.28° (embedded / KUKA iiwa), and the
+    /// joint study's observable successes from 45 / 53 to 58 / 60 of 60 (README).
+    NearestThenSamePixel,
+}
+
 /// [`ServoParams::coarse_search`] for a start from a guess rather than from the last frame's
 /// estimate (`glanced` after start-up and after a reset, `glance experiment vvs`): in the
 /// convergence study it took 10° starts from 3–4 in 10 runs to 5–7.
@@ -68,6 +94,10 @@ pub struct ServoParams {
     /// stall iterations); 0.1 and 0.3 gave 0.49° and 0.52°. Without depth points there is
     /// nothing to refine with and the weight is not used.
     pub refine_edge_weight: f64,
+    /// How surface points find their observed points ([`DepthMatch`]); with
+    /// [`DepthMatch::NearestThenSamePixel`] the estimate is refined after converging even
+    /// when `refine_edge_weight` is 1.
+    pub depth_match: DepthMatch,
     /// Edge matches farther than this are ignored, px.
     pub edge_search_px: f32,
     /// Depth matches farther than this are ignored, m.
@@ -103,6 +133,7 @@ impl Default for ServoParams {
             estimate_pose: true,
             joint_prior_deg: 10.0,
             refine_edge_weight: 0.2,
+            depth_match: DepthMatch::NearestThenSamePixel,
             edge_search_px: 40.0,
             depth_search_m: 0.08,
             coarse_search: 1.0,
@@ -250,6 +281,8 @@ pub struct Tracker {
     keypoint_weight: f64,
     /// This iteration's weight of the edge residuals (1 but in the refinement).
     edge_weight: f64,
+    /// Whether this iteration is in the refinement (after the first convergence).
+    refining: bool,
     /// The second estimate of [`Self::estimate_from_guess`].
     alternative: Estimate,
 }
@@ -299,6 +332,7 @@ impl Tracker {
             luma: GrayImage::new(1, 1),
             keypoint_weight: 0.0,
             edge_weight: 1.0,
+            refining: false,
             alternative: Estimate::with_joints(0),
             search_scale: 1.0,
             robot,
@@ -581,7 +615,10 @@ impl Tracker {
         let nj = self.estimated_joint_count();
         let mut pose = camera_from_base;
         self.edge_weight = 1.0;
-        let refine = self.params.surface_points > 0 && self.params.refine_edge_weight < 1.0;
+        self.refining = false;
+        let refine = self.params.surface_points > 0
+            && (self.params.refine_edge_weight < 1.0
+                || self.params.depth_match == DepthMatch::NearestThenSamePixel);
         s.dq.clear();
         s.dq.resize(q.len(), 0.0);
         out.joints.clear();
@@ -690,8 +727,8 @@ impl Tracker {
                     continue;
                 }
                 // No step lowers the error for these matches: at a minimum.
-                if refine && self.edge_weight == 1.0 {
-                    self.edge_weight = self.params.refine_edge_weight.max(0.0);
+                if refine && !self.refining {
+                    self.start_refinement();
                     stalled = 0;
                     best_residual = f64::INFINITY; // a new cost: edges weighted down
                     lambda = 1e-3;
@@ -733,8 +770,8 @@ impl Tracker {
             // takes over: the edges' own stall iterations would be spent on a minimum that the
             // refinement leaves anyway. (Every stop below needs such a step, so the refinement
             // always starts here, or above when no step is accepted.)
-            if refine && self.edge_weight == 1.0 && self.keypoint_weight == 0.0 && small(10.0) {
-                self.edge_weight = self.params.refine_edge_weight.max(0.0);
+            if refine && !self.refining && self.keypoint_weight == 0.0 && small(10.0) {
+                self.start_refinement();
                 stalled = 0;
                 best_residual = f64::INFINITY; // a new cost: edges weighted down
                 lambda = 1e-3;
@@ -742,7 +779,7 @@ impl Tracker {
             }
             // The refinement starts near its own minimum: one step within twice the tolerance
             // ends it.
-            let refined = self.edge_weight < 1.0 && small(2.0);
+            let refined = self.refining && small(2.0);
             if small(1.0) || stalled >= 3 || refined {
                 if self.keypoint_weight > 0.0 {
                     keypoints_done = true;
@@ -764,6 +801,7 @@ impl Tracker {
         out.joint_corrections.clear();
         out.joint_corrections.extend_from_slice(&s.dq);
         self.edge_weight = 1.0;
+        self.refining = false;
         if !out.residual_px.is_finite() {
             out.converged = false;
         }
@@ -778,6 +816,38 @@ impl Tracker {
                 }
             }
         }
+    }
+
+    /// Enters the refinement: edges weighted down, and surface points matched on their own
+    /// pixel where [`ServoParams::depth_match`] says so.
+    fn start_refinement(&mut self) {
+        self.refining = true;
+        self.edge_weight = self.params.refine_edge_weight.clamp(0.0, 1.0);
+    }
+
+    /// The depth association of this iteration.
+    fn depth_match(&self) -> DepthMatch {
+        match self.params.depth_match {
+            DepthMatch::NearestThenSamePixel if self.refining => DepthMatch::SamePixel,
+            DepthMatch::NearestThenSamePixel => DepthMatch::Nearest,
+            m => m,
+        }
+    }
+
+    /// The observed point on the pixel that `x` (camera frame) projects to, if that pixel has
+    /// depth.
+    fn observed_on_pixel(&self, x: DVec3) -> Option<DVec3> {
+        let (u, v) = project(&self.camera, x);
+        if u < 0.0 || v < 0.0 || u >= self.camera.width as f64 || v >= self.camera.height as f64 {
+            return None;
+        }
+        let (u, v) = (u as u32, v as u32);
+        let d = self.depth[(v * self.camera.width + u) as usize];
+        (d != 0).then(|| {
+            self.camera
+                .back_project(u, v, d as f32 * self.depth_scale)
+                .as_dvec3()
+        })
     }
 
     /// The numeric Jacobian (central differences, paper C Section III-E) of the current
@@ -852,6 +922,13 @@ impl Tracker {
             }
         }
         self.scratch = s;
+        // A joint the image does not see at all (its links hidden or out of view) leaves the
+        // information singular; a ridge far below any seen joint's information keeps the
+        // others' bounds (the hidden joint's comes out as thousands of degrees).
+        let ridge = 1e-12 * (0..n).map(|p| info[p * n + p]).fold(0.0, f64::max);
+        for p in 0..n {
+            info[p * n + p] += ridge;
+        }
         // Diagonal of the inverse, one unit column at a time (n ≤ 22).
         let bounds = (0..n)
             .map(|k| {
@@ -1027,6 +1104,7 @@ impl Tracker {
             self.params.sampling,
         );
         self.matches.clear();
+        let depth_match = self.depth_match();
         let (w, h) = (self.camera.width as f64, self.camera.height as f64);
         for (k, f) in self.features.points.iter().enumerate() {
             let x = self.camera_from_link[f.link].transform_point3(f.in_link.as_dvec3());
@@ -1064,9 +1142,15 @@ impl Tracker {
                         continue;
                     }
                     let radius = self.params.depth_search_m * self.search_scale;
-                    if let Some(p) = self.grid.nearest(x.as_vec3(), radius) {
+                    let observed = match depth_match {
+                        DepthMatch::SamePixel => self
+                            .observed_on_pixel(x)
+                            .filter(|p| (*p - x).length() <= radius as f64),
+                        _ => self.grid.nearest(x.as_vec3(), radius).map(Vec3::as_dvec3),
+                    };
+                    if let Some(p) = observed {
                         let n = normal.as_dvec3();
-                        self.matches.push((k, 1, Target::Point(p.as_dvec3(), n)));
+                        self.matches.push((k, 1, Target::Point(p, n)));
                     }
                 }
             }

@@ -206,6 +206,13 @@ const KEYS: &[KeyDoc] = &[
          depth points' minimum is closer to the truth.",
     ),
     key(
+        "pose.depth_match",
+        "With depth: how a model surface point finds its observed point: \"nearest\" (in 3-D, \
+         paper C), \"same-pixel\" (on its own pixel: unbiased by the sensor's axial noise, a \
+         narrow basin) or \"nearest-then-same-pixel\" (nearest until converged, then its own \
+         pixel).",
+    ),
+    key(
         "pose.estimate_joints",
         "Estimate joint-angle corrections as well.",
     ),

@@ -25,7 +25,7 @@ use crate::rt::RtRequest;
 use crate::slip::SensorMount;
 use crate::touch::exploration::ExplorationParams;
 use crate::touch::planner::Strategy;
-use crate::vvs::ServoParams;
+use crate::vvs::{DepthMatch, ServoParams};
 
 pub use check::{Checked, Diagnostic, check};
 pub use docs::defaults_toml;
@@ -281,6 +281,10 @@ pub struct PoseSection {
     /// no refinement). Shading moves image edges inward by a fraction of a pixel; the depth
     /// points' minimum is closer to the truth.
     pub refine_edge_weight: f64,
+    /// With depth: how a model surface point finds its observed point ([`DepthMatch`]): the
+    /// nearest in 3-D, the one on its own pixel, or the nearest until converged and then its
+    /// own pixel in the refinement (the default).
+    pub depth_match: DepthMatch,
     /// Estimate joint-angle corrections as well.
     pub estimate_joints: bool,
     /// Frames in a row without convergence before the estimate is reset to the guess.
@@ -313,6 +317,7 @@ impl Default for PoseSection {
             max_iterations: 30,
             use_depth: true,
             refine_edge_weight: ServoParams::default().refine_edge_weight,
+            depth_match: ServoParams::default().depth_match,
             estimate_joints: false,
             reinit_after: 5,
             fusion_time_s: 2.0,

@@ -22,8 +22,8 @@ use glance::vvs::keypoints::{
     DatabaseParams, KeypointDatabase, KeypointParams, OrbDetector, sample_configurations,
 };
 use glance::vvs::{
-    COARSE_SEARCH_FROM_GUESS, CannyParams, EdgeMap, Estimate, GrayImage, ServoParams, Tracker,
-    TrackerInput,
+    COARSE_SEARCH_FROM_GUESS, CannyParams, DepthMatch, EdgeMap, Estimate, GrayImage, ServoParams,
+    Tracker, TrackerInput,
 };
 use glance_ipc::RgbdFrame;
 use glance_sim::camera_sim::CameraSim;
@@ -143,22 +143,27 @@ fn bench(c: &mut Criterion) {
                 tracker.estimate(start, &q).unwrap()
             })
         });
-        // The baseline in the same run: without the refinement with edges weighted down.
-        tracker.set_params(ServoParams {
-            refine_edge_weight: 1.0,
-            ..ServoParams::default()
-        });
-        let est = tracker.estimate(start, &q).unwrap();
-        eprintln!(
-            "{}: whole frame without refinement: {} iterations, converged {}",
-            case.name, est.iterations, est.converged
-        );
-        group.bench_function(format!("whole_frame_no_refinement/{}", case.name), |b| {
-            b.iter(|| {
-                tracker.set_image(input).unwrap();
-                tracker.estimate(start, &q).unwrap()
-            })
-        });
+        // The baselines in the same run: the refinement matching depth to the nearest point
+        // (as the paper's 3-D feature does) rather than on the model point's pixel, and no
+        // refinement at all.
+        for (label, refine_edge_weight) in [("nearest_depth", 0.2), ("no_refinement", 1.0)] {
+            tracker.set_params(ServoParams {
+                refine_edge_weight,
+                depth_match: DepthMatch::Nearest,
+                ..ServoParams::default()
+            });
+            let est = tracker.estimate(start, &q).unwrap();
+            eprintln!(
+                "{}: whole frame, {label}: {} iterations, converged {}",
+                case.name, est.iterations, est.converged
+            );
+            group.bench_function(format!("whole_frame_{label}/{}", case.name), |b| {
+                b.iter(|| {
+                    tracker.set_image(input).unwrap();
+                    tracker.estimate(start, &q).unwrap()
+                })
+            });
+        }
         tracker.set_params(ServoParams::default());
         // Keypoints (paper C, III-C.3), for starts far from the truth: the database is built
         // outside the timing (random views and configurations), then detection on the frame,

@@ -777,9 +777,12 @@ impl Tracker {
                 lambda = 1e-3;
                 continue;
             }
-            // The refinement starts near its own minimum: one step within twice the tolerance
-            // ends it.
-            let refined = self.refining && small(2.0);
+            // The refinement starts near its own minimum: one step within four times the
+            // tolerance ends it. (Depth on the model points' own pixels shows the sensor's
+            // noise in full, so its steps jitter more than the nearest points' did; in
+            // `glance experiment vvs --seeds 3` 4× against 2× cost 1–1.5 fewer iterations per
+            // run for the same errors, 0.34° / 0.28°, and the same joint study.)
+            let refined = self.refining && small(4.0);
             if small(1.0) || stalled >= 3 || refined {
                 if self.keypoint_weight > 0.0 {
                     keypoints_done = true;

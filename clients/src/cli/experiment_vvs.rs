@@ -90,7 +90,8 @@ pub struct ExperimentVvsArgs {
     pub coarse_search: f32,
     /// With 2-D + 3-D features (Table I, the convergence study and the joint study): once
     /// converged, refine with the edge residuals weighted by this (`ServoParams::
-    /// refine_edge_weight`, the tracker's default; 1: no refinement, the baseline).
+    /// refine_edge_weight`, the tracker's default; 1 with `--depth-match nearest`: no
+    /// refinement, the baseline).
     #[arg(long, default_value_t = ServoParams::default().refine_edge_weight)]
     pub refine_edge_weight: f64,
     /// With 2-D + 3-D features: how surface points find their observed points

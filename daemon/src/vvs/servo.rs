@@ -83,7 +83,8 @@ pub struct ServoParams {
     /// symmetric link, aligned wrist axes) at their measured values.
     pub joint_prior_deg: f64,
     /// Refinement: once converged with edges and depth, the estimate goes on with the edge
-    /// residuals weighted by this (1: no refinement). The edges give the wide basin, but
+    /// residuals weighted by this (1: full weight; no refinement unless `depth_match` is
+    /// [`DepthMatch::NearestThenSamePixel`]). The edges give the wide basin, but
     /// their minimum is off by a fraction of a pixel: under lighting a curved link darkens
     /// toward its outline and the edge detector's gradient peak moves inward (in the
     /// simulator +0.2 px on the embedded robot and +0.5 px on the KUKA iiwa on average, 0

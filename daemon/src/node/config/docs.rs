@@ -202,7 +202,7 @@ const KEYS: &[KeyDoc] = &[
     key(
         "pose.refine_edge_weight",
         "With depth: once converged, refine with the edge residuals weighted by this (0..=1; \
-         1: no refinement). Shading moves image edges inward by a fraction of a pixel; the \
+         1: edges at full weight, no refinement unless depth_match refines). Shading moves image edges inward by a fraction of a pixel; the \
          depth points' minimum is closer to the truth.",
     ),
     key(

@@ -278,7 +278,7 @@ pub struct PoseSection {
     /// Use depth (3-D) features as well as edges.
     pub use_depth: bool,
     /// With depth: once converged, refine with the edge residuals weighted by this (0..=1; 1:
-    /// no refinement). Shading moves image edges inward by a fraction of a pixel; the depth
+    /// edges at full weight, no refinement unless `depth_match` refines). Shading moves image edges inward by a fraction of a pixel; the depth
     /// points' minimum is closer to the truth.
     pub refine_edge_weight: f64,
     /// With depth: how a model surface point finds its observed point ([`DepthMatch`]): the

@@ -228,6 +228,63 @@ fn experiment_vvs_pools_seeds_and_each_seed_runs_as_it_would_alone() {
     assert!(table.contains("seeds 4–5 pooled"), "{table}");
 }
 
+/// The joint study pools over `--seeds` as Table I does: each seed's runs are its runs alone.
+#[test]
+fn experiment_vvs_pools_the_joint_study_over_seeds() {
+    let run = |seeds: &str, dir: &std::path::Path| {
+        let out = Command::new(env!("CARGO_BIN_EXE_glance"))
+            .args([
+                "experiment",
+                "vvs",
+                "--offsets",
+                "0",
+                "--convergence-runs",
+                "0",
+                "--joint-runs",
+                "1",
+                "--joint-points",
+                "1000",
+                "--no-keypoints",
+                "--seed",
+                "4",
+                "--seeds",
+                seeds,
+                "--out",
+            ])
+            .arg(dir)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        std::fs::read_to_string(dir.join("joints.csv")).unwrap()
+    };
+    let (one, two) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let alone = run("1", one.path());
+    let pooled = run("2", two.path());
+    let seed_col = pooled
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|c| c == "seed")
+        .unwrap();
+    let seed_of = |l: &str| l.split(',').nth(seed_col).unwrap().to_string();
+    // Five configurations × one run per seed.
+    let rows: Vec<&str> = pooled.lines().skip(1).collect();
+    assert_eq!(rows.len(), 10);
+    let first: Vec<&str> = rows.iter().copied().filter(|l| seed_of(l) == "4").collect();
+    assert_eq!(first, alone.lines().skip(1).collect::<Vec<_>>());
+    assert_eq!(rows.iter().filter(|l| seed_of(l) == "5").count(), 5);
+    let table = std::fs::read_to_string(two.path().join("table.md")).unwrap();
+    assert!(table.contains("Seeds 4–5 pooled"), "{table}");
+    assert!(table.contains("/10 |"), "{table}");
+    // --offsets 0: no Table I.
+    assert!(!table.contains("Table I"), "{table}");
+}
+
 #[test]
 fn experiment_vvs_refuses_zero_seeds() {
     let out = Command::new(env!("CARGO_BIN_EXE_glance"))

@@ -9,7 +9,7 @@ use glance::node::config::PoseSection;
 use glance::node::pose_core::PoseCore;
 use glance::node::pose_loop::PoseInputs;
 use glance::render::{PinholeCamera, RenderScene, look_at};
-use glance::vvs::{ServoParams, Tracker, TrackerInput};
+use glance::vvs::{DepthMatch, ServoParams, Tracker, TrackerInput};
 use glance_ipc::{Header, JointState, PoseStatus, RgbdFrame};
 use glance_sim::camera_sim::{ArmTrajectory, CameraSim, Shading};
 
@@ -130,8 +130,9 @@ fn edges_lie_on_the_outline_in_flat_colours_and_shading_moves_them_inward() {
     }
 }
 
-/// The refinement (`ServoParams::refine_edge_weight`) with the edges weighted to zero: the
-/// estimate is the depth points' alone after the edges brought it into their basin. It
+/// The refinement (`ServoParams::refine_edge_weight`) with the edges weighted to zero and
+/// depth matched to the nearest point: the estimate is the depth points' alone after the
+/// edges brought it into their basin. It
 /// converges, moves from the unrefined result, and stays within the accuracy of paper C's
 /// 2-D + 3-D tracking (Table I: 9.8 mm / 9.2 mm / 0.63°) from a 2 cm / 1° start. (Which
 /// weight is best is the experiment's question, `glance experiment vvs --refine-edge-weight`;
@@ -141,18 +142,30 @@ fn with_edges_weighted_to_zero_the_refinement_converges_on_depth_near_the_truth(
     let robot = embedded_robot();
     let scene = RenderScene::from_robot(&robot).simplified(1e-3).0;
     let intrinsics = PinholeCamera::kinect_640x480();
-    let tracker = |refine_edge_weight: f64| {
+    let tracker = |refine_edge_weight: f64, depth_match| {
         Tracker::new(
             robot.clone(),
             scene.clone(),
             intrinsics,
             ServoParams {
                 refine_edge_weight,
+                depth_match,
                 ..ServoParams::default()
             },
         )
     };
-    let (mut refined, mut unrefined) = (tracker(0.0), tracker(1.0));
+    // Depth to the nearest point throughout (the refinement's depth on the model points' own
+    // pixels, the default, is the experiment's question: with the edges at zero it has no
+    // basin left on some of these frames); unrefined: edges at full weight too.
+    let (mut refined, mut unrefined) = (
+        tracker(0.0, DepthMatch::Nearest),
+        tracker(1.0, DepthMatch::Nearest),
+    );
+    // The default (edges at 0.2, depth on the points' own pixels in the refinement).
+    let mut default = tracker(
+        ServoParams::default().refine_edge_weight,
+        ServoParams::default().depth_match,
+    );
     let truth = look_at(EYE, TARGET).unwrap();
     let start = DAffine3::from_rotation_translation(
         DQuat::from_scaled_axis(DVec3::new(0.01, -0.01, 0.005)),
@@ -174,15 +187,28 @@ fn with_edges_weighted_to_zero_the_refinement_converges_on_depth_near_the_truth(
             depth: frame.depth_image(),
             depth_scale: frame.depth_scale as f32,
         };
-        for tr in [&mut refined, &mut unrefined] {
+        for tr in [&mut refined, &mut unrefined, &mut default] {
             tr.set_image(input).unwrap();
         }
         let r = refined.estimate(start, &q).unwrap();
         let u = unrefined.estimate(start, &q).unwrap();
+        let d = default.estimate(start, &q).unwrap();
+        // Single frames from a 2 cm / 1° start: the default converges, and does not wander
+        // off (these frames leave 2–19 mm along weakly seen directions, whichever refinement).
+        let (dt, dr) = apart(&d.camera_from_base, &truth);
+        assert!(
+            d.converged && dt < 0.025 && dr < 1.0,
+            "t = {t}: default: converged {} in {} iterations, {:.2} mm and {dr:.3}° from the truth",
+            d.converged,
+            d.iterations,
+            dt * 1e3
+        );
         assert!(
             r.converged && u.converged,
-            "t = {t}: converged: refined {}, unrefined {}",
+            "t = {t}: converged: refined {} ({} iterations, {:.2} px), unrefined {}",
             r.converged,
+            r.iterations,
+            r.residual_px,
             u.converged
         );
         let (ut, ur) = apart(&u.camera_from_base, &r.camera_from_base);

@@ -46,8 +46,8 @@ pub struct ExperimentVvsArgs {
     pub seed: u64,
     /// Table I over this many seeds (`--seed`, `--seed` + 1, …; each its own configurations,
     /// offsets, camera noise and keypoint database), pooled: one seed's 50 runs move by about
-    /// ±0.1° of rotation with any last-bit change of the renders. The convergence and joint
-    /// studies run on the first seed.
+    /// ±0.1° of rotation with any last-bit change of the renders. The joint study is pooled
+    /// the same way; the convergence study runs on the first seed.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     pub seeds: u64,
     /// Runs per level of the convergence study (paper C, Fig. 5: rotation only,
@@ -147,6 +147,7 @@ pub enum JointFeatures {
 #[derive(Debug, Serialize)]
 struct JointRun {
     robot: String,
+    seed: u64,
     config: usize,
     initial_rms_deg: f64,
     final_rms_deg: f64,
@@ -531,6 +532,127 @@ impl SeedRun {
         }
         Ok(())
     }
+    /// The joint study for this seed (after its Table I, whose configurations it uses): the
+    /// camera pose known, every arm joint off by up to `--joint-error-deg`, into `joint_runs`.
+    fn joints(
+        &mut self,
+        args: &ExperimentVvsArgs,
+        robot: &RobotRun,
+        frame: &mut RgbdFrame,
+        joint_runs: &mut Vec<JointRun>,
+    ) -> anyhow::Result<()> {
+        let RobotRun {
+            name,
+            model,
+            scene,
+            arm,
+            cam,
+            ..
+        } = *robot;
+        let Self {
+            seed,
+            rng,
+            sim,
+            configs,
+            ..
+        } = self;
+        let camera = *sim.camera();
+        let params = ServoParams {
+            estimate_joints: true,
+            estimated_joints: Some(arm),
+            estimate_pose: false,
+            joint_prior_deg: args.joint_prior_deg,
+            edge_points: match args.joint_features {
+                JointFeatures::Depth => 0,
+                _ => args.joint_points,
+            },
+            surface_points: match args.joint_features {
+                JointFeatures::Edges => 0,
+                _ => args.joint_points,
+            },
+            refine_edge_weight: args.refine_edge_weight,
+            depth_match: args.depth_match,
+            sampling: if args.even_sampling {
+                Sampling::Even
+            } else {
+                Sampling::PerLink
+            },
+            ..ServoParams::default()
+        };
+        let mut tracker = Tracker::new(model.clone(), scene.clone(), camera, params);
+        for (c, q) in configs.iter().enumerate() {
+            sim.render_into(q, frame);
+            tracker.set_image(TrackerInput {
+                rgb: frame.rgb_image(),
+                depth: frame.depth_image(),
+                depth_scale: frame.depth_scale as f32,
+            })?;
+            let bounds = tracker.joint_bounds(cam, q).unwrap_or_default();
+            let bounds_deg: Vec<String> = bounds
+                .iter()
+                .map(|b| format!("{:.3}", b.to_degrees()))
+                .collect();
+            let bounds_deg = bounds_deg.join(";");
+            let seen: Vec<bool> = (0..arm)
+                .map(|j| {
+                    bounds
+                        .get(j)
+                        .is_some_and(|b| b.to_degrees() <= args.observable_bound_deg)
+                })
+                .collect();
+            for _ in 0..args.joint_runs {
+                let mut start = q.clone();
+                for s in start.iter_mut().take(arm) {
+                    // Drawn even for a start at the truth, so that the configurations and
+                    // the later draws stay the same.
+                    let u = rng.random_range(-1.0f64..1.0);
+                    *s += (u * args.joint_error_deg).to_radians();
+                }
+                let rms = |v: &[f64]| {
+                    (v.iter()
+                        .zip(q)
+                        .take(arm)
+                        .map(|(a, b)| (a - b).powi(2))
+                        .sum::<f64>()
+                        / arm as f64)
+                        .sqrt()
+                        .to_degrees()
+                };
+                let observable = seen.iter().filter(|&&o| o).count();
+                // RMS over the observable joints only.
+                let rms_seen = |v: &[f64]| {
+                    let sum: f64 = v
+                        .iter()
+                        .zip(q)
+                        .zip(&seen)
+                        .filter(|(_, o)| **o)
+                        .map(|((a, b), _)| (a - b).powi(2))
+                        .sum();
+                    (sum / observable.max(1) as f64).sqrt().to_degrees()
+                };
+                let e = tracker.estimate(cam, &start)?;
+                let fin = rms(&e.joints);
+                joint_runs.push(JointRun {
+                    robot: name.to_string(),
+                    seed: *seed,
+                    config: c,
+                    initial_rms_deg: rms(&start),
+                    final_rms_deg: fin,
+                    observable_joints: observable,
+                    final_rms_observable_deg: rms_seen(&e.joints),
+                    iterations: e.iterations,
+                    success: fin < 1.0,
+                    // A view that fixes no joint tells nothing: not a success.
+                    success_observable: observable > 0 && rms_seen(&e.joints) < 1.0,
+                    initial_errors_deg: errors_deg(&start, q, arm),
+                    final_errors_deg: errors_deg(&e.joints, q, arm),
+                    bounds_deg: bounds_deg.clone(),
+                });
+            }
+        }
+        eprintln!("{name}: joint study done");
+        Ok(())
+    }
 }
 
 /// Runs `glance experiment vvs`.
@@ -573,23 +695,13 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
         };
         let mut first = SeedRun::new(args, &robot, args.seed)?;
         first.table(args, &robot, &mut frame, &mut trials, Some(&mut edge_bias))?;
-        for k in 1..args.seeds {
-            SeedRun::new(args, &robot, args.seed + k)?.table(
-                args,
-                &robot,
-                &mut frame,
-                &mut trials,
-                None,
-            )?;
-        }
-        let camera = *first.sim.camera();
         let SeedRun {
-            mut rng,
-            mut sim,
-            mut trackers,
+            rng,
+            sim,
+            trackers,
             configs,
             ..
-        } = first;
+        } = &mut first;
         if args.convergence_runs > 0 {
             // Fig. 5: offsets of growing size in random directions, the runs spread over the
             // five configurations (tracking quality depends on the configuration).
@@ -626,8 +738,8 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
                             .normalize_or(DVec3::X)
                         };
                         let start = DAffine3::from_rotation_translation(
-                            DQuat::from_axis_angle(dir(&mut rng), r.to_radians()),
-                            dir(&mut rng) * t * 1e-3,
+                            DQuat::from_axis_angle(dir(rng), r.to_radians()),
+                            dir(rng) * t * 1e-3,
                         ) * cam;
                         let e = estimate_from(tracker, start, q)?;
                         let (par, perp, rot) = errors(&e.camera_from_base, &cam);
@@ -652,99 +764,14 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
             eprintln!("{name}: convergence study done");
         }
         if args.joint_runs > 0 {
-            let params = ServoParams {
-                estimate_joints: true,
-                estimated_joints: Some(*arm),
-                estimate_pose: false,
-                joint_prior_deg: args.joint_prior_deg,
-                edge_points: match args.joint_features {
-                    JointFeatures::Depth => 0,
-                    _ => args.joint_points,
-                },
-                surface_points: match args.joint_features {
-                    JointFeatures::Edges => 0,
-                    _ => args.joint_points,
-                },
-                refine_edge_weight: args.refine_edge_weight,
-                depth_match: args.depth_match,
-                sampling: if args.even_sampling {
-                    Sampling::Even
-                } else {
-                    Sampling::PerLink
-                },
-                ..ServoParams::default()
-            };
-            let mut tracker = Tracker::new(model.clone(), scene.clone(), camera, params);
-            for (c, q) in configs.iter().enumerate() {
-                sim.render_into(q, &mut frame);
-                tracker.set_image(TrackerInput {
-                    rgb: frame.rgb_image(),
-                    depth: frame.depth_image(),
-                    depth_scale: frame.depth_scale as f32,
-                })?;
-                let bounds = tracker.joint_bounds(cam, q).unwrap_or_default();
-                let bounds_deg: Vec<String> = bounds
-                    .iter()
-                    .map(|b| format!("{:.3}", b.to_degrees()))
-                    .collect();
-                let bounds_deg = bounds_deg.join(";");
-                let seen: Vec<bool> = (0..*arm)
-                    .map(|j| {
-                        bounds
-                            .get(j)
-                            .is_some_and(|b| b.to_degrees() <= args.observable_bound_deg)
-                    })
-                    .collect();
-                for _ in 0..args.joint_runs {
-                    let mut start = q.clone();
-                    for s in start.iter_mut().take(*arm) {
-                        // Drawn even for a start at the truth, so that the configurations and
-                        // the later draws stay the same.
-                        let u = rng.random_range(-1.0f64..1.0);
-                        *s += (u * args.joint_error_deg).to_radians();
-                    }
-                    let rms = |v: &[f64]| {
-                        (v.iter()
-                            .zip(q)
-                            .take(*arm)
-                            .map(|(a, b)| (a - b).powi(2))
-                            .sum::<f64>()
-                            / *arm as f64)
-                            .sqrt()
-                            .to_degrees()
-                    };
-                    let observable = seen.iter().filter(|&&o| o).count();
-                    // RMS over the observable joints only.
-                    let rms_seen = |v: &[f64]| {
-                        let sum: f64 = v
-                            .iter()
-                            .zip(q)
-                            .zip(&seen)
-                            .filter(|(_, o)| **o)
-                            .map(|((a, b), _)| (a - b).powi(2))
-                            .sum();
-                        (sum / observable.max(1) as f64).sqrt().to_degrees()
-                    };
-                    let e = tracker.estimate(cam, &start)?;
-                    let fin = rms(&e.joints);
-                    joint_runs.push(JointRun {
-                        robot: name.clone(),
-                        config: c,
-                        initial_rms_deg: rms(&start),
-                        final_rms_deg: fin,
-                        observable_joints: observable,
-                        final_rms_observable_deg: rms_seen(&e.joints),
-                        iterations: e.iterations,
-                        success: fin < 1.0,
-                        // A view that fixes no joint tells nothing: not a success.
-                        success_observable: observable > 0 && rms_seen(&e.joints) < 1.0,
-                        initial_errors_deg: errors_deg(&start, q, *arm),
-                        final_errors_deg: errors_deg(&e.joints, q, *arm),
-                        bounds_deg: bounds_deg.clone(),
-                    });
-                }
+            first.joints(args, &robot, &mut frame, &mut joint_runs)?;
+        }
+        for k in 1..args.seeds {
+            let mut other = SeedRun::new(args, &robot, args.seed + k)?;
+            other.table(args, &robot, &mut frame, &mut trials, None)?;
+            if args.joint_runs > 0 {
+                other.joints(args, &robot, &mut frame, &mut joint_runs)?;
             }
-            eprintln!("{name}: joint study done");
         }
     }
     let mut w = csv::Writer::from_path(args.out.join("trials.csv"))?;
@@ -886,9 +913,19 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
              whose Cramér–Rao bound at the truth (one pixel of noise per match) is within \
              {}°; a flange roll about a symmetric link, or a joint coaxial with another near \
              a singularity, is not fixed by the image. The paper (KUKA, real images, 6 \
-             joints): 91 % converged, 0.83° mean-square error.\n\n\
+             joints): 91 % converged, 0.83° mean-square error. {}.\n\n\
              | robot | success, all joints | RMS of successes | success, observable joints | RMS of those successes | observable joints per view | initial RMS | median final RMS, all / observable |\n|---|---|---|---|---|---|---|---|\n",
-            args.joint_error_deg, args.observable_bound_deg,
+            args.joint_error_deg,
+            args.observable_bound_deg,
+            if args.seeds == 1 {
+                format!("Seed {}", args.seed)
+            } else {
+                format!(
+                    "Seeds {}–{} pooled (each its own configurations, starts and camera noise)",
+                    args.seed,
+                    args.seed + args.seeds - 1
+                )
+            }
         )?;
         for (name, _, _, arm) in &robots {
             let all: Vec<&JointRun> = joint_runs.iter().filter(|r| &r.robot == name).collect();

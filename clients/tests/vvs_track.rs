@@ -179,35 +179,36 @@ fn experiment_vvs_writes_the_table_and_mostly_succeeds_with_depth() {
     assert!(dir.path().join("joints.csv").is_file());
 }
 
+/// `glance experiment vvs ARGS --no-keypoints --seed 4 --seeds SEEDS --out DIR`; returns the
+/// file `csv` it wrote.
+fn experiment_with_seeds(args: &[&str], seeds: &str, dir: &std::path::Path, csv: &str) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_glance"))
+        .args(["experiment", "vvs"])
+        .args(args)
+        .args(["--no-keypoints", "--seed", "4", "--seeds", seeds, "--out"])
+        .arg(dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::read_to_string(dir.join(csv)).unwrap()
+}
+
 #[test]
 fn experiment_vvs_pools_seeds_and_each_seed_runs_as_it_would_alone() {
     let run = |seeds: &str, dir: &std::path::Path| {
-        let out = Command::new(env!("CARGO_BIN_EXE_glance"))
-            .args([
-                "experiment",
-                "vvs",
-                "--offsets",
-                "1",
-                "--convergence-runs",
-                "0",
-                "--joint-runs",
-                "0",
-                "--no-keypoints",
-                "--seed",
-                "4",
-                "--seeds",
-                seeds,
-                "--out",
-            ])
-            .arg(dir)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        std::fs::read_to_string(dir.join("trials.csv")).unwrap()
+        let args = [
+            "--offsets",
+            "1",
+            "--convergence-runs",
+            "0",
+            "--joint-runs",
+            "0",
+        ];
+        experiment_with_seeds(&args, seeds, dir, "trials.csv")
     };
     let (one, two) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let alone = run("1", one.path());
@@ -232,34 +233,17 @@ fn experiment_vvs_pools_seeds_and_each_seed_runs_as_it_would_alone() {
 #[test]
 fn experiment_vvs_pools_the_joint_study_over_seeds() {
     let run = |seeds: &str, dir: &std::path::Path| {
-        let out = Command::new(env!("CARGO_BIN_EXE_glance"))
-            .args([
-                "experiment",
-                "vvs",
-                "--offsets",
-                "0",
-                "--convergence-runs",
-                "0",
-                "--joint-runs",
-                "1",
-                "--joint-points",
-                "1000",
-                "--no-keypoints",
-                "--seed",
-                "4",
-                "--seeds",
-                seeds,
-                "--out",
-            ])
-            .arg(dir)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        std::fs::read_to_string(dir.join("joints.csv")).unwrap()
+        let args = [
+            "--offsets",
+            "0",
+            "--convergence-runs",
+            "0",
+            "--joint-runs",
+            "1",
+            "--joint-points",
+            "1000",
+        ];
+        experiment_with_seeds(&args, seeds, dir, "joints.csv")
     };
     let (one, two) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let alone = run("1", one.path());

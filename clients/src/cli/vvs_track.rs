@@ -10,7 +10,7 @@ use anyhow::{Context, bail};
 use glam::{DQuat, DVec3};
 use glance::render::{PinholeCamera, RenderScene};
 use glance::vvs::keypoints::{KeypointDatabase, KeypointParams};
-use glance::vvs::{ServoParams, Tracker, TrackerInput};
+use glance::vvs::{DepthMatch, ServoParams, Tracker, TrackerInput};
 use serde::{Deserialize, Serialize};
 
 use super::render::look_at;
@@ -48,6 +48,10 @@ pub struct TrackArgs {
     /// 2-D edge features only (no depth).
     #[arg(long)]
     pub no_depth: bool,
+    /// With depth: how model surface points find their observed points (`nearest`: paper C's
+    /// 3-D distance throughout; the default refines on the points' own pixels once converged).
+    #[arg(long, value_enum, default_value_t = ServoParams::default().depth_match)]
+    pub depth_match: DepthMatch,
     /// Also estimate joint-angle corrections.
     #[arg(long)]
     pub estimate_joints: bool,
@@ -273,6 +277,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     let params = ServoParams {
         max_iterations: args.max_iterations,
         surface_points: if args.no_depth { 0 } else { 400 },
+        depth_match: args.depth_match,
         estimate_joints: args.estimate_joints,
         ..ServoParams::default()
     };

@@ -49,7 +49,7 @@ pub enum DepthMatch {
     /// [`Self::Nearest`] until the estimate first converges, then [`Self::SamePixel`] in the
     /// refinement (the default). In `glance experiment vvs` (seeds 1–3) this took Table I's
     /// rotation error from 0.46° / 0.40° to 0.34° / 0.28° (embedded / KUKA iiwa), and the
-    /// joint study's observable successes from 45 / 53 to 58 / 60 of 60 (README).
+    /// joint study's observable successes from 42 / 52 to 58 / 60 of 60 (README).
     NearestThenSamePixel,
 }
 

@@ -146,7 +146,10 @@ fn bench(c: &mut Criterion) {
         // The baselines in the same run: the refinement matching depth to the nearest point
         // (as the paper's 3-D feature does) rather than on the model point's pixel, and no
         // refinement at all.
-        for (label, refine_edge_weight) in [("nearest_depth", 0.2), ("no_refinement", 1.0)] {
+        let default_weight = ServoParams::default().refine_edge_weight;
+        for (label, refine_edge_weight) in
+            [("nearest_depth", default_weight), ("no_refinement", 1.0)]
+        {
             tracker.set_params(ServoParams {
                 refine_edge_weight,
                 depth_match: DepthMatch::Nearest,

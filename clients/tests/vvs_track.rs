@@ -263,7 +263,7 @@ fn experiment_vvs_pools_the_joint_study_over_seeds() {
     assert_eq!(first, alone.lines().skip(1).collect::<Vec<_>>());
     assert_eq!(rows.iter().filter(|l| seed_of(l) == "5").count(), 5);
     let table = std::fs::read_to_string(two.path().join("table.md")).unwrap();
-    assert!(table.contains("Seeds 4–5 pooled"), "{table}");
+    assert!(table.contains("Runs of seeds 4–5 pooled"), "{table}");
     assert!(table.contains("/10 |"), "{table}");
     // --offsets 0: no Table I.
     assert!(!table.contains("Table I"), "{table}");

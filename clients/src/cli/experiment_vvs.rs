@@ -631,7 +631,7 @@ impl SeedRun {
                     (sum / observable.max(1) as f64).sqrt().to_degrees()
                 };
                 let e = tracker.estimate(cam, &start)?;
-                let fin = rms(&e.joints);
+                let (fin, fin_seen) = (rms(&e.joints), rms_seen(&e.joints));
                 joint_runs.push(JointRun {
                     robot: name.to_string(),
                     seed: *seed,
@@ -639,11 +639,11 @@ impl SeedRun {
                     initial_rms_deg: rms(&start),
                     final_rms_deg: fin,
                     observable_joints: observable,
-                    final_rms_observable_deg: rms_seen(&e.joints),
+                    final_rms_observable_deg: fin_seen,
                     iterations: e.iterations,
                     success: fin < 1.0,
                     // A view that fixes no joint tells nothing: not a success.
-                    success_observable: observable > 0 && rms_seen(&e.joints) < 1.0,
+                    success_observable: observable > 0 && fin_seen < 1.0,
                     initial_errors_deg: errors_deg(&start, q, arm),
                     final_errors_deg: errors_deg(&e.joints, q, arm),
                     bounds_deg: bounds_deg.clone(),
@@ -652,6 +652,19 @@ impl SeedRun {
         }
         eprintln!("{name}: joint study done");
         Ok(())
+    }
+}
+
+/// "seed N", or "seeds A–B pooled (each its own …)" with what each seed draws afresh.
+fn seeds_text(args: &ExperimentVvsArgs, each_its_own: &str) -> String {
+    if args.seeds == 1 {
+        format!("seed {}", args.seed)
+    } else {
+        format!(
+            "seeds {}–{} pooled (each its own {each_its_own})",
+            args.seed,
+            args.seed + args.seeds - 1
+        )
     }
 }
 
@@ -834,15 +847,10 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
             "\nInitial offsets: translation up to {} mm, rotation up to {}°, uniform in magnitude, random directions; {}.",
             args.max_offset_mm,
             args.max_offset_deg,
-            if args.seeds == 1 {
-                format!("seed {}", args.seed)
-            } else {
-                format!(
-                    "seeds {}–{} pooled (each its own configurations, offsets, camera noise and keypoint database)",
-                    args.seed,
-                    args.seed + args.seeds - 1
-                )
-            }
+            seeds_text(
+                args,
+                "configurations, offsets, camera noise and keypoint database"
+            )
         )?;
         writeln!(
             md,
@@ -913,19 +921,11 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
              whose Cramér–Rao bound at the truth (one pixel of noise per match) is within \
              {}°; a flange roll about a symmetric link, or a joint coaxial with another near \
              a singularity, is not fixed by the image. The paper (KUKA, real images, 6 \
-             joints): 91 % converged, 0.83° mean-square error. {}.\n\n\
+             joints): 91 % converged, 0.83° mean-square error. Runs of {}.\n\n\
              | robot | success, all joints | RMS of successes | success, observable joints | RMS of those successes | observable joints per view | initial RMS | median final RMS, all / observable |\n|---|---|---|---|---|---|---|---|\n",
             args.joint_error_deg,
             args.observable_bound_deg,
-            if args.seeds == 1 {
-                format!("Seed {}", args.seed)
-            } else {
-                format!(
-                    "Seeds {}–{} pooled (each its own configurations, starts and camera noise)",
-                    args.seed,
-                    args.seed + args.seeds - 1
-                )
-            }
+            seeds_text(args, "configurations, starts and camera noise")
         )?;
         for (name, _, _, arm) in &robots {
             let all: Vec<&JointRun> = joint_runs.iter().filter(|r| &r.robot == name).collect();

@@ -280,8 +280,6 @@ pub struct Tracker {
     luma: GrayImage,
     /// This iteration's weight of the keypoint residuals (0: none).
     keypoint_weight: f64,
-    /// This iteration's weight of the edge residuals (1 but in the refinement).
-    edge_weight: f64,
     /// Whether this iteration is in the refinement (after the first convergence).
     refining: bool,
     /// The second estimate of [`Self::estimate_from_guess`].
@@ -332,7 +330,6 @@ impl Tracker {
             keypoints: None,
             luma: GrayImage::new(1, 1),
             keypoint_weight: 0.0,
-            edge_weight: 1.0,
             refining: false,
             alternative: Estimate::with_joints(0),
             search_scale: 1.0,
@@ -615,7 +612,6 @@ impl Tracker {
         let np = self.parameter_count();
         let nj = self.estimated_joint_count();
         let mut pose = camera_from_base;
-        self.edge_weight = 1.0;
         self.refining = false;
         let refine = self.params.surface_points > 0
             && (self.params.refine_edge_weight < 1.0
@@ -804,7 +800,6 @@ impl Tracker {
         out.camera_from_base = pose;
         out.joint_corrections.clear();
         out.joint_corrections.extend_from_slice(&s.dq);
-        self.edge_weight = 1.0;
         self.refining = false;
         if !out.residual_px.is_finite() {
             out.converged = false;
@@ -826,7 +821,15 @@ impl Tracker {
     /// pixel where [`ServoParams::depth_match`] says so.
     fn start_refinement(&mut self) {
         self.refining = true;
-        self.edge_weight = self.params.refine_edge_weight.clamp(0.0, 1.0);
+    }
+
+    /// This iteration's weight of the edge residuals (1 but in the refinement).
+    fn edge_weight(&self) -> f64 {
+        if self.refining {
+            self.params.refine_edge_weight.clamp(0.0, 1.0)
+        } else {
+            1.0
+        }
     }
 
     /// The depth association of this iteration.
@@ -1287,7 +1290,7 @@ impl Tracker {
     /// weighted by this iteration's edge weight).
     fn push_residuals(&self, points: &[DVec3], out: &mut Vec<f64>) {
         let mut normals = self.moved_normals.iter();
-        let edge_scale = self.edge_weight.sqrt();
+        let edge_scale = self.edge_weight().sqrt();
         for (x, m) in points.iter().zip(&self.matches) {
             match m.2 {
                 Target::Edge { at, normal, offset } => {

@@ -304,6 +304,55 @@ fn with_the_camera_pose_known_the_observable_joints_converge() {
     assert!(observable >= 4, "bounds {bounds:?}");
 }
 
+/// The joint prior's allowance starts small and doubles each iteration
+/// (`ServoParams::joint_prior_start_deg`): the first step, taken on the matches of a start 5°
+/// off, is held back, and the end from the truth is where the full allowance puts it.
+#[test]
+fn the_annealed_joint_prior_holds_back_the_first_step_and_leaves_the_minimum() {
+    let camera = PinholeCamera::kinect_640x480();
+    let (cam, q) = truth();
+    let (rgb, depth) = synthetic_frame(&embedded_robot_fine(), &q, cam, &camera);
+    let params = |start_deg: f64, iterations: u32| ServoParams {
+        joint_prior_start_deg: start_deg,
+        max_iterations: iterations,
+        ..joint_params(4000, Sampling::PerLink)
+    };
+    let mut start = q.clone();
+    for (j, s) in start.iter_mut().take(7).enumerate() {
+        *s += if j % 2 == 0 { 5f64 } else { -5.0 }.to_radians();
+    }
+    let norm = |v: &[f64]| v.iter().map(|c| c * c).sum::<f64>().sqrt().to_degrees();
+    let first_step = |start_deg: f64| {
+        let mut t = tracker_on(params(start_deg, 1), &rgb, &depth);
+        norm(&t.estimate(cam, &start).unwrap().joint_corrections)
+    };
+    let (annealed, full) = (first_step(3.0), first_step(f64::INFINITY));
+    eprintln!("first step {annealed:.2}° annealed, {full:.2}° with the full allowance");
+    assert!(
+        annealed < 0.8 * full,
+        "first step {annealed:.2}° annealed against {full:.2}° with the full allowance"
+    );
+    let end = |start_deg: f64| {
+        tracker_on(params(start_deg, 30), &rgb, &depth)
+            .estimate(cam, &q)
+            .unwrap()
+            .joints
+    };
+    let (annealed, full) = (end(3.0), end(f64::INFINITY));
+    // Apart by less than each joint's Cramér–Rao bound at one pixel: the two stop on steps
+    // below the tolerance at points the data cannot tell apart.
+    let bounds = tracker_on(params(3.0, 30), &rgb, &depth)
+        .joint_bounds(cam, &q)
+        .unwrap();
+    for j in 0..7 {
+        let (d, bound) = ((annealed[j] - full[j]).to_degrees(), bounds[j].to_degrees());
+        assert!(
+            d.abs() < bound,
+            "joint {j}: the ends differ by {d:.3}°, bound {bound:.3}°"
+        );
+    }
+}
+
 /// Why the refinement matches surface points on their own pixel: under a Kinect's axial noise
 /// at 2 m (σ ≈ 6 mm, twice the spacing of its points) the nearest observed point is the one
 /// whose noise brings it closest, so a depth offset of the model shows as a much smaller

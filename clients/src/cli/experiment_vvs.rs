@@ -64,6 +64,11 @@ pub struct ExperimentVvsArgs {
     /// stronger prior holds the joints the image does fix near those wrong values too.
     #[arg(long, default_value_t = 90.0)]
     pub joint_prior_deg: f64,
+    /// Joint study: the prior's allowance in the first iteration, degrees, doubling every
+    /// iteration up to `--joint-prior-deg` (`ServoParams::joint_prior_start_deg`; inf: the
+    /// full allowance throughout).
+    #[arg(long, default_value_t = ServoParams::default().joint_prior_start_deg)]
+    pub joint_prior_start_deg: f64,
     /// Joint study: edge points and surface points sampled per rendering (each). More points
     /// than for the pose: a distal joint is seen through a small part of the image.
     #[arg(long, default_value_t = 4000)]
@@ -562,6 +567,7 @@ impl SeedRun {
             estimated_joints: Some(arm),
             estimate_pose: false,
             joint_prior_deg: args.joint_prior_deg,
+            joint_prior_start_deg: args.joint_prior_start_deg,
             edge_points: match args.joint_features {
                 JointFeatures::Depth => 0,
                 _ => args.joint_points,

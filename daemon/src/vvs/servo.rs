@@ -82,6 +82,16 @@ pub struct ServoParams {
     /// one-pixel error on every match. Keeps joints the image cannot see (a roll about a
     /// symmetric link, aligned wrist axes) at their measured values.
     pub joint_prior_deg: f64,
+    /// The prior's allowance in a frame's first iteration, degrees, doubling every iteration
+    /// up to `joint_prior_deg` (∞: `joint_prior_deg` throughout). A start several degrees off
+    /// matches partly the wrong edges, and the first Gauss–Newton steps turn those into
+    /// jumps of 10–30° along what the image sees weakly (the embedded robot's wrist rolls,
+    /// nearly coaxial), which take the rest of the iterations to undo; starting the prior at
+    /// about the measured joints' own error holds them back while the matches are poor, and
+    /// the allowance is wide again by the end, so the minimum is not moved. In `glance
+    /// experiment vvs --seeds 10` (joints off by up to ±5°) 3° took the embedded robot's
+    /// observable-joint successes from 184 to 195 of 200, the KUKA iiwa's from 192 to 194.
+    pub joint_prior_start_deg: f64,
     /// Refinement: once converged with edges and depth, the estimate goes on with the edge
     /// residuals weighted by this (1: full weight; no refinement unless `depth_match` is
     /// [`DepthMatch::NearestThenSamePixel`]). The edges give the wide basin, but
@@ -133,6 +143,7 @@ impl Default for ServoParams {
             estimated_joints: None,
             estimate_pose: true,
             joint_prior_deg: 10.0,
+            joint_prior_start_deg: 3.0,
             refine_edge_weight: 0.2,
             depth_match: DepthMatch::NearestThenSamePixel,
             edge_search_px: 40.0,
@@ -697,8 +708,13 @@ impl Tracker {
                     ok
                 }
                 Solver::LevenbergMarquardt => {
-                    // μ: one pixel² per match for a correction of `joint_prior_deg`.
-                    let weight = m as f64 / self.params.joint_prior_deg.to_radians().powi(2);
+                    // μ: one pixel² per match for a correction of the prior's allowance
+                    // this iteration (`joint_prior_start_deg`, doubling to `joint_prior_deg`).
+                    let allowance = self
+                        .params
+                        .joint_prior_deg
+                        .min(self.params.joint_prior_start_deg * 2f64.powi(it.min(60) as i32));
+                    let weight = m as f64 / allowance.to_radians().powi(2);
                     let c0 = c0 + prior_cost(weight, &s.dq, &[]);
                     let mut accepted = false;
                     for _ in 0..6 {

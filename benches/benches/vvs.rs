@@ -1,6 +1,7 @@
 //! Virtual visual servoing, one core, 640×480 (paper C): the real image's features (taking
 //! the frame; colour Canny round the robot and over the frame; luma Canny over the frame as
-//! the baseline in the same run),
+//! the baseline in the same run; the eight distance transforms round the robot, over the whole
+//! region and within the search radius),
 //! one servoing iteration (render, match, numeric Jacobian, step; the first of a frame also
 //! builds the distance transforms and the point grid), and a whole frame from a 2 cm / 1°
 //! offset (and, as the baseline, without the refinement with edges weighted down), on frames of the simulated Kinect (noise, missing depth, table, object): the
@@ -22,8 +23,8 @@ use glance::vvs::keypoints::{
     DatabaseParams, KeypointDatabase, KeypointParams, OrbDetector, sample_configurations,
 };
 use glance::vvs::{
-    COARSE_SEARCH_FROM_GUESS, CannyParams, DepthMatch, EdgeMap, Estimate, GrayImage, ServoParams,
-    Tracker, TrackerInput,
+    COARSE_SEARCH_FROM_GUESS, CannyParams, DepthMatch, EdgeMap, Estimate, GrayImage,
+    OrientedDistance, ServoParams, Tracker, TrackerInput,
 };
 use glance_ipc::RgbdFrame;
 use glance_sim::camera_sim::CameraSim;
@@ -100,6 +101,19 @@ fn bench(c: &mut Criterion) {
         group.bench_function(format!("colour_canny_robot_region/{}", case.name), |bn| {
             bn.iter(|| edges.detect_colour_in([r, g, b], CannyParams::default(), region))
         });
+        // The eight orientation-binned distance transforms over that region, of those edges.
+        edges.detect_colour_in([r, g, b], CannyParams::default(), region);
+        let mut distance = OrientedDistance::new(camera.width, camera.height);
+        group.bench_function(
+            format!("oriented_distance_robot_region/{}", case.name),
+            |bn| bn.iter(|| distance.compute_in(&edges, region)),
+        );
+        // What the tracker computes: exact within its search radius (40 px, and 2 of slack).
+        let reach = ServoParams::default().edge_search_px.ceil() as u32 + 2;
+        group.bench_function(
+            format!("oriented_distance_within_search/{}", case.name),
+            |bn| bn.iter(|| distance.compute_near(&edges, region, reach)),
+        );
         group.bench_function(format!("colour_canny_640x480/{}", case.name), |bn| {
             bn.iter(|| edges.detect_colour([r, g, b], CannyParams::default()))
         });

@@ -1181,7 +1181,8 @@ impl Tracker {
     }
 
     /// Computes the distance transforms over the rendered robot's box grown by the search
-    /// radius and a margin for motion, unless the current ones already cover it.
+    /// radius and a margin for motion, reaching as far as the search radius, unless the
+    /// current ones already cover it.
     fn update_distance(&mut self) {
         let Some([u0, u1, v0, v1]) = self.target.drawn_bounds() else {
             return;
@@ -1192,6 +1193,7 @@ impl Tracker {
         // Whether the region already holds the box grown by the search radius (clamped to
         // the image, as the region is).
         let covered = self.distance_valid
+            && self.distance.reach() >= r
             && u0.saturating_sub(r) >= a0
             && (u1 + r).min(w) <= a1
             && v0.saturating_sub(r) >= b0
@@ -1209,7 +1211,9 @@ impl Tracker {
         let [cr, cg, cb] = &self.channels;
         self.edges
             .detect_colour_in([cr, cg, cb], self.params.canny, region);
-        self.distance.compute_in(&self.edges, region);
+        // Exact within the search radius (and the pixel of slack above), which is all a
+        // match may use: the row passes skip the farther seeds.
+        self.distance.compute_near(&self.edges, region, r);
         self.distance_valid = true;
     }
 

@@ -6,7 +6,6 @@
 //! camera image, as in the paper's Fig. 3–4), and the convergence study of Fig. 5
 //! (`convergence.csv`, `convergence_<robot>.png`).
 
-use std::fmt::Write as _;
 use std::io::BufWriter;
 use std::path::PathBuf;
 
@@ -22,6 +21,8 @@ use glance_ipc::RgbdFrame;
 use glance_sim::camera_sim::{CameraSim, Shading};
 use rand::{Rng, SeedableRng, rngs::SmallRng};
 use serde::Serialize;
+
+mod tables;
 
 /// Arguments of `glance experiment vvs`.
 #[derive(clap::Args, Debug)]
@@ -444,6 +445,86 @@ impl SeedRun {
         })
     }
 
+    /// The convergence study (paper C, Fig. 5): offsets of growing size in random directions,
+    /// the runs spread over the five configurations (tracking quality depends on the
+    /// configuration); writes `convergence_<robot>.png`.
+    fn convergence(
+        &mut self,
+        args: &ExperimentVvsArgs,
+        robot: &RobotRun,
+        frame: &mut RgbdFrame,
+        levels: &mut Vec<Level>,
+    ) -> anyhow::Result<()> {
+        let RobotRun { name, cam, .. } = *robot;
+        let Self {
+            rng,
+            sim,
+            trackers,
+            configs,
+            ..
+        } = self;
+        // Fig. 5: offsets of growing size in random directions, the runs spread over the
+        // five configurations (tracking quality depends on the configuration).
+        let tracker = &mut trackers[1].1;
+        let mut current = usize::MAX;
+        for kind in ["rotation", "translation", "both"] {
+            for step in 1..=5 {
+                let size = 2.0 * step as f64; // cm and degrees
+                let (t, r) = match kind {
+                    "rotation" => (0.0, size),
+                    "translation" => (size * 10.0, 0.0),
+                    _ => (size * 10.0, size),
+                };
+                let mut ok = 0;
+                for run in 0..args.convergence_runs {
+                    let c = run % configs.len();
+                    if c != current {
+                        sim.render_into(&configs[c], frame);
+                        tracker.set_image(TrackerInput {
+                            rgb: frame.rgb_image(),
+                            depth: frame.depth_image(),
+                            depth_scale: frame.depth_scale as f32,
+                        })?;
+                        current = c;
+                    }
+                    let q = &configs[c];
+                    // Exactly this size, random directions.
+                    let dir = |rng: &mut SmallRng| {
+                        DVec3::new(
+                            rng.random_range(-1.0..1.0),
+                            rng.random_range(-1.0..1.0),
+                            rng.random_range(-1.0..1.0),
+                        )
+                        .normalize_or(DVec3::X)
+                    };
+                    let start = DAffine3::from_rotation_translation(
+                        DQuat::from_axis_angle(dir(rng), r.to_radians()),
+                        dir(rng) * t * 1e-3,
+                    ) * cam;
+                    let e = estimate_from(tracker, start, q)?;
+                    let (par, perp, rot) = errors(&e.camera_from_base, &cam);
+                    ok += usize::from((par * par + perp * perp).sqrt() < 0.02 && rot < 2.0);
+                }
+                levels.push(Level {
+                    robot: name.to_string(),
+                    kind,
+                    translation_mm: t,
+                    rotation_deg: r,
+                    runs: args.convergence_runs,
+                    converged: ok,
+                });
+            }
+        }
+        let mine: Vec<&Level> = levels.iter().filter(|l| l.robot == name).collect();
+        convergence_plot(
+            &args.out.join(format!("convergence_{name}.png")),
+            name,
+            &mine,
+        )?;
+        eprintln!("{name}: convergence study done");
+        Ok(())
+    }
+
     /// Table I for this seed: five configurations × `--offsets` starts, both feature sets,
     /// into `trials`; the edges' bias at the true pose of each configuration into
     /// `edge_bias` when given. The first seed also draws the outlines of its first run.
@@ -714,73 +795,8 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
         };
         let mut first = SeedRun::new(args, &robot, args.seed)?;
         first.table(args, &robot, &mut frame, &mut trials, Some(&mut edge_bias))?;
-        let SeedRun {
-            rng,
-            sim,
-            trackers,
-            configs,
-            ..
-        } = &mut first;
         if args.convergence_runs > 0 {
-            // Fig. 5: offsets of growing size in random directions, the runs spread over the
-            // five configurations (tracking quality depends on the configuration).
-            let tracker = &mut trackers[1].1;
-            let mut current = usize::MAX;
-            for kind in ["rotation", "translation", "both"] {
-                for step in 1..=5 {
-                    let size = 2.0 * step as f64; // cm and degrees
-                    let (t, r) = match kind {
-                        "rotation" => (0.0, size),
-                        "translation" => (size * 10.0, 0.0),
-                        _ => (size * 10.0, size),
-                    };
-                    let mut ok = 0;
-                    for run in 0..args.convergence_runs {
-                        let c = run % configs.len();
-                        if c != current {
-                            sim.render_into(&configs[c], &mut frame);
-                            tracker.set_image(TrackerInput {
-                                rgb: frame.rgb_image(),
-                                depth: frame.depth_image(),
-                                depth_scale: frame.depth_scale as f32,
-                            })?;
-                            current = c;
-                        }
-                        let q = &configs[c];
-                        // Exactly this size, random directions.
-                        let dir = |rng: &mut SmallRng| {
-                            DVec3::new(
-                                rng.random_range(-1.0..1.0),
-                                rng.random_range(-1.0..1.0),
-                                rng.random_range(-1.0..1.0),
-                            )
-                            .normalize_or(DVec3::X)
-                        };
-                        let start = DAffine3::from_rotation_translation(
-                            DQuat::from_axis_angle(dir(rng), r.to_radians()),
-                            dir(rng) * t * 1e-3,
-                        ) * cam;
-                        let e = estimate_from(tracker, start, q)?;
-                        let (par, perp, rot) = errors(&e.camera_from_base, &cam);
-                        ok += usize::from((par * par + perp * perp).sqrt() < 0.02 && rot < 2.0);
-                    }
-                    levels.push(Level {
-                        robot: name.clone(),
-                        kind,
-                        translation_mm: t,
-                        rotation_deg: r,
-                        runs: args.convergence_runs,
-                        converged: ok,
-                    });
-                }
-            }
-            let mine: Vec<&Level> = levels.iter().filter(|l| &l.robot == name).collect();
-            convergence_plot(
-                &args.out.join(format!("convergence_{name}.png")),
-                name,
-                &mine,
-            )?;
-            eprintln!("{name}: convergence study done");
+            first.convergence(args, &robot, &mut frame, &mut levels)?;
         }
         if args.joint_runs > 0 {
             first.joints(args, &robot, &mut frame, &mut joint_runs)?;
@@ -799,81 +815,13 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
     }
     w.flush()?;
     let mut md = String::new();
+    let names: Vec<(&str, usize)> = robots
+        .iter()
+        .map(|(name, _, _, arm)| (name.as_str(), *arm))
+        .collect();
     // Table I (none with `--offsets 0`, which runs the other studies only).
     if !trials.is_empty() {
-        md.push_str(
-        "# Paper C, Table I, in simulation\n\n\
-         Errors of the robot base in the camera frame after tracking: the share of runs that \
-         ended within 20 mm and 2° (\"success\"), the mean errors of those runs, and the \
-         median over all runs; the paper's KUKA numbers (simulation) for comparison. Command: \
-         `glance experiment vvs`.\n\n\
-         | robot | features | success | parallel | perpendicular | rotation | median of all runs | iterations | paper: parallel / perpendicular / rotation |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
-    );
-        for (name, ..) in &robots {
-            for (label, paper) in [
-                ("2-D", "11.3 mm / 40.1 mm / 1.01°"),
-                ("2-D + 3-D", "9.8 mm / 9.2 mm / 0.63°"),
-            ] {
-                let all: Vec<&Trial> = trials
-                    .iter()
-                    .filter(|t| &t.robot == name && t.features == label)
-                    .collect();
-                let ok: Vec<&&Trial> = all.iter().filter(|t| t.success).collect();
-                let mean = |f: &dyn Fn(&Trial) -> f64, unit: &str, digits: usize| {
-                    if ok.is_empty() {
-                        "—".to_string()
-                    } else {
-                        let m = ok.iter().map(|t| f(t)).sum::<f64>() / ok.len() as f64;
-                        format!("{m:.digits$}{unit}")
-                    }
-                };
-                let median = |f: &dyn Fn(&Trial) -> f64| {
-                    let mut v: Vec<f64> = all.iter().map(|t| f(t)).collect();
-                    v.sort_by(f64::total_cmp);
-                    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
-                };
-                writeln!(
-                    md,
-                    "| {name} | {label} | {}/{} | {} | {} | {} | {:.1} mm / {:.1} mm / {:.2}° | {:.1} | {paper} |",
-                    ok.len(),
-                    all.len(),
-                    mean(&|t| t.parallel_mm, " mm", 1),
-                    mean(&|t| t.perpendicular_mm, " mm", 1),
-                    mean(&|t| t.rotation_deg, "°", 2),
-                    median(&|t| t.parallel_mm),
-                    median(&|t| t.perpendicular_mm),
-                    median(&|t| t.rotation_deg),
-                    all.iter().map(|t| t.iterations as f64).sum::<f64>() / all.len().max(1) as f64,
-                )?;
-            }
-        }
-        writeln!(
-            md,
-            "\nInitial offsets: translation up to {} mm, rotation up to {}°, uniform in magnitude, random directions; {}.",
-            args.max_offset_mm,
-            args.max_offset_deg,
-            seeds_text(
-                args,
-                "configurations, offsets, camera noise and keypoint database"
-            )
-        )?;
-        writeln!(
-            md,
-            "\nEdge bias: the mean edge residual at the true pose per configuration of seed {} \
-         (matches within 3 px; positive: the image edges lie inside the model's outline; {} \
-         shading):\n",
-            args.seed,
-            if args.flat_shading { "flat" } else { "Lambert" }
-        )?;
-        for (name, ..) in &robots {
-            let bias: Vec<String> = edge_bias
-                .iter()
-                .filter(|b| &b.0 == name)
-                .map(|b| format!("{:+.2}", b.1))
-                .collect();
-            writeln!(md, "- {name}: {} px", bias.join(", "))?;
-        }
+        tables::table_one(&mut md, args, &names, &trials, &edge_bias)?;
     }
     if !levels.is_empty() {
         let mut w = csv::Writer::from_path(args.out.join("convergence.csv"))?;
@@ -881,32 +829,7 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
             w.serialize(l)?;
         }
         w.flush()?;
-        md.push_str(
-            "\n## Convergence (paper C, Fig. 5), 2-D + 3-D\n\n\
-             Share of runs ending within 20 mm and 2° from initial errors of exactly the given \
-             size in random directions, spread over the five configurations (`convergence_<robot>.png`). The paper: \"for \
-             translational errors of less than 10 cm and rotational errors of less than 10 \
-             degrees, the method converges with high probability\".\n\n\
-             | robot | error | 2 | 4 | 6 | 8 | 10 |\n|---|---|---|---|---|---|---|\n",
-        );
-        for (name, ..) in &robots {
-            for (kind, unit) in [
-                ("rotation", "°"),
-                ("translation", " cm"),
-                ("both", " cm and °"),
-            ] {
-                let cells: Vec<String> = levels
-                    .iter()
-                    .filter(|l| &l.robot == name && l.kind == kind)
-                    .map(|l| format!("{}/{}", l.converged, l.runs))
-                    .collect();
-                writeln!(
-                    md,
-                    "| {name} | {kind} (2–10{unit}) | {} |",
-                    cells.join(" | ")
-                )?;
-            }
-        }
+        tables::convergence(&mut md, &names, &levels)?;
     }
     if !joint_runs.is_empty() {
         let mut w = csv::Writer::from_path(args.out.join("joints.csv"))?;
@@ -914,64 +837,7 @@ pub fn run(args: &ExperimentVvsArgs) -> anyhow::Result<()> {
             w.serialize(r)?;
         }
         w.flush()?;
-        let features = match args.joint_features {
-            JointFeatures::Both => "2-D + 3-D",
-            JointFeatures::Edges => "2-D only",
-            JointFeatures::Depth => "3-D only",
-        };
-        write!(
-            md,
-            "\n## Joint estimation, {features}\n\n\
-             Camera pose known, every arm joint off by up to ±{}° (uniform), the arm joints \
-             estimated; success = final RMS joint error below 1°. Observable joints: those \
-             whose Cramér–Rao bound at the truth (one pixel of noise per match) is within \
-             {}°; a flange roll about a symmetric link, or a joint coaxial with another near \
-             a singularity, is not fixed by the image. The paper (KUKA, real images, 6 \
-             joints): 91 % converged, 0.83° mean-square error. Runs of {}.\n\n\
-             | robot | success, all joints | RMS of successes | success, observable joints | RMS of those successes | observable joints per view | initial RMS | median final RMS, all / observable |\n|---|---|---|---|---|---|---|---|\n",
-            args.joint_error_deg,
-            args.observable_bound_deg,
-            seeds_text(args, "configurations, starts and camera noise")
-        )?;
-        for (name, _, _, arm) in &robots {
-            let all: Vec<&JointRun> = joint_runs.iter().filter(|r| &r.robot == name).collect();
-            // RMS over the successes of `f` (the error that counts for them).
-            let of_successes = |ok: &dyn Fn(&JointRun) -> bool, f: &dyn Fn(&JointRun) -> f64| {
-                let v: Vec<f64> = all.iter().filter(|r| ok(r)).map(|r| f(r)).collect();
-                let n = v.len();
-                let rms = if n == 0 {
-                    "—".to_string()
-                } else {
-                    format!(
-                        "{:.2}°",
-                        (v.iter().map(|e| e * e).sum::<f64>() / n as f64).sqrt()
-                    )
-                };
-                (n, rms)
-            };
-            let (n_all, rms_all) = of_successes(&|r| r.success, &|r| r.final_rms_deg);
-            let (n_seen, rms_seen) =
-                of_successes(&|r| r.success_observable, &|r| r.final_rms_observable_deg);
-            let init = all.iter().map(|r| r.initial_rms_deg).sum::<f64>() / all.len().max(1) as f64;
-            let median = |f: &dyn Fn(&JointRun) -> f64| {
-                let mut v: Vec<f64> = all.iter().map(|r| f(r)).collect();
-                v.sort_by(f64::total_cmp);
-                v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
-            };
-            let mut views: Vec<usize> = all.iter().map(|r| r.observable_joints).collect();
-            views.sort_unstable();
-            views.dedup();
-            let views: Vec<String> = views.iter().map(|v| v.to_string()).collect();
-            writeln!(
-                md,
-                "| {name} | {n_all}/{} | {rms_all} | {n_seen}/{} | {rms_seen} | {} of {arm} | {init:.2}° | {:.2}° / {:.2}° |",
-                all.len(),
-                all.len(),
-                views.join(", "),
-                median(&|r| r.final_rms_deg),
-                median(&|r| r.final_rms_observable_deg),
-            )?;
-        }
+        tables::joints(&mut md, args, &names, &joint_runs)?;
     }
     std::fs::write(args.out.join("table.md"), &md)?;
     print!("{md}");

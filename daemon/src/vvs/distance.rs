@@ -96,7 +96,8 @@ impl OrientedDistance {
     /// As [`Self::compute_in`], exact within `reach` pixels: a pixel whose nearest edge pixel
     /// is within `reach` finds it (the same one as [`Self::compute_in`]); one whose nearest is
     /// farther finds nothing or an edge pixel farther than `reach`. For a tracker that ignores
-    /// matches beyond a search radius: with the radius as the reach, half the time or less.
+    /// matches beyond a search radius, with the radius as the reach (on the simulated Kinect's
+    /// frames with the tracker's 42 px, 0.7–0.8× the time of the full reach).
     pub fn compute_near(&mut self, edges: &EdgeMap, roi: [u32; 4], reach: u32) {
         assert_eq!((edges.width, edges.height), (self.width, self.height));
         let roi = [

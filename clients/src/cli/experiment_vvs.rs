@@ -149,6 +149,9 @@ pub enum JointFeatures {
     Depth,
 }
 
+/// Joints in the paper's joint experiment (its KUKA's first six), for the comparison column.
+const PAPER_JOINTS: usize = 6;
+
 /// One run of the joint study.
 #[derive(Debug, Serialize)]
 struct JointRun {
@@ -166,6 +169,11 @@ struct JointRun {
     success: bool,
     /// Final RMS error of the observable arm joints below 1°.
     success_observable: bool,
+    /// Final RMS error of the first six joints (the paper's set: its KUKA estimated six of
+    /// seven), degrees, whatever the view fixes.
+    final_rms_first6_deg: f64,
+    /// That RMS below 1°.
+    success_first6: bool,
     /// Each arm joint's initial error, degrees, `;`-separated.
     initial_errors_deg: String,
     /// Each arm joint's final error, degrees, `;`-separated.
@@ -719,6 +727,15 @@ impl SeedRun {
                 };
                 let e = tracker.estimate(cam, &start)?;
                 let (fin, fin_seen) = (rms(&e.joints), rms_seen(&e.joints));
+                let first = arm.min(PAPER_JOINTS);
+                let fin_first6 = (e.joints[..first]
+                    .iter()
+                    .zip(q)
+                    .map(|(a, b)| (a - b).powi(2))
+                    .sum::<f64>()
+                    / first.max(1) as f64)
+                    .sqrt()
+                    .to_degrees();
                 joint_runs.push(JointRun {
                     robot: name.to_string(),
                     seed: *seed,
@@ -731,6 +748,8 @@ impl SeedRun {
                     success: fin < 1.0,
                     // A view that fixes no joint tells nothing: not a success.
                     success_observable: observable > 0 && fin_seen < 1.0,
+                    final_rms_first6_deg: fin_first6,
+                    success_first6: fin_first6 < 1.0,
                     initial_errors_deg: errors_deg(&start, q, arm),
                     final_errors_deg: errors_deg(&e.joints, q, arm),
                     bounds_deg: bounds_deg.clone(),

@@ -147,7 +147,7 @@ pub(super) fn joints(
              {}°; a flange roll about a symmetric link, or a joint coaxial with another near \
              a singularity, is not fixed by the image. The paper (KUKA, real images, 6 \
              joints): 91 % converged, 0.83° mean-square error. Runs of {}.\n\n\
-             | robot | success, all joints | RMS of successes | success, observable joints | RMS of those successes | observable joints per view | initial RMS | median final RMS, all / observable |\n|---|---|---|---|---|---|---|---|\n",
+             | robot | success, all joints | RMS of successes | success, observable joints | RMS of those successes | observable joints per view | initial RMS | median final RMS, all / observable | success, joints 1–6 (the paper's set) | RMS of those |\n|---|---|---|---|---|---|---|---|---|---|\n",
         args.joint_error_deg,
         args.observable_bound_deg,
         seeds_text(args, "configurations, starts and camera noise")
@@ -171,6 +171,8 @@ pub(super) fn joints(
         let (n_all, rms_all) = of_successes(&|r| r.success, &|r| r.final_rms_deg);
         let (n_seen, rms_seen) =
             of_successes(&|r| r.success_observable, &|r| r.final_rms_observable_deg);
+        let (n_first6, rms_first6) =
+            of_successes(&|r| r.success_first6, &|r| r.final_rms_first6_deg);
         let init = all.iter().map(|r| r.initial_rms_deg).sum::<f64>() / all.len().max(1) as f64;
         let median = |f: &dyn Fn(&JointRun) -> f64| {
             let mut v: Vec<f64> = all.iter().map(|r| f(r)).collect();
@@ -183,12 +185,13 @@ pub(super) fn joints(
         let views: Vec<String> = views.iter().map(|v| v.to_string()).collect();
         writeln!(
             md,
-            "| {name} | {n_all}/{} | {rms_all} | {n_seen}/{} | {rms_seen} | {} of {arm} | {init:.2}° | {:.2}° / {:.2}° |",
+            "| {name} | {n_all}/{} | {rms_all} | {n_seen}/{} | {rms_seen} | {} of {arm} | {init:.2}° | {:.2}° / {:.2}° | {n_first6}/{} | {rms_first6} |",
             all.len(),
             all.len(),
             views.join(", "),
             median(&|r| r.final_rms_deg),
             median(&|r| r.final_rms_observable_deg),
+            all.len(),
         )?;
     }
     Ok(())

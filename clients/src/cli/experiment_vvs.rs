@@ -703,16 +703,18 @@ impl SeedRun {
                     let u = rng.random_range(-1.0f64..1.0);
                     *s += (u * args.joint_error_deg).to_radians();
                 }
-                let rms = |v: &[f64]| {
+                // RMS over the first `k` joints.
+                let rms_of = |v: &[f64], k: usize| {
                     (v.iter()
                         .zip(q)
-                        .take(arm)
+                        .take(k)
                         .map(|(a, b)| (a - b).powi(2))
                         .sum::<f64>()
-                        / arm as f64)
+                        / k.max(1) as f64)
                         .sqrt()
                         .to_degrees()
                 };
+                let rms = |v: &[f64]| rms_of(v, arm);
                 let observable = seen.iter().filter(|&&o| o).count();
                 // RMS over the observable joints only.
                 let rms_seen = |v: &[f64]| {
@@ -727,15 +729,7 @@ impl SeedRun {
                 };
                 let e = tracker.estimate(cam, &start)?;
                 let (fin, fin_seen) = (rms(&e.joints), rms_seen(&e.joints));
-                let first = arm.min(PAPER_JOINTS);
-                let fin_first6 = (e.joints[..first]
-                    .iter()
-                    .zip(q)
-                    .map(|(a, b)| (a - b).powi(2))
-                    .sum::<f64>()
-                    / first.max(1) as f64)
-                    .sqrt()
-                    .to_degrees();
+                let fin_first6 = rms_of(&e.joints, arm.min(PAPER_JOINTS));
                 joint_runs.push(JointRun {
                     robot: name.to_string(),
                     seed: *seed,

@@ -341,22 +341,33 @@ fn capping_holes_and_culling_renders_what_double_sided_drawing_renders() {
             .filter(|r| r.holes_capped > 0)
             .count();
         assert!(capped > 0, "{urdf}: the real meshes have holes");
+        if urdf.starts_with("franka") {
+            // The hand too: its holes run along other parts (edges with three triangles).
+            assert!(
+                repaired.cull().iter().all(|&c| c),
+                "{urdf}: every mesh becomes closed"
+            );
+        }
         assert!(
             repaired.cull().iter().filter(|&&c| c).count() * 10 >= repaired.cull().len() * 8,
             "{urdf}: most meshes become closed"
         );
         let raw = RenderScene::from_robot_unrepaired(&robot);
         let poses = robot.forward_kinematics(&q);
-        let view = look_at(eye, DVec3::new(0.0, 0.0, 0.5));
-        let (a, _) = render(&repaired, &poses, view, &camera);
-        let (b, _) = render(&raw, &poses, view, &camera);
-        let (silhouette, depth) = differences(&a, &b, 0.002);
-        let covered = b.coverage();
-        assert!(covered > 20_000, "{urdf}: the robot is in view");
-        assert!(
-            silhouette * 1000 <= covered && depth * 1000 <= covered,
-            "{urdf}: {silhouette} silhouette and {depth} depth differences in {covered} pixels"
-        );
+        // The bench's view, and two from the other sides, one below the hand.
+        for eye in [eye, DVec3::new(-0.6, -0.7, 0.9), DVec3::new(0.5, -0.6, 0.1)] {
+            let view = look_at(eye, DVec3::new(0.0, 0.0, 0.5));
+            let (a, _) = render(&repaired, &poses, view, &camera);
+            let (b, _) = render(&raw, &poses, view, &camera);
+            let (silhouette, depth) = differences(&a, &b, 0.002);
+            let covered = b.coverage();
+            assert!(covered > 20_000, "{urdf}: the robot is in view");
+            assert!(
+                silhouette * 1000 <= covered && depth * 1000 <= covered,
+                "{urdf}, eye {eye}: {silhouette} silhouette and {depth} depth differences in \
+                 {covered} pixels"
+            );
+        }
     }
 }
 

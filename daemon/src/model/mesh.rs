@@ -55,24 +55,20 @@ impl TriMesh {
         )
     }
 
-    /// Whether every edge is shared by exactly two triangles that traverse it in opposite
-    /// directions (after merging vertices at identical positions), with the normals facing
-    /// outwards: a closed, consistently oriented surface whose back faces can never be seen.
+    /// Whether the surface is closed and consistently oriented, facing outwards, after
+    /// merging vertices at identical positions: every edge is traversed as often in one
+    /// direction as in the other, and the enclosed volume is positive. An edge may have more
+    /// than two triangles, as where two parts of a CAD export meet. Such a surface bounds a
+    /// solid; seen from outside, its back faces lie behind a front face, so they can be
+    /// culled. (A whole mesh inside out is caught; one piece inside out among outward ones is
+    /// not told apart from a cavity, which is legitimate.)
     pub fn is_closed_and_oriented(&self) -> bool {
-        use std::collections::HashMap;
         let (welded, _) = self.welded();
-        let mut edges: HashMap<(u32, u32), i32> = HashMap::new();
-        for t in &welded.triangles {
-            for k in 0..3 {
-                *edges.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
-            }
-        }
-        // Closed and consistent, and facing outwards (an inside-out mesh has negative volume).
-        !edges.is_empty()
-            && edges
-                .iter()
-                .all(|(&(a, b), &n)| n == 1 && edges.get(&(b, a)) == Some(&1))
-            && self.volume() > 0.0
+        let edges = directed_edge_uses(&welded.triangles);
+        let balanced = edges
+            .iter()
+            .all(|(&(a, b), &n)| edges.get(&(b, a)) == Some(&n));
+        balanced && !edges.is_empty() && self.volume() > 0.0
     }
 
     /// Surface area, m².
@@ -332,6 +328,19 @@ fn parse_stl(bytes: &[u8], bad: &dyn Fn(String) -> ModelError) -> Result<TriMesh
         positions,
         triangles,
     })
+}
+
+/// How often each directed edge (a, b) is traversed by the triangles.
+pub(super) fn directed_edge_uses(
+    triangles: &[[u32; 3]],
+) -> std::collections::HashMap<(u32, u32), u32> {
+    let mut uses = std::collections::HashMap::with_capacity(triangles.len() * 3);
+    for t in triangles {
+        for k in 0..3 {
+            *uses.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
+        }
+    }
+    uses
 }
 
 #[cfg(test)]

@@ -7,6 +7,7 @@ use std::collections::HashMap;
 use glam::Vec3;
 
 use super::TriMesh;
+use super::mesh::directed_edge_uses;
 
 /// What [`TriMesh::repaired`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -68,8 +69,11 @@ impl TriMesh {
     /// Welds the mesh, then caps its holes, each with a fan around the hole's centroid oriented
     /// like the surrounding surface, if the caps together have at most `max_cap_area` times
     /// the mesh's area (seams and gaps have almost none; a sheet or an open cup has a lot).
-    /// A mesh with larger openings, or whose boundary is not a set of simple loops
-    /// (non-manifold or inconsistently oriented), is left open: it must be drawn double-sided.
+    /// The boundary is every edge traversed more often one way than the other, so a hole
+    /// whose rim runs along another part's surface (a third triangle on an edge) is capped
+    /// too, and so is a single face turned inside out (covered by its reversed copy). A mesh
+    /// with larger openings, whose boundary does not close into loops, or with a piece left
+    /// inside out, is not closed: it must be drawn double-sided.
     pub fn repaired(&self, max_cap_area: f64) -> (Self, RepairReport) {
         let (mut mesh, dropped) = self.welded();
         let mut report = RepairReport {
@@ -119,24 +123,18 @@ impl TriMesh {
     }
 }
 
-/// The boundary edges (a→b used once, b→a never) of a welded mesh chained into loops;
-/// `None` when an edge is used twice in one direction or the boundary does not form loops.
+/// The boundary of a welded mesh chained into loops: each directed edge a→b as many times
+/// as it is traversed more often than b→a (once for an ordinary boundary edge; also where a
+/// third triangle meets an edge, as where two parts of a CAD export touch). `None` when these
+/// edges do not form loops.
 fn boundary_loops(triangles: &[[u32; 3]]) -> Option<Vec<Vec<u32>>> {
-    let mut uses: HashMap<(u32, u32), u32> = HashMap::with_capacity(triangles.len() * 3);
-    for t in triangles {
-        for k in 0..3 {
-            *uses.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
-        }
-    }
-    if uses.values().any(|&n| n > 1) {
-        return None;
+    let uses = directed_edge_uses(triangles);
+    let mut edges: Vec<(u32, u32)> = Vec::new();
+    for (&(a, b), &n) in &uses {
+        let back = uses.get(&(b, a)).copied().unwrap_or(0);
+        edges.extend(std::iter::repeat_n((a, b), n.saturating_sub(back) as usize));
     }
     let mut next: HashMap<u32, Vec<u32>> = HashMap::new();
-    let mut edges: Vec<(u32, u32)> = uses
-        .keys()
-        .filter(|&&(a, b)| !uses.contains_key(&(b, a)))
-        .copied()
-        .collect();
     edges.sort_unstable(); // deterministic loops whatever the hash order
     for &(a, b) in &edges {
         next.entry(a).or_default().push(b);
@@ -225,11 +223,60 @@ mod tests {
     }
 
     #[test]
-    fn an_inconsistently_oriented_mesh_is_left_alone() {
-        let mut m = box_mesh(Vec3::new(0.1, 0.1, 0.1));
+    fn a_face_turned_inside_out_is_covered_by_its_reversed_copy() {
+        let b = box_mesh(Vec3::new(0.1, 0.1, 0.1));
+        let mut m = b.clone();
         m.triangles[0].swap(1, 2);
+        assert!(!m.is_closed_and_oriented());
+        let (r, report) = m.repaired(1.0);
+        // Each of its edges is traversed twice one way and never the other: one loop, twice.
+        assert_eq!(report.boundary_edges, 6);
+        assert_eq!(report.holes_capped, 2);
+        assert!(report.closed);
+        assert!((r.volume() - b.volume()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_hole_whose_rim_runs_along_another_surface_is_capped() {
+        // A closed box with a fin: one triangle hinged on a box edge, so that edge has three
+        // triangles (two one way, one the other), as where two parts of a CAD export meet.
+        let mut m = box_mesh(Vec3::new(0.1, 0.1, 0.1));
+        let t = m.triangles[0];
+        let tip = m.positions.len() as u32;
+        m.positions.push(Vec3::new(0.3, 0.3, 0.3));
+        m.triangles.push([t[1], t[0], tip]);
+        assert!(!m.is_closed_and_oriented());
+        let (r, report) = m.repaired(1.0);
+        assert_eq!(report.boundary_edges, 3);
+        assert_eq!(report.holes_capped, 1);
+        assert!(report.closed && r.is_closed_and_oriented());
+    }
+
+    #[test]
+    fn a_mesh_inside_out_is_not_closed() {
+        // Every edge balanced, but the normals face inwards.
+        let mut m = box_mesh(Vec3::new(0.2, 0.2, 0.2));
+        for t in &mut m.triangles {
+            t.swap(1, 2);
+        }
+        assert!(m.volume() < 0.0);
+        assert!(!m.is_closed_and_oriented());
         let (_, report) = m.repaired(1.0);
+        assert_eq!(report.boundary_edges, 0);
         assert!(!report.closed);
-        assert_eq!(report.holes_capped, 0);
+    }
+
+    #[test]
+    fn two_boxes_sharing_an_edge_are_closed() {
+        // Four triangles on the shared edge, two each way.
+        let a = box_mesh(Vec3::new(0.1, 0.1, 0.1));
+        let mut m = a.clone();
+        let (lo, hi) = a.bounds().unwrap();
+        let shift = Vec3::new(hi.x - lo.x, hi.y - lo.y, 0.0);
+        m.append(&a.transformed(&glam::Affine3A::from_translation(shift)));
+        let (w, _) = m.welded();
+        let uses = directed_edge_uses(&w.triangles);
+        assert!(uses.values().any(|&n| n == 2), "the boxes share an edge");
+        assert!(m.is_closed_and_oriented());
     }
 }

@@ -142,14 +142,13 @@ fn the_vector_pass_draws_what_the_scalar_path_draws() {
         let panda = load_urdf(&shared.join("franka_panda/panda.urdf"), &[]).unwrap();
         let q = [0.2, -0.4, 0.1, -2.0, 0.1, 1.6, 0.7, 0.03, 0.03];
         robot_views(&panda, &q, "Franka Panda");
-        // Simplified meshes, some left open and drawn double-sided.
+        // The tracking mesh, and the raw meshes, every one drawn double-sided.
         let (tracking, _) = RenderScene::from_robot(&panda).simplified(0.001);
-        assert!(
-            tracking.cull().iter().any(|c| !c),
-            "a double-sided mesh to test"
-        );
+        let raw = RenderScene::from_robot_unrepaired(&panda);
+        assert!(raw.cull().iter().all(|c| !c), "double-sided meshes to test");
         let poses = panda.forward_kinematics(&q);
         let view = look_at(DVec3::new(0.8, 0.4, 0.6), DVec3::new(0.0, 0.0, 0.45));
+        assert_paths_agree(&raw, &poses, view, "Panda raw meshes, double-sided");
         assert_paths_agree(&tracking, &poses, view, "Panda tracking mesh");
     }
 }

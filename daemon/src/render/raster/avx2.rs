@@ -82,6 +82,33 @@ impl Avx2 {
         }
     }
 
+    /// Depth test and write of a run of covered pixels, eight at a time, as the scalar
+    /// `plot_span` does, to the bit. Returns false, having written nothing, where the run's
+    /// last eight pixels would reach past the buffers (the caller writes it).
+    pub(super) fn span(
+        self,
+        target: &mut RenderTarget,
+        run: &Run,
+        min_inv_z: f32,
+        id: u16,
+    ) -> bool {
+        let end = run.first + run.len.next_multiple_of(LANES);
+        if end > target.inv_depth.len() || end > target.link.len() {
+            return false;
+        }
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `self` proves AVX2; every chunk read and written lies below `end`.
+        unsafe {
+            x86::span(target, run, min_inv_z, id)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = (target, run, min_inv_z, id);
+            unreachable!("no Avx2 proof exists off x86-64")
+        }
+        true
+    }
+
     /// Scans a narrow box with eight pixels in lanes (see [`NarrowBox`]); returns the pixels
     /// covered, or `None` when its edge functions do not fit 32-bit lanes (the caller scans it).
     pub(super) fn narrow(
@@ -123,6 +150,19 @@ impl Avx2 {
     }
 }
 
+/// A run of covered pixels of one row: buffer indices `first..first + len`, 1/z starting at
+/// `iz` and stepping by `didx` (as the scalar `plot_span` takes them).
+pub(super) struct Run {
+    /// Buffer index of the first pixel.
+    pub first: usize,
+    /// Pixels.
+    pub len: usize,
+    /// 1/z at the first pixel.
+    pub iz: f32,
+    /// 1/z step one column right.
+    pub didx: f32,
+}
+
 /// A triangle's pixel box at most eight columns wide, set up by the scalar `fill`: the edge
 /// functions (fill-rule bias included) at its first centre and their steps, and the plane of
 /// 1/z. Row j, column k has 1/z = `(iz_first + didy·j) + didx·k`, as in the scalar loop.
@@ -156,7 +196,9 @@ mod x86 {
     use super::super::{
         BEHIND_NEAR, BEYOND_FAR, SCREEN_LIMIT, SMALL_SPAN, SUBPIXEL, draw_triangle,
     };
-    use super::{NarrowBox, PartDraw, RasterStats, RenderTarget, ScreenVertex, TriangleBatches};
+    use super::{
+        NarrowBox, PartDraw, RasterStats, RenderTarget, Run, ScreenVertex, TriangleBatches,
+    };
 
     /// Vertices within ±2^24 (65 536 px) and triangles under 2^14 (64 px) across keep every
     /// product of the edge functions under 2^29: exact in 32-bit lanes.
@@ -625,6 +667,56 @@ mod x86 {
             let i = index(k);
             target.inv_depth[i] = iz_out[k];
             target.link[i] = id;
+        }
+    }
+
+    /// See [`super::Avx2::span`]. The run goes eight pixels at a time: depth and link read
+    /// whole, the passing lanes blended in and both written back whole (the pixels past the
+    /// run get their own values back), so that neither the write nor the loop branches on
+    /// the depth test.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2; `run.first + run.len` rounded up to eight must not pass the
+    /// end of either buffer.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn span(target: &mut RenderTarget, run: &Run, min_inv_z: f32, id: u16) {
+        let lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        // The scalar `base + didx·j` per lane, `base` growing by `didx·8` per chunk.
+        let steps = _mm256_mul_ps(
+            _mm256_set1_ps(run.didx),
+            _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0),
+        );
+        let min_inv_z = _mm256_set1_ps(min_inv_z);
+        let ids = _mm_set1_epi16(id as i16);
+        let depth = target.inv_depth.as_mut_ptr();
+        let link = target.link.as_mut_ptr();
+        let mut base = run.iz;
+        let mut at = 0;
+        while at < run.len {
+            let live = _mm256_cmpgt_epi32(_mm256_set1_epi32((run.len - at) as i32), lanes);
+            let iz = _mm256_add_ps(_mm256_set1_ps(base), steps);
+            // SAFETY: chunk `at` lies below the rounded-up end (the caller's promise).
+            unsafe {
+                let d_at = depth.add(run.first + at);
+                let d = _mm256_loadu_ps(d_at);
+                let pass = _mm256_and_ps(
+                    _mm256_castsi256_ps(live),
+                    _mm256_and_ps(
+                        _mm256_cmp_ps::<_CMP_GT_OQ>(iz, d),
+                        _mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z),
+                    ),
+                );
+                _mm256_storeu_ps(d_at, _mm256_blendv_ps(d, iz, pass));
+                let pass = _mm256_castps_si256(pass);
+                let pass16 = _mm_packs_epi32(
+                    _mm256_castsi256_si128(pass),
+                    _mm256_extracti128_si256::<1>(pass),
+                );
+                let l_at = link.add(run.first + at).cast::<__m128i>();
+                _mm_storeu_si128(l_at, _mm_blendv_epi8(_mm_loadu_si128(l_at), ids, pass16));
+            }
+            base += run.didx * LANES as f32;
+            at += LANES;
         }
     }
 

@@ -518,14 +518,23 @@ fn fill(
             let row = (y * w + min_x) as usize;
             let (lo, hi) = (row + lo as usize, row + hi as usize);
             fragments += (hi - lo + 1) as u64;
-            plot_span(
-                &mut target.inv_depth[lo..=hi],
-                &mut target.link[lo..=hi],
-                iz_row + didx * (lo - row) as f32,
+            let iz = iz_row + didx * (lo - row) as f32;
+            let run = avx2::Run {
+                first: lo,
+                len: hi - lo + 1,
+                iz,
                 didx,
-                min_inv_z,
-                id,
-            );
+            };
+            if !avx2.is_some_and(|v| v.span(target, &run, min_inv_z, id)) {
+                plot_span(
+                    &mut target.inv_depth[lo..=hi],
+                    &mut target.link[lo..=hi],
+                    iz,
+                    didx,
+                    min_inv_z,
+                    id,
+                );
+            }
         }
         iz_row += didy;
     }
@@ -602,27 +611,20 @@ impl SpanBound {
     #[inline(always)]
     fn step(&mut self) {
         match self {
-            // -e shrinks by c = qc·a + rc.
+            // -e shrinks by c = qc·a + rc. Without a branch: the carry's pattern along a
+            // sloped edge is irregular, and the jump was mispredicted.
             Self::Left { k, m, a, qc, rc } => {
                 let s = *m + *rc;
-                *k -= *qc;
-                if s >= *a {
-                    *k -= 1;
-                    *m = s - *a;
-                } else {
-                    *m = s;
-                }
+                let carry = i64::from(s >= *a);
+                *k -= *qc + carry;
+                *m = s - (*a & -carry);
             }
             // e grows by c = qc·b + rc.
             Self::Right { k, m, b, qc, rc } => {
                 let s = *m + *rc;
-                *k += *qc;
-                if s >= *b {
-                    *k += 1;
-                    *m = s - *b;
-                } else {
-                    *m = s;
-                }
+                let carry = i64::from(s >= *b);
+                *k += *qc + carry;
+                *m = s - (*b & -carry);
             }
             Self::Flat { e, c } => *e += *c,
         }

@@ -72,8 +72,8 @@ impl TriMesh {
     /// The boundary is every edge traversed more often one way than the other, so a hole
     /// whose rim runs along another part's surface (a third triangle on an edge) is capped
     /// too, and so is a single face turned inside out (covered by its reversed copy). A mesh
-    /// with larger openings, whose boundary does not close into loops, or with a piece left
-    /// inside out, is not closed: it must be drawn double-sided.
+    /// with larger openings, whose boundary does not close into loops, or inside out
+    /// (negative volume), is not closed: it must be drawn double-sided.
     pub fn repaired(&self, max_cap_area: f64) -> (Self, RepairReport) {
         let (mut mesh, dropped) = self.welded();
         let mut report = RepairReport {

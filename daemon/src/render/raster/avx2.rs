@@ -15,7 +15,8 @@
 //!   bits); only the depth test and write are scalar (and branch-free), one per covered
 //!   pixel;
 //! - boxes up to eight columns wide that reach the scalar set-up are scanned eight pixels of
-//!   a row at a time, or eight rows of a column for tall slivers.
+//!   a row at a time, or eight rows of a column for tall slivers, and the exact spans of
+//!   wider ones are written eight pixels at a time.
 //!
 //! What lanes cannot settle exactly in 32 bits (a triangle cut by the near plane, a vertex
 //! far out of the image, a triangle more than 64 px across) goes to the scalar path, and so

@@ -366,6 +366,7 @@ mod x86 {
         let pixels = (w as usize) * (h as usize);
         assert!(target.inv_depth.len() == pixels && target.link.len() == pixels);
         assert!(pixels <= i32::MAX as usize);
+        let last_pixel = _mm256_set1_epi32(pixels as i32 - 1);
         let eye = draw
             .eye
             .filter(|_| !b.cone_lanes.is_empty())
@@ -564,28 +565,29 @@ mod x86 {
                             );
                             let near_enough =
                                 _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z));
-                            let mut writes = bits(_mm256_and_si256(covered, near_enough));
-                            if writes != 0 {
-                                // SAFETY: eight f32 and eight i32 into [_; 8] arrays.
+                            let pass = _mm256_and_si256(covered, near_enough);
+                            // Every lane is written, in lane order as before: a lane that does
+                            // not pass gets 1/z = 0, which is never nearer than the buffer's
+                            // (≥ 0), at a pixel clamped into the image. No branch on how many
+                            // lanes pass, which varies from step to step.
+                            let iz = _mm256_and_ps(iz, _mm256_castsi256_ps(pass));
+                            let at = _mm256_min_epi32(_mm256_max_epi32(pixel, zero), last_pixel);
+                            // SAFETY: eight f32 and eight i32 into [_; 8] arrays.
+                            unsafe {
+                                _mm256_storeu_ps(iz_out.as_mut_ptr(), iz);
+                                _mm256_storeu_si256(pixel_out.as_mut_ptr().cast(), at);
+                            }
+                            for l in 0..LANES {
+                                let i = pixel_out[l] as usize;
+                                // SAFETY: clamped to 0..w·h, the length of both buffers
+                                // (asserted above).
                                 unsafe {
-                                    _mm256_storeu_ps(iz_out.as_mut_ptr(), iz);
-                                    _mm256_storeu_si256(pixel_out.as_mut_ptr().cast(), pixel);
-                                }
-                                while writes != 0 {
-                                    let l = writes.trailing_zeros() as usize;
-                                    writes &= writes - 1;
-                                    let i = pixel_out[l] as usize;
-                                    // SAFETY: a written lane is covered, so its pixel lies in
-                                    // its box, which is clamped to the image: below w·h, the
-                                    // length of both buffers (asserted above).
-                                    unsafe {
-                                        keep_nearer(
-                                            target.inv_depth.get_unchecked_mut(i),
-                                            target.link.get_unchecked_mut(i),
-                                            iz_out[l],
-                                            draw.id,
-                                        );
-                                    }
+                                    keep_nearer(
+                                        target.inv_depth.get_unchecked_mut(i),
+                                        target.link.get_unchecked_mut(i),
+                                        iz_out[l],
+                                        draw.id,
+                                    );
                                 }
                             }
                         }
@@ -634,11 +636,16 @@ mod x86 {
         *link = l as u16;
     }
 
-    /// The depth test of eight fragments of a narrow box and the writes of those that pass:
-    /// lanes `inside` the triangle whose 1/z `iz` is nearer than `depth` (the buffer's, read
-    /// at the same pixels) and not beyond the far plane; lane k is pixel `index(k)`.
+    /// The depth test of the first `lanes` fragments of a narrow box's row or column and the
+    /// writes of those that pass: lanes `inside` the triangle whose 1/z `iz` is nearer than
+    /// `depth` (the buffer's, read at the same pixels) and not beyond the far plane; lane k
+    /// is pixel `index(k)`. Every one of the `lanes` is written, a failing one with 1/z = 0
+    /// (never nearer than the buffer's, ≥ 0): the loop runs the box's width, the same for
+    /// all its rows, rather than once per passing lane, which varies from row to row and
+    /// was mispredicted.
     #[inline]
     #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
     fn write_nearer(
         target: &mut RenderTarget,
         inside: __m256i,
@@ -646,28 +653,22 @@ mod x86 {
         depth: __m256,
         min_inv_z: __m256,
         id: u16,
+        lanes: usize,
         index: impl Fn(usize) -> usize,
     ) {
-        let pass = _mm256_and_si256(
-            inside,
-            _mm256_castps_si256(_mm256_and_ps(
+        let pass = _mm256_and_ps(
+            _mm256_castsi256_ps(inside),
+            _mm256_and_ps(
                 _mm256_cmp_ps::<_CMP_GT_OQ>(iz, depth),
                 _mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z),
-            )),
+            ),
         );
-        let mut writes = bits(pass);
-        if writes == 0 {
-            return;
-        }
         let mut iz_out = [0f32; LANES];
         // SAFETY: eight f32 into an [f32; 8].
-        unsafe { _mm256_storeu_ps(iz_out.as_mut_ptr(), iz) };
-        while writes != 0 {
-            let k = writes.trailing_zeros() as usize;
-            writes &= writes - 1;
+        unsafe { _mm256_storeu_ps(iz_out.as_mut_ptr(), _mm256_and_ps(iz, pass)) };
+        for (k, &iz) in iz_out.iter().enumerate().take(lanes) {
             let i = index(k);
-            target.inv_depth[i] = iz_out[k];
-            target.link[i] = id;
+            keep_nearer(&mut target.inv_depth[i], &mut target.link[i], iz, id);
         }
     }
 
@@ -763,7 +764,7 @@ mod x86 {
             // SAFETY: only the box's columns are read, and they lie inside the buffer (the
             // caller's promise); masked-off lanes are not touched.
             let depth = unsafe { _mm256_maskload_ps(target.inv_depth.as_ptr().add(row), in_box) };
-            write_nearer(target, inside, iz, depth, min_inv_z, id, |k| row + k);
+            write_nearer(target, inside, iz, depth, min_inv_z, id, b.width, |k| row + k);
             for (e, d) in edges.iter_mut().zip(&down) {
                 *e += d;
             }
@@ -830,7 +831,8 @@ mod x86 {
                     )
                 };
                 let rows_apart = width as usize;
-                write_nearer(target, inside, iz, depth, min_inv_z, id, |j| {
+                let rows = (b.rows - group).min(LANES);
+                write_nearer(target, inside, iz, depth, min_inv_z, id, rows, |j| {
                     column + j * rows_apart
                 });
                 for (e, r) in e.iter_mut().zip(&right) {

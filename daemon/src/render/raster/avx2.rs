@@ -764,7 +764,9 @@ mod x86 {
             // SAFETY: only the box's columns are read, and they lie inside the buffer (the
             // caller's promise); masked-off lanes are not touched.
             let depth = unsafe { _mm256_maskload_ps(target.inv_depth.as_ptr().add(row), in_box) };
-            write_nearer(target, inside, iz, depth, min_inv_z, id, b.width, |k| row + k);
+            write_nearer(target, inside, iz, depth, min_inv_z, id, b.width, |k| {
+                row + k
+            });
             for (e, d) in edges.iter_mut().zip(&down) {
                 *e += d;
             }

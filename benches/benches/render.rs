@@ -13,7 +13,7 @@ use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::{DAffine3, DVec3};
-use glance::model::{RobotModel, embedded_robot, load_urdf};
+use glance::model::{DEFAULT_VISIBILITY_DIRECTIONS, RobotModel, embedded_robot, load_urdf};
 use glance::render::{PinholeCamera, Rasterizer, RenderScene, RenderTarget};
 
 fn look_at(eye: DVec3, target: DVec3) -> DAffine3 {
@@ -195,6 +195,21 @@ fn bench(c: &mut Criterion) {
         group.bench_function(format!("glance/{}", case.name), |b| {
             b.iter(|| r.render(&scene, &poses, &case.view, &case.camera, &mut t))
         });
+        if case.simplify.is_none() {
+            // The same scene with the triangles no outside camera sees dropped (the same
+            // maps, fewer triangles to set up and scan).
+            let (pruned, dropped) = scene.without_hidden(DEFAULT_VISIBILITY_DIRECTIONS);
+            eprintln!(
+                "{}: {dropped} hidden triangles dropped, {} drawn",
+                case.name,
+                pruned.triangle_count()
+            );
+            let mut rp = Rasterizer::new(&pruned);
+            let mut tp = RenderTarget::new(&case.camera);
+            group.bench_function(format!("glance_hidden_dropped/{}", case.name), |b| {
+                b.iter(|| rp.render(&pruned, &poses, &case.view, &case.camera, &mut tp))
+            });
+        }
         let mut unskipped = Rasterizer::new(&scene);
         unskipped.set_batch_skipping(false);
         let mut tu = RenderTarget::new(&case.camera);

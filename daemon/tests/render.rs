@@ -372,6 +372,67 @@ fn capping_holes_and_culling_renders_what_double_sided_drawing_renders() {
 }
 
 #[test]
+fn dropping_hidden_triangles_changes_no_pixel_seen_from_outside() {
+    // The triangles no outside camera sees are found by sampling rays, so the test is the
+    // picture: random poses and views all round (none cutting into a part), the pruned
+    // scene against the full one, pixel by pixel.
+    use rand::{Rng, SeedableRng, rngs::SmallRng};
+    let Some(dir) = shared_robots() else { return };
+    let camera = PinholeCamera::kinect_640x480();
+    let mut rng = SmallRng::seed_from_u64(7);
+    for (urdf, least) in [
+        ("franka_panda/panda.urdf", 10_000),
+        ("kuka_iiwa/model.urdf", 50),
+    ] {
+        let robot = load_urdf(&dir.join(urdf), &[]).unwrap();
+        let full = RenderScene::from_robot(&robot);
+        let (pruned, dropped) = full.without_hidden(glance::model::DEFAULT_VISIBILITY_DIRECTIONS);
+        assert_eq!(pruned.triangle_count() + dropped, full.triangle_count());
+        assert!(
+            dropped >= least,
+            "{urdf}: {dropped} hidden triangles dropped"
+        );
+        let (mut differing, mut covered) = (0, 0);
+        for _ in 0..16 {
+            let q: Vec<f64> = robot
+                .home()
+                .iter()
+                .map(|h| h + rng.random_range(-1.0..1.0))
+                .collect();
+            let poses = robot.forward_kinematics(&q);
+            let (az, el) = (
+                rng.random_range(0.0..std::f64::consts::TAU),
+                rng.random_range(-0.6..1.2f64),
+            );
+            let r = rng.random_range(1.3..2.0);
+            let target = DVec3::new(0.0, 0.0, 0.5);
+            let eye = target + r * DVec3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
+            let view = look_at(eye, target);
+            let mut rf = Rasterizer::new(&full);
+            let mut a = RenderTarget::new(&camera);
+            rf.render(&full, &poses, &view, &camera, &mut a);
+            assert_eq!(
+                rf.stats.near_clipped, 0,
+                "{urdf}, eye {eye}: the camera is outside"
+            );
+            let (b, _) = render(&pruned, &poses, view, &camera);
+            let (silhouette, depth) = differences(&a, &b, 1e-4);
+            let link = (0..a.link.len())
+                .filter(|&i| a.link[i] != 0 && b.link[i] != 0 && a.link[i] != b.link[i])
+                .count();
+            differing += silhouette + depth + link;
+            covered += a.coverage();
+        }
+        eprintln!("{urdf}: {dropped} dropped; {differing} of {covered} covered pixels differ");
+        assert!(covered > 100_000, "{urdf}: the robot is in view");
+        assert!(
+            differing * 10_000 <= covered,
+            "{urdf}: {differing} of {covered} covered pixels differ"
+        );
+    }
+}
+
+#[test]
 fn the_tracking_mesh_stays_within_its_bound() {
     let Some(dir) = shared_robots() else { return };
     let camera = PinholeCamera::kinect_640x480();

@@ -11,6 +11,7 @@ mod repair;
 mod resolve;
 mod simplify;
 mod urdf;
+mod visibility;
 
 pub use embedded::{
     ARM_COLOUR, EMBEDDED_ROBOT_NAME, HAND_COLOUR, embedded_robot, embedded_robot_fine,
@@ -23,3 +24,4 @@ pub use primitive::{box_mesh, capsule_mesh, cylinder_mesh, sphere_mesh};
 pub use repair::RepairReport;
 pub use resolve::MeshResolver;
 pub use urdf::{Tessellation, load_urdf, parse_urdf, parse_urdf_tessellated};
+pub use visibility::DEFAULT_DIRECTIONS as DEFAULT_VISIBILITY_DIRECTIONS;

@@ -157,6 +157,31 @@ impl RenderScene {
         (out, worst)
     }
 
+    /// The scene with the triangles that no camera outside their part can see dropped from
+    /// every culled mesh ([`TriMesh::seen_from_outside`], `directions` on the sphere), and
+    /// how many fewer triangles a frame draws. The maps stay those of the full scene wherever
+    /// the camera is outside every part (the tests compare them on the real robots); where
+    /// the near plane cuts into a part, what shows inside it differs. Meshes drawn
+    /// double-sided are kept whole. Simplify the full scene for a tracking mesh, not this
+    /// one: its meshes are no longer closed, and would be drawn double-sided.
+    pub fn without_hidden(&self, directions: usize) -> (Self, usize) {
+        let mut out = self.clone();
+        for (i, mesh) in self.meshes.iter().enumerate() {
+            if !self.cull[i] {
+                continue;
+            }
+            let seen = mesh.seen_from_outside(directions);
+            if seen.iter().all(|&s| s) {
+                continue;
+            }
+            let kept = mesh.with_triangles(&seen);
+            out.batches[i] = TriangleBatches::new(&kept, true);
+            out.meshes[i] = kept;
+        }
+        let dropped = self.triangle_count() - out.triangle_count();
+        (out, dropped)
+    }
+
     /// Triangles drawn per frame.
     pub fn triangle_count(&self) -> usize {
         self.parts

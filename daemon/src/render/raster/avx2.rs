@@ -25,7 +25,7 @@
 use super::batches::LANES;
 use super::{PartDraw, RasterStats, RenderTarget, ScreenVertex, TriangleBatches};
 
-/// Proof that this CPU has AVX2: only [`Avx2::detect`] makes one, so holding one makes the
+/// Proof that this CPU has AVX2 (and POPCNT and BMI1): only [`Avx2::detect`] makes one, so holding one makes the
 /// vector kernels safe to call.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Avx2(());
@@ -34,7 +34,13 @@ impl Avx2 {
     /// The proof, where this CPU has AVX2.
     pub(super) fn detect() -> Option<Self> {
         #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
+        // POPCNT and BMI1 (lane counts and lowest set lane in one instruction each) come
+        // with every AVX2 CPU, but are their own features to the compiler: without them a
+        // lane count is a dozen instructions, in the innermost loop.
+        if std::is_x86_feature_detected!("avx2")
+            && std::is_x86_feature_detected!("popcnt")
+            && std::is_x86_feature_detected!("bmi1")
+        {
             return Some(Self(()));
         }
         None
@@ -208,14 +214,14 @@ mod x86 {
 
     /// One bit per lane of a comparison mask.
     #[inline]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt,bmi1")]
     fn bits(m: __m256i) -> u32 {
         _mm256_movemask_ps(_mm256_castsi256_ps(m)) as u32
     }
 
     /// The largest of the eight lanes.
     #[inline]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt,bmi1")]
     fn max_lane(v: __m256i) -> i32 {
         let m = _mm_max_epi32(_mm256_castsi256_si128(v), _mm256_extracti128_si256::<1>(v));
         let m = _mm_max_epi32(m, _mm_shuffle_epi32::<0b01_00_11_10>(m));
@@ -224,7 +230,7 @@ mod x86 {
 
     /// The smallest of the eight lanes.
     #[inline]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt,bmi1")]
     fn min_lane(v: __m256i) -> i32 {
         let m = _mm_min_epi32(_mm256_castsi256_si128(v), _mm256_extracti128_si256::<1>(v));
         let m = _mm_min_epi32(m, _mm_shuffle_epi32::<0b01_00_11_10>(m));
@@ -233,7 +239,7 @@ mod x86 {
 
     /// Lanes set in `m`, counted.
     #[inline]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt,bmi1")]
     fn count(m: __m256i) -> u64 {
         u64::from(bits(m).count_ones())
     }
@@ -247,7 +253,7 @@ mod x86 {
     /// # Safety
     /// Every lane of `index` must name a vertex of `screen` (times four).
     #[inline]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt,bmi1")]
     unsafe fn corner(
         screen: &[ScreenVertex],
         index: &[i32; LANES],
@@ -274,7 +280,7 @@ mod x86 {
     /// Which of eight batches face wholly away from the eye at `eye` (x, y, z in every
     /// lane): bit k for batch k, as `NormalCone::faces_away` decides, operation for operation.
     #[inline]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt,bmi1")]
     fn faces_away(c: &ConeLanes, eye: [__m256; 3]) -> u32 {
         let load = |v: &[f32; LANES]| {
             // SAFETY: eight f32.
@@ -296,7 +302,7 @@ mod x86 {
     /// The edge function of the edge from `(ax, ay)` to `(bx, by)` at `(px, py)` (as the
     /// scalar `edge`), plus `bias`.
     #[inline]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt,bmi1")]
     #[allow(clippy::too_many_arguments)]
     fn edge_at(
         ax: __m256i,
@@ -314,7 +320,7 @@ mod x86 {
 
     /// A barycentric weight as a float: the edge function with its fill-rule bias removed.
     #[inline]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt,bmi1")]
     fn weight(e: __m256i, bias: __m256i) -> __m256 {
         _mm256_cvtepi32_ps(_mm256_sub_epi32(e, bias))
     }
@@ -322,7 +328,7 @@ mod x86 {
     /// The top-left rule's bias of an edge with direction `(dx, dy)`: 0 where the edge owns
     /// the centres on it, -1 where not (as the scalar `owns`).
     #[inline]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt,bmi1")]
     fn bias(dx: __m256i, dy: __m256i) -> __m256i {
         let zero = _mm256_setzero_si256();
         let owns = _mm256_or_si256(
@@ -336,7 +342,7 @@ mod x86 {
     ///
     /// # Safety
     /// The CPU must have AVX2.
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt,bmi1")]
     pub(super) unsafe fn draw(
         b: &TriangleBatches,
         screen: &[ScreenVertex],
@@ -644,7 +650,7 @@ mod x86 {
     /// all its rows, rather than once per passing lane, which varies from row to row and
     /// was mispredicted.
     #[inline]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt,bmi1")]
     #[allow(clippy::too_many_arguments)]
     fn write_nearer(
         target: &mut RenderTarget,
@@ -680,7 +686,7 @@ mod x86 {
     /// # Safety
     /// The CPU must have AVX2; `run.first + run.len` rounded up to eight must not pass the
     /// end of either buffer.
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt,bmi1")]
     pub(super) unsafe fn span(target: &mut RenderTarget, run: &Run, min_inv_z: f32, id: u16) {
         let lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
         // The scalar `base + didx·j` per lane, `base` growing by `didx·8` per chunk.
@@ -727,7 +733,7 @@ mod x86 {
     /// # Safety
     /// The CPU must have AVX2; the box's rows must lie inside the target's buffers, and its
     /// edge functions must fit i32 everywhere in the box.
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt,bmi1")]
     pub(super) unsafe fn narrow(
         target: &mut RenderTarget,
         b: &NarrowBox,
@@ -779,7 +785,7 @@ mod x86 {
     ///
     /// # Safety
     /// As [`narrow`].
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt,bmi1")]
     pub(super) unsafe fn narrow_by_columns(
         target: &mut RenderTarget,
         b: &NarrowBox,
@@ -849,7 +855,7 @@ mod x86 {
     ///
     /// # Safety
     /// The CPU must have AVX2.
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt,bmi1")]
     pub(super) unsafe fn transform(
         b: &TriangleBatches,
         draw: &PartDraw,

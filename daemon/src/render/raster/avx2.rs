@@ -493,6 +493,12 @@ mod x86 {
                 let top = min_lane(_mm256_blendv_epi8(high, cy0, cand));
                 let bottom = max_lane(_mm256_blendv_epi8(low, cy1, cand));
                 target.mark_dirty(first as u16, last as u16, top as usize, bottom as usize);
+                // The buffers' addresses and the fragment count held in registers for the
+                // box: written through `target`, the compiler must assume each store may
+                // change the vectors' own pointers, and reloads them for every lane.
+                let depth_at = target.inv_depth.as_mut_ptr();
+                let link_at = target.link.as_mut_ptr();
+                let mut fragments = 0u64;
                 // Fill order (edge(v0, v1, v2) > 0): swap the second and third corners where
                 // the area is negative.
                 let neg_ps = _mm256_castsi256_ps(negative);
@@ -556,7 +562,7 @@ mod x86 {
                         // Where a batch's boxes differ in size, most of the largest box is
                         // outside the others' triangles: no 1/z to interpolate.
                         if covered_lanes != 0 {
-                            stats.fragments += u64::from(covered_lanes.count_ones());
+                            fragments += u64::from(covered_lanes.count_ones());
                             // 1/z from the barycentric weights, bias removed: the scalar small-box
                             // formula, operation for operation.
                             let iz = _mm256_mul_ps(
@@ -586,11 +592,12 @@ mod x86 {
                             for l in 0..LANES {
                                 let i = pixel_out[l] as usize;
                                 // SAFETY: clamped to 0..w·h, the length of both buffers
-                                // (asserted above).
+                                // (asserted above), which are not resized or otherwise
+                                // touched while the box is drawn.
                                 unsafe {
                                     keep_nearer(
-                                        target.inv_depth.get_unchecked_mut(i),
-                                        target.link.get_unchecked_mut(i),
+                                        &mut *depth_at.add(i),
+                                        &mut *link_at.add(i),
                                         iz_out[l],
                                         draw.id,
                                     );
@@ -607,6 +614,7 @@ mod x86 {
                         *e = _mm256_add_epi32(*e, *s);
                     }
                 }
+                stats.fragments += fragments;
             }
             let mut lanes = bits(defer);
             while lanes != 0 {
@@ -619,21 +627,23 @@ mod x86 {
 
     /// The depth test of one fragment and its write where it passes, without a branch:
     /// whether a fragment is nearer is unpredictable where layers of a mesh overlap. The
-    /// depth is a `maxss`; the link index is a `cmov` in assembly,
-    /// because LLVM turns any select it can see whose operand comes from memory back into a
-    /// jump (its x86 cmov conversion), which was mispredicted on about every tenth fragment.
+    /// depth is a `maxss`; the link index is a compare and a `cmov` in assembly, because LLVM
+    /// turns any select it can see whose operand comes from memory back into a jump (its x86
+    /// cmov conversion), which was mispredicted on about every tenth fragment. (`vucomiss`
+    /// sets "above" exactly when `iz > d`; not for NaN.)
     #[inline(always)]
     fn keep_nearer(depth: &mut f32, link: &mut u16, iz: f32, id: u16) {
         let d = *depth;
-        let pass = u32::from(iz > d);
         *depth = if iz > d { iz } else { d }; // maxss
         let mut l = u32::from(*link);
-        // SAFETY: register-only arithmetic: a test and a conditional move.
+        // SAFETY: register-only: a compare and a conditional move; this module's callers
+        // hold the AVX proof that `vucomiss` needs.
         unsafe {
             std::arch::asm!(
-                "test {p:e}, {p:e}",
-                "cmovnz {l:e}, {n:e}",
-                p = in(reg) pass,
+                "vucomiss {iz}, {d}",
+                "cmova {l:e}, {n:e}",
+                iz = in(xmm_reg) iz,
+                d = in(xmm_reg) d,
                 n = in(reg) u32::from(id),
                 l = inout(reg) l,
                 options(pure, nomem, nostack),

@@ -653,20 +653,18 @@ mod x86 {
     }
 
     /// The depth test of the first `lanes` fragments of a narrow box's row or column and the
-    /// writes of those that pass: lanes `inside` the triangle whose 1/z `iz` is nearer than
-    /// `depth` (the buffer's, read at the same pixels) and not beyond the far plane; lane k
-    /// is pixel `index(k)`. Every one of the `lanes` is written, a failing one with 1/z = 0
-    /// (never nearer than the buffer's, ≥ 0): the loop runs the box's width, the same for
-    /// all its rows, rather than once per passing lane, which varies from row to row and
-    /// was mispredicted.
+    /// writes of those that pass: lanes `inside` the triangle whose 1/z `iz` is not beyond
+    /// the far plane and nearer than the buffer's; lane k is pixel `index(k)`. Every one of
+    /// the `lanes` goes through [`keep_nearer`], a failing one with 1/z = 0 (never nearer
+    /// than the buffer's, ≥ 0): the loop runs the box's width, the same for all its rows,
+    /// rather than once per passing lane, which varies from row to row and was mispredicted;
+    /// and the buffer is read by `keep_nearer` alone, with no gather before it.
     #[inline]
     #[target_feature(enable = "avx2,popcnt,bmi1")]
-    #[allow(clippy::too_many_arguments)]
     fn write_nearer(
         target: &mut RenderTarget,
         inside: __m256i,
         iz: __m256,
-        depth: __m256,
         min_inv_z: __m256,
         id: u16,
         lanes: usize,
@@ -674,10 +672,7 @@ mod x86 {
     ) {
         let pass = _mm256_and_ps(
             _mm256_castsi256_ps(inside),
-            _mm256_and_ps(
-                _mm256_cmp_ps::<_CMP_GT_OQ>(iz, depth),
-                _mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z),
-            ),
+            _mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z),
         );
         let mut iz_out = [0f32; LANES];
         // SAFETY: eight f32 into an [f32; 8].
@@ -777,12 +772,7 @@ mod x86 {
             fragments += count(inside);
             let iz_row = b.iz_first + b.didy * y as f32;
             let iz = _mm256_add_ps(_mm256_set1_ps(iz_row), iz_steps);
-            // SAFETY: only the box's columns are read, and they lie inside the buffer (the
-            // caller's promise); masked-off lanes are not touched.
-            let depth = unsafe { _mm256_maskload_ps(target.inv_depth.as_ptr().add(row), in_box) };
-            write_nearer(target, inside, iz, depth, min_inv_z, id, b.width, |k| {
-                row + k
-            });
+            write_nearer(target, inside, iz, min_inv_z, id, b.width, |k| row + k);
             for (e, d) in edges.iter_mut().zip(&down) {
                 *e += d;
             }
@@ -791,7 +781,7 @@ mod x86 {
     }
 
     /// As [`narrow`], with eight rows of one column in lanes: 1/z and coverage per lane, the
-    /// depth buffer gathered down the column.
+    /// depth test and writes down the column.
     ///
     /// # Safety
     /// As [`narrow`].
@@ -810,7 +800,6 @@ mod x86 {
         let down = b
             .down
             .map(|d| _mm256_mullo_epi32(_mm256_set1_epi32(d as i32), lanes));
-        let pixel_rows = _mm256_mullo_epi32(lanes, _mm256_set1_epi32(width));
         let mut fragments = 0;
         for group in (0..b.rows).step_by(LANES) {
             let in_box = _mm256_cmpgt_epi32(_mm256_set1_epi32((b.rows - group) as i32), lanes);
@@ -838,19 +827,9 @@ mod x86 {
                 fragments += count(inside);
                 let iz = _mm256_add_ps(iz_rows, _mm256_set1_ps(b.didx * k as f32));
                 let column = group_first + k;
-                // SAFETY: only lanes inside the box are read (the mask), and the box lies
-                // inside the buffer (the caller's promise).
-                let depth = unsafe {
-                    _mm256_mask_i32gather_ps::<4>(
-                        _mm256_setzero_ps(),
-                        target.inv_depth.as_ptr().add(column),
-                        pixel_rows,
-                        _mm256_castsi256_ps(in_box),
-                    )
-                };
                 let rows_apart = width as usize;
                 let rows = (b.rows - group).min(LANES);
-                write_nearer(target, inside, iz, depth, min_inv_z, id, rows, |j| {
+                write_nearer(target, inside, iz, min_inv_z, id, rows, |j| {
                     column + j * rows_apart
                 });
                 for (e, r) in e.iter_mut().zip(&right) {

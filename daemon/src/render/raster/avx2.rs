@@ -378,10 +378,29 @@ mod x86 {
             .filter(|_| !b.cone_lanes.is_empty())
             .map(|e| e.to_array().map(|v| _mm256_set1_ps(v)));
         let mut away = 0;
+        let (low, high) = (_mm256_set1_epi32(i32::MIN), _mm256_set1_epi32(i32::MAX));
+        // The union of the boxes scanned, per lane, over up to eight batches, marked dirty
+        // once for them: they are neighbours (`coherent_order`), so the union adds little to
+        // clear. Marking each batch's union (six lane reductions and a loop over its rows)
+        // was a tenth of this pass.
+        let mut dirty = [high, low, high, low];
+        let mark = |target: &mut RenderTarget, dirty: &mut [__m256i; 4]| {
+            let [first, last, top, bottom] = [
+                min_lane(dirty[0]),
+                max_lane(dirty[1]),
+                min_lane(dirty[2]),
+                max_lane(dirty[3]),
+            ];
+            if first <= last {
+                target.mark_dirty(first as u16, last as u16, top as usize, bottom as usize);
+            }
+            *dirty = [high, low, high, low];
+        };
         for (k, batch) in b.batches.iter().enumerate() {
             let first = k * LANES;
             if k % LANES == 0 {
                 away = eye.map_or(0, |e| faces_away(&b.cone_lanes[k / LANES], e));
+                mark(target, &mut dirty);
             }
             if away & (1 << (k % LANES)) != 0 {
                 stats.back_facing_batches += 1;
@@ -485,14 +504,14 @@ mod x86 {
                 // once: a batch's triangles are neighbours (`coherent_order`), so the union
                 // adds little to clear. Marking every row of every triangle's box, and the
                 // per-lane loop that took the largest box, were about 15 % of this pass.
-                let (low, high) = (_mm256_set1_epi32(i32::MIN), _mm256_set1_epi32(i32::MAX));
                 let columns = max_lane(_mm256_blendv_epi8(low, span_x, cand));
                 let rows = max_lane(_mm256_blendv_epi8(low, span_y, cand));
-                let first = min_lane(_mm256_blendv_epi8(high, cx0, cand));
-                let last = max_lane(_mm256_blendv_epi8(low, cx1, cand));
-                let top = min_lane(_mm256_blendv_epi8(high, cy0, cand));
-                let bottom = max_lane(_mm256_blendv_epi8(low, cy1, cand));
-                target.mark_dirty(first as u16, last as u16, top as usize, bottom as usize);
+                dirty = [
+                    _mm256_min_epi32(dirty[0], _mm256_blendv_epi8(high, cx0, cand)),
+                    _mm256_max_epi32(dirty[1], _mm256_blendv_epi8(low, cx1, cand)),
+                    _mm256_min_epi32(dirty[2], _mm256_blendv_epi8(high, cy0, cand)),
+                    _mm256_max_epi32(dirty[3], _mm256_blendv_epi8(low, cy1, cand)),
+                ];
                 // The buffers' addresses and the fragment count held in registers for the
                 // box: written through `target`, the compiler must assume each store may
                 // change the vectors' own pointers, and reloads them for every lane.
@@ -623,6 +642,7 @@ mod x86 {
                 draw_triangle(&b.triangle(k, l), screen, draw, target, stats);
             }
         }
+        mark(target, &mut dirty);
     }
 
     /// The depth test of one fragment and its write where it passes, without a branch:

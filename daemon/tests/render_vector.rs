@@ -183,3 +183,37 @@ fn the_vector_pass_agrees_on_random_triangles_of_every_size() {
     assert!(stats.fragments > 100_000, "{stats:?}");
     assert!(stats.near_clipped > 0 && stats.outside > 0, "{stats:?}");
 }
+
+#[test]
+fn a_frame_leaves_nothing_of_the_one_before() {
+    // Clearing touches only what the last frame marked drawn: a robot drawn from one side and
+    // then from another must give the second picture exactly, in both paths.
+    let robot = embedded_robot();
+    let scene = RenderScene::from_robot(&robot);
+    let mut q = robot.home();
+    q[1] = 0.5;
+    q[3] = 1.1;
+    let poses = robot.forward_kinematics(&q);
+    let camera = PinholeCamera::kinect_640x480();
+    let first = look_at(DVec3::new(1.2, 0.6, 0.9), DVec3::new(0.0, 0.0, 0.6));
+    let second = look_at(DVec3::new(-0.9, -1.0, 1.3), DVec3::new(0.1, 0.0, 0.5));
+    for vector in [true, false] {
+        let mut r = Rasterizer::new(&scene);
+        r.set_vector(vector);
+        let mut reused = RenderTarget::new(&camera);
+        r.render(&scene, &poses, &first, &camera, &mut reused);
+        let first_coverage = reused.coverage();
+        r.render(&scene, &poses, &second, &camera, &mut reused);
+        let mut fresh = RenderTarget::new(&camera);
+        r.render(&scene, &poses, &second, &camera, &mut fresh);
+        assert!(first_coverage > 5_000 && fresh.coverage() > 5_000);
+        assert!(
+            reused.link == fresh.link,
+            "vector {vector}: stale link indices"
+        );
+        assert!(
+            reused.inv_depth == fresh.inv_depth,
+            "vector {vector}: stale depths"
+        );
+    }
+}

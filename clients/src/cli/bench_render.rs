@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use anyhow::bail;
 use glam::DVec3;
-use glance::model::{embedded_robot, load_urdf};
+use glance::model::{DEFAULT_VISIBILITY_DIRECTIONS, embedded_robot, load_urdf};
 use glance::render::{PinholeCamera, Rasterizer, RenderScene, RenderTarget};
 
 use super::render::look_at;
@@ -42,6 +42,11 @@ pub struct BenchRenderArgs {
     /// wholly away from the camera (the same frame, for comparison).
     #[arg(long)]
     pub no_batch_skip: bool,
+    /// Draw every triangle, also those that no camera outside the robot's parts can see
+    /// (by default they are found by ray sampling when the scene is built, and dropped; the
+    /// picture is the same).
+    #[arg(long)]
+    pub all_triangles: bool,
 }
 
 /// Runs `glance bench render`.
@@ -66,15 +71,27 @@ pub fn run(args: &BenchRenderArgs) -> anyhow::Result<()> {
         );
         scene = s;
     }
+    if !args.all_triangles {
+        let started = Instant::now();
+        let (pruned, dropped) = scene.without_hidden(DEFAULT_VISIBILITY_DIRECTIONS);
+        println!(
+            "hidden triangles: {dropped} of {} dropped (no camera outside the parts sees them; \
+             {:.1} s to find)",
+            scene.triangle_count(),
+            started.elapsed().as_secs_f64()
+        );
+        scene = pruned;
+    }
     let q = robot.home();
     let poses = robot.forward_kinematics(&q);
     let (lo, hi) = scene
         .bounds(&poses)
         .ok_or_else(|| anyhow::anyhow!("no visual geometry"))?;
     let (centre, size) = (((lo + hi) * 0.5).as_dvec3(), (hi - lo).as_dvec3().length());
-    // Framed so the robot fills a good part of the image, as in tracking.
+    // Framed so the robot fills a good part of the image, as in tracking (the Panda about a
+    // fifth: the renderer issue's 15–30 %).
     let view = look_at(
-        centre + DVec3::new(1.0, 0.5, 0.35).normalize() * (0.9 * size),
+        centre + DVec3::new(1.0, 0.5, 0.35).normalize() * (0.7 * size),
         centre,
     )?;
     let mut r = Rasterizer::new(&scene);

@@ -9,7 +9,12 @@
 //! ray from p in front of the face escapes". This is tested by sampling: points on each
 //! triangle, directions of a spherical lattice. Sampling can miss a sliver seen only along a
 //! narrow set of directions, so every triangle next to a seen one (sharing an edge) is kept
-//! too; renders with and without the hidden triangles are compared in the tests.
+//! too; renders with and without the hidden triangles are compared in the tests. (Without
+//! that ring, 0.04 % of the Panda's covered pixels changed in random views, with 7 or 22
+//! points per triangle and 128 or 512 directions alike.) A point inside a part is settled
+//! without trying every direction: where the winding number of the surface around it is at
+//! least one (counted along a probe ray, crossings out minus crossings in), every ray from
+//! it crosses the surface.
 
 use std::collections::HashMap;
 use std::thread;
@@ -42,6 +47,15 @@ const SAMPLES: [[f64; 3]; 7] = [
 /// diagonal, so that a ray does not hit its own triangle or a neighbour through rounding.
 const LIFT: f64 = 1e-5;
 
+/// Two directions with no simple relation to a CAD model's axes, for the winding number.
+const PROBES: [[f32; 3]; 2] = [[0.2718, 0.5772, 0.7699], [-0.6180, 0.3247, -0.4142]];
+
+/// Crossings followed along a probe before giving up (undecided).
+const MAX_CROSSINGS: usize = 64;
+
+/// A probe restarts this fraction of the bounding-box diagonal past each crossing.
+const STEP: f64 = 1e-6;
+
 /// `n` directions spread evenly over the unit sphere (a Fibonacci lattice).
 fn sphere_lattice(n: usize) -> Vec<DVec3> {
     let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
@@ -63,7 +77,7 @@ impl TriMesh {
     /// ones (edges are shared by index). Degenerate triangles are reported seen (they cost
     /// nothing to keep). When the ray-casting structure cannot be built, every triangle is.
     ///
-    /// Runs on all cores: about 3 s for the Panda's 105 000 triangles on two.
+    /// Runs on all cores: about 2 s for the Panda's 105 000 triangles on two.
     pub fn seen_from_outside(&self, directions: usize) -> Vec<bool> {
         self.with_edge_neighbours(&self.seen_by_rays(directions))
     }
@@ -85,6 +99,37 @@ impl TriMesh {
         let lattice = sphere_lattice(directions.max(2));
         let lift = LIFT * (hi - lo).as_dvec3().length();
         let reach = f32::MAX;
+        let normals: Vec<Vec3> = self
+            .triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| self.positions[i as usize]);
+                (b - a).cross(c - a).normalize_or_zero()
+            })
+            .collect();
+        let step = (STEP * (hi - lo).as_dvec3().length()) as f32;
+        // Whether `o` is proven inside the solid: the winding number along `d` (crossings
+        // out minus crossings in, to infinity) is at least one, so that every ray from `o`
+        // crosses the surface.
+        let inside_along = |o: Vec3, d: Vec3| -> bool {
+            let (mut winding, mut from) = (0i32, o);
+            for _ in 0..MAX_CROSSINGS {
+                let ray = Ray::new(
+                    Vector::new(from.x, from.y, from.z),
+                    Vector::new(d.x, d.y, d.z),
+                );
+                let Some(hit) = rays.cast_local_ray_and_get_normal(&ray, reach, false) else {
+                    return winding >= 1;
+                };
+                let facing = normals[hit.subshape as usize].dot(d);
+                if facing == 0.0 {
+                    return false; // grazing or degenerate: undecided
+                }
+                winding += if facing > 0.0 { 1 } else { -1 };
+                from += d * (hit.time_of_impact + step);
+            }
+            false
+        };
         let seen_one = |t: &[u32; 3]| -> bool {
             let [a, b, c] = t.map(|i| self.positions[i as usize].as_dvec3());
             let Some(normal) = (b - a).cross(c - a).try_normalize() else {
@@ -97,6 +142,14 @@ impl TriMesh {
                 .collect();
             SAMPLES.iter().any(|w| {
                 let o = (a * w[0] + b * w[1] + c * w[2] + normal * lift).as_vec3();
+                // A point inside a part (a part modelled inside another) is settled by two
+                // probes instead of every direction.
+                if PROBES
+                    .iter()
+                    .all(|&d| inside_along(o, Vec3::from(d).normalize()))
+                {
+                    return false;
+                }
                 front.iter().any(|d| {
                     let ray = Ray::new(Vector::new(o.x, o.y, o.z), Vector::new(d.x, d.y, d.z));
                     rays.cast_local_ray(&ray, reach, false).is_none()

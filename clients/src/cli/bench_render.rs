@@ -88,8 +88,8 @@ pub fn run(args: &BenchRenderArgs) -> anyhow::Result<()> {
         .bounds(&poses)
         .ok_or_else(|| anyhow::anyhow!("no visual geometry"))?;
     let (centre, size) = (((lo + hi) * 0.5).as_dvec3(), (hi - lo).as_dvec3().length());
-    // Framed so the robot fills a good part of the image, as in tracking (the Panda about a
-    // fifth: the renderer issue's 15–30 %).
+    // Framed so the robot fills a good part of the image, as in tracking (the Panda 15.5 %,
+    // in the renderer issue's 15–30 %).
     let view = look_at(
         centre + DVec3::new(1.0, 0.5, 0.35).normalize() * (0.7 * size),
         centre,

@@ -1,7 +1,7 @@
 //! Which triangles of a closed mesh can be seen from outside it at all. CAD exports carry
 //! geometry that no camera sees: parts modelled inside others, the halves of parts that pass
 //! into each other. A renderer that culls back faces still sets up and scans those triangles
-//! every frame, only to lose the depth test (the Panda: 14 % of its triangles).
+//! every frame, only to lose the depth test (the Panda: 11 % of the triangles it draws).
 //!
 //! A point p of a front face is seen by a camera at c exactly when the segment from p to c
 //! meets no other surface. For a camera outside the mesh's convex hull that is the same as
@@ -27,8 +27,8 @@ use parry3d::shape::TriMesh as RayMesh;
 use super::TriMesh;
 
 /// Default number of lattice directions on the whole sphere; each triangle tries the half in
-/// front of it. 128 and 512 found the same seen set on the Panda, but for 0.1 % of its
-/// triangles; 64 missed 1 %.
+/// front of it. On the Panda (before the ring of neighbours is added) 128 and 512 directions
+/// disagree on 0.3 % of the triangles, 64 and 512 on 0.6 %.
 pub const DEFAULT_DIRECTIONS: usize = 128;
 
 /// Barycentric sample points per triangle: the centroid, one near each corner, one near each

@@ -25,13 +25,13 @@
 use super::batches::LANES;
 use super::{PartDraw, RasterStats, RenderTarget, ScreenVertex, TriangleBatches};
 
-/// Proof that this CPU has AVX2 (and POPCNT and BMI1): only [`Avx2::detect`] makes one, so holding one makes the
-/// vector kernels safe to call.
+/// Proof that this CPU has AVX2 (and POPCNT and BMI1): only [`Avx2::detect`] makes one, so
+/// holding one makes the vector kernels safe to call.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Avx2(());
 
 impl Avx2 {
-    /// The proof, where this CPU has AVX2.
+    /// The proof, where this CPU has AVX2, POPCNT and BMI1.
     pub(super) fn detect() -> Option<Self> {
         #[cfg(target_arch = "x86_64")]
         // POPCNT and BMI1 (lane counts and lowest set lane in one instruction each) come

@@ -33,6 +33,27 @@ impl TriMesh {
         }
     }
 
+    /// The mesh of `triangles` (indices into `positions`) with only the vertices they use,
+    /// renumbered in their first-use order (which keeps index locality).
+    pub(crate) fn compacted(
+        positions: &[Vec3],
+        triangles: impl IntoIterator<Item = [u32; 3]>,
+    ) -> Self {
+        let mut index = vec![u32::MAX; positions.len()];
+        let mut out = TriMesh::default();
+        for t in triangles {
+            out.triangles.push(t.map(|i| {
+                let slot = &mut index[i as usize];
+                if *slot == u32::MAX {
+                    *slot = out.positions.len() as u32;
+                    out.positions.push(positions[i as usize]);
+                }
+                *slot
+            }));
+        }
+        out
+    }
+
     /// Appends `other`.
     pub fn append(&mut self, other: &TriMesh) {
         let base = self.positions.len() as u32;

@@ -22,20 +22,9 @@ impl TriMesh {
             meshopt::SimplifyOptions::ErrorAbsolute,
             Some(&mut reached),
         );
-        // Compact the vertex buffer to the vertices still in use, in first-use order.
-        let mut remap = vec![u32::MAX; welded.positions.len()];
-        let mut out = TriMesh::default();
-        for t in kept.chunks_exact(3) {
-            let tri = [t[0], t[1], t[2]].map(|v| {
-                let r = &mut remap[v as usize];
-                if *r == u32::MAX {
-                    *r = out.positions.len() as u32;
-                    out.positions.push(welded.positions[v as usize]);
-                }
-                *r
-            });
-            out.triangles.push(tri);
-        }
+        // Only the vertices still in use, in first-use order.
+        let triangles = kept.chunks_exact(3).map(|t| [t[0], t[1], t[2]]);
+        let out = TriMesh::compacted(&welded.positions, triangles);
         (out, reached)
     }
 }

@@ -97,7 +97,8 @@ impl TriMesh {
             return vec![true; n];
         };
         let lattice = sphere_lattice(directions.max(2));
-        let lift = LIFT * (hi - lo).as_dvec3().length();
+        let diagonal = (hi - lo).as_dvec3().length();
+        let lift = LIFT * diagonal;
         let reach = f32::MAX;
         let normals: Vec<Vec3> = self
             .triangles
@@ -107,7 +108,7 @@ impl TriMesh {
                 (b - a).cross(c - a).normalize_or_zero()
             })
             .collect();
-        let step = (STEP * (hi - lo).as_dvec3().length()) as f32;
+        let step = (STEP * diagonal) as f32;
         // Whether `o` is proven inside the solid: the winding number along `d` (crossings
         // out minus crossings in, to infinity) is at least one, so that every ray from `o`
         // crosses the surface.
@@ -213,19 +214,8 @@ impl TriMesh {
     /// The mesh with only the triangles marked in `keep`, and only the vertices they use (in
     /// their first-use order).
     pub fn with_triangles(&self, keep: &[bool]) -> Self {
-        let mut index = vec![u32::MAX; self.positions.len()];
-        let mut out = TriMesh::default();
-        for (t, _) in self.triangles.iter().zip(keep).filter(|(_, k)| **k) {
-            out.triangles.push(t.map(|i| {
-                let slot = &mut index[i as usize];
-                if *slot == u32::MAX {
-                    *slot = out.positions.len() as u32;
-                    out.positions.push(self.positions[i as usize]);
-                }
-                *slot
-            }));
-        }
-        out
+        let kept = self.triangles.iter().zip(keep).filter(|(_, k)| **k);
+        TriMesh::compacted(&self.positions, kept.map(|(t, _)| *t))
     }
 }
 

@@ -12,8 +12,8 @@
 //! - triangles are sorted eight at a time, with the scalar path's integer tests and fill
 //!   rule, and those whose box holds at most 10×10 centres are scanned in the same lanes, down
 //!   to the 1/z of each candidate pixel (same operations in the same order, so the same
-//!   bits); only the depth test and write are scalar (and branch-free), one per covered
-//!   pixel;
+//!   bits) and, moved to the front of the lanes by a permutation table, queued; only the
+//!   depth test and write are scalar (and branch-free), one per covered pixel;
 //! - boxes up to eight columns wide that reach the scalar set-up are scanned eight pixels of
 //!   a row at a time, or eight rows of a column for tall slivers, and the exact spans of
 //!   wider ones are written eight pixels at a time.
@@ -365,14 +365,16 @@ mod x86 {
         let (last_col, last_row) = (_mm256_set1_epi32(w - 1), _mm256_set1_epi32(h - 1));
         let (c127, c128) = (_mm256_set1_epi32(127), _mm256_set1_epi32(128));
         let min_inv_z = _mm256_set1_ps(draw.min_inv_z);
-        let mut iz_out = [0f32; LANES];
-        let mut pixel_out = [0i32; LANES];
-        // The unchecked writes below rely on this (and the pixel indices, kept in i32 lanes,
-        // on the image having fewer than 2^31 pixels).
+        // The fragments of the small boxes that pass the far plane, 1/z and buffer index,
+        // queued in scan order and written by `flush` (no branch on how many lanes of a step
+        // pass, which varies from step to step).
+        let mut queue_iz = [0f32; QUEUE];
+        let mut queue_at = [0i32; QUEUE];
+        let mut queued = 0;
+        // The pixel indices, kept in i32 lanes, rely on this.
         let pixels = (w as usize) * (h as usize);
         assert!(target.inv_depth.len() == pixels && target.link.len() == pixels);
         assert!(pixels <= i32::MAX as usize);
-        let last_pixel = _mm256_set1_epi32(pixels as i32 - 1);
         let eye = draw
             .eye
             .filter(|_| !b.cone_lanes.is_empty())
@@ -512,11 +514,7 @@ mod x86 {
                     _mm256_min_epi32(dirty[2], _mm256_blendv_epi8(high, cy0, cand)),
                     _mm256_max_epi32(dirty[3], _mm256_blendv_epi8(low, cy1, cand)),
                 ];
-                // The buffers' addresses and the fragment count held in registers for the
-                // box: written through `target`, the compiler must assume each store may
-                // change the vectors' own pointers, and reloads them for every lane.
-                let depth_at = target.inv_depth.as_mut_ptr();
-                let link_at = target.link.as_mut_ptr();
+                // The fragment count held in a register for the box.
                 let mut fragments = 0u64;
                 // Fill order (edge(v0, v1, v2) > 0): swap the second and third corners where
                 // the area is negative.
@@ -577,52 +575,47 @@ mod x86 {
                             ones,
                         );
                         let covered = _mm256_and_si256(inside, valid);
-                        let covered_lanes = bits(covered);
-                        // Where a batch's boxes differ in size, most of the largest box is
-                        // outside the others' triangles: no 1/z to interpolate.
-                        if covered_lanes != 0 {
-                            fragments += u64::from(covered_lanes.count_ones());
-                            // 1/z from the barycentric weights, bias removed: the scalar small-box
-                            // formula, operation for operation.
-                            let iz = _mm256_mul_ps(
+                        fragments += count(covered);
+                        // 1/z from the barycentric weights, bias removed: the scalar small-box
+                        // formula, operation for operation. Computed at every step, covered
+                        // or not: at a small triangle's rim whether a step covers anything
+                        // is a coin toss, and a branch on it was mispredicted about as often
+                        // as not (a fifth of the frame).
+                        let iz = _mm256_mul_ps(
+                            _mm256_add_ps(
                                 _mm256_add_ps(
-                                    _mm256_add_ps(
-                                        _mm256_mul_ps(weight(e[0], b0), z0),
-                                        _mm256_mul_ps(weight(e[1], b1), v1z),
-                                    ),
-                                    _mm256_mul_ps(weight(e[2], b2), v2z),
+                                    _mm256_mul_ps(weight(e[0], b0), z0),
+                                    _mm256_mul_ps(weight(e[1], b1), v1z),
                                 ),
-                                inv_area,
+                                _mm256_mul_ps(weight(e[2], b2), v2z),
+                            ),
+                            inv_area,
+                        );
+                        let near_enough =
+                            _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z));
+                        let pass = bits(_mm256_and_si256(covered, near_enough));
+                        // The passing lanes moved to the front in lane order and queued:
+                        // whole vectors are stored, the lanes past the passing ones
+                        // overwritten by the next step's.
+                        let order = _mm256_cvtepu8_epi32(_mm_set1_epi64x(i64::from_le_bytes(
+                            COMPRESS[pass as usize],
+                        )));
+                        let (iz_slot, at_slot) = (
+                            &mut queue_iz[queued..queued + LANES],
+                            &mut queue_at[queued..queued + LANES],
+                        );
+                        // SAFETY: eight f32 and eight i32 into slices of eight.
+                        unsafe {
+                            _mm256_storeu_ps(
+                                iz_slot.as_mut_ptr(),
+                                _mm256_permutevar8x32_ps(iz, order),
                             );
-                            let near_enough =
-                                _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z));
-                            let pass = _mm256_and_si256(covered, near_enough);
-                            // Every lane is written, in lane order as before: a lane that does
-                            // not pass gets 1/z = 0, which is never nearer than the buffer's
-                            // (≥ 0), at a pixel clamped into the image. No branch on how many
-                            // lanes pass, which varies from step to step.
-                            let iz = _mm256_and_ps(iz, _mm256_castsi256_ps(pass));
-                            let at = _mm256_min_epi32(_mm256_max_epi32(pixel, zero), last_pixel);
-                            // SAFETY: eight f32 and eight i32 into [_; 8] arrays.
-                            unsafe {
-                                _mm256_storeu_ps(iz_out.as_mut_ptr(), iz);
-                                _mm256_storeu_si256(pixel_out.as_mut_ptr().cast(), at);
-                            }
-                            for l in 0..LANES {
-                                let i = pixel_out[l] as usize;
-                                // SAFETY: clamped to 0..w·h, the length of both buffers
-                                // (asserted above), which are not resized or otherwise
-                                // touched while the box is drawn.
-                                unsafe {
-                                    keep_nearer(
-                                        &mut *depth_at.add(i),
-                                        &mut *link_at.add(i),
-                                        iz_out[l],
-                                        draw.id,
-                                    );
-                                }
-                            }
+                            _mm256_storeu_si256(
+                                at_slot.as_mut_ptr().cast(),
+                                _mm256_permutevar8x32_epi32(pixel, order),
+                            );
                         }
+                        queued += pass.count_ones() as usize;
                         for (e, s) in e.iter_mut().zip(&right) {
                             *e = _mm256_add_epi32(*e, *s);
                         }
@@ -634,6 +627,10 @@ mod x86 {
                     }
                 }
                 stats.fragments += fragments;
+                if queued >= QUEUE_FLUSH {
+                    flush(target, &queue_iz[..queued], &queue_at[..queued], draw.id);
+                    queued = 0;
+                }
             }
             let mut lanes = bits(defer);
             while lanes != 0 {
@@ -643,7 +640,55 @@ mod x86 {
             }
         }
         mark(target, &mut dirty);
+        flush(target, &queue_iz[..queued], &queue_at[..queued], draw.id);
     }
+
+    /// Depth test and write of queued fragments (1/z and buffer index), in queue order.
+    #[inline]
+    #[target_feature(enable = "avx2,popcnt,bmi1")]
+    fn flush(target: &mut RenderTarget, iz: &[f32], at: &[i32], id: u16) {
+        let pixels = target.inv_depth.len().min(target.link.len());
+        // The buffers' addresses held in registers: written through `target`, the compiler
+        // must assume each store may change the vectors' own pointers, and reloads them.
+        let depth_at = target.inv_depth.as_mut_ptr();
+        let link_at = target.link.as_mut_ptr();
+        for (&iz, &at) in iz.iter().zip(at) {
+            let i = at as usize;
+            assert!(i < pixels);
+            // SAFETY: below the length of both buffers (asserted), which are not otherwise
+            // touched here.
+            unsafe { keep_nearer(&mut *depth_at.add(i), &mut *link_at.add(i), iz, id) };
+        }
+    }
+
+    /// Fragments queued before they are written together: several boxes' worth, so that
+    /// the write loop's exit is mispredicted once per several boxes, not once per box.
+    const QUEUE_FLUSH: usize = 1024;
+
+    /// Steps of a small box's scan: it holds at most 10×10 centres.
+    const STEPS: usize = (SMALL_SPAN as usize + 1) * (SMALL_SPAN as usize + 1);
+
+    /// Room for a flush's worth and one more box of full steps.
+    const QUEUE: usize = QUEUE_FLUSH + STEPS * LANES;
+
+    /// For each 8-bit lane mask, the indices of its set lanes in order, then zeros: the
+    /// permutation that moves a step's passing lanes to the front.
+    const COMPRESS: [[u8; LANES]; 256] = {
+        let mut table = [[0u8; LANES]; 256];
+        let mut mask = 0;
+        while mask < 256 {
+            let (mut lane, mut n) = (0, 0);
+            while lane < LANES {
+                if mask & (1 << lane) != 0 {
+                    table[mask][n] = lane as u8;
+                    n += 1;
+                }
+                lane += 1;
+            }
+            mask += 1;
+        }
+        table
+    };
 
     /// The depth test of one fragment and its write where it passes, without a branch:
     /// whether a fragment is nearer is unpredictable where layers of a mesh overlap. The

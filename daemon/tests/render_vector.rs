@@ -217,3 +217,89 @@ fn a_frame_leaves_nothing_of_the_one_before() {
         );
     }
 }
+
+#[test]
+fn wide_boxes_with_level_edges_agree_up_to_the_image_corner() {
+    // Wide boxes go to their own kernel in the vector pass: rectangles (two triangles, each
+    // with an edge level in the image, whose rows are wholly in or out) and slanted strips,
+    // some reaching past the image's last row and column, where a row's last chunk of eight
+    // would pass the buffers' end.
+    let camera = PinholeCamera::kinect_640x480();
+    // The camera-frame point seen at pixel position (u, v) at depth z (the renderer adds half
+    // a pixel: a whole v lies on the centres of row v).
+    let at = |u: f32, v: f32, z: f32| {
+        Vec3::new(
+            (u - camera.cx) * z / camera.fx,
+            (v - camera.cy) * z / camera.fy,
+            z,
+        )
+    };
+    let mut rng = SmallRng::seed_from_u64(11);
+    let mut mesh = TriMesh::default();
+    for k in 0..600 {
+        // Rows of the top and bottom edges (fractional: between pixel centres; whole: on a
+        // row of centres, where the fill rule decides), some past the image's last row.
+        let (mut top, mut bottom) = if k % 5 == 0 {
+            (
+                rng.random_range(300.0..470.0),
+                rng.random_range(470.0..520.0),
+            )
+        } else {
+            let top: f32 = rng.random_range(-40.0..470.0);
+            (top, top + rng.random_range(1.0..200.0))
+        };
+        if k % 2 == 0 {
+            (top, bottom) = (top.round(), bottom.round());
+        }
+        let (left, width): (f32, f32) = if k % 5 == 0 {
+            (
+                rng.random_range(450.0..630.0),
+                rng.random_range(20.0..200.0),
+            )
+        } else {
+            (rng.random_range(-40.0..620.0), rng.random_range(9.0..300.0))
+        };
+        let slant = if k % 3 == 0 {
+            rng.random_range(-60.0..60.0)
+        } else {
+            0.0
+        };
+        let (z_top, z_bottom) = (rng.random_range(0.8..2.5), rng.random_range(0.8..2.5));
+        let base = mesh.positions.len() as u32;
+        mesh.positions.extend([
+            at(left, top, z_top),
+            at(left + width, top, z_top),
+            at(left + width + slant, bottom, z_bottom),
+            at(left + slant, bottom, z_bottom),
+        ]);
+        mesh.triangles
+            .extend([[base, base + 1, base + 2], [base, base + 2, base + 3]]);
+    }
+    let scene = RenderScene::from_mesh(mesh);
+    let stats = assert_paths_agree(&scene, &[DAffine3::IDENTITY], DAffine3::IDENTITY, "strips");
+    assert!(stats.fragments > 200_000, "{stats:?}");
+    // One strip alone in the image's corner, for each length of its last row's span modulo
+    // eight (over many, the corner's nearest strip may by chance end on a whole chunk).
+    for columns in 9..=17 {
+        let left = 640.0 - columns as f32;
+        let mut mesh = TriMesh::default();
+        mesh.positions.extend([
+            at(left, 460.0, 1.0),
+            at(650.0, 460.0, 1.2),
+            at(650.0, 490.0, 1.3),
+            at(left, 490.0, 1.1),
+        ]);
+        mesh.triangles.extend([[0, 1, 2], [0, 2, 3]]);
+        let scene = RenderScene::from_mesh(mesh);
+        let what = format!("{columns} columns in the corner");
+        assert_paths_agree(&scene, &[DAffine3::IDENTITY], DAffine3::IDENTITY, &what);
+        let mut r = Rasterizer::new(&scene);
+        let mut t = RenderTarget::new(&camera);
+        let identity = [DAffine3::IDENTITY];
+        r.render(&scene, &identity, &DAffine3::IDENTITY, &camera, &mut t);
+        assert!(
+            t.link[t.link.len() - 1] != 0,
+            "{what}: the last pixel is covered"
+        );
+    }
+}

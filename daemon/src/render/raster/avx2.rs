@@ -15,15 +15,16 @@
 //!   bits) and, moved to the front of the lanes by a permutation table, queued; only the
 //!   depth test and write are scalar (and branch-free), one per covered pixel;
 //! - boxes up to eight columns wide that reach the scalar set-up are scanned eight pixels of
-//!   a row at a time, or eight rows of a column for tall slivers, and the exact spans of
-//!   wider ones are written eight pixels at a time.
+//!   a row at a time, or eight rows of a column for tall slivers; the exact spans of wider
+//!   ones (bounds set up by the scalar path, stepped from row to row without a branch) are
+//!   written eight pixels at a time.
 //!
 //! What lanes cannot settle exactly in 32 bits (a triangle cut by the near plane, a vertex
-//! far out of the image, a triangle more than 64 px across) goes to the scalar path, and so
-//! do wider boxes, whose exact per-row spans the scalar path already writes eight at a time.
+//! far out of the image, a triangle more than 64 px across) goes to the scalar set-up, and so
+//! do boxes of more than 10×10 centres.
 
 use super::batches::LANES;
-use super::{PartDraw, RasterStats, RenderTarget, ScreenVertex, TriangleBatches};
+use super::{PartDraw, RasterStats, RenderTarget, ScreenVertex, SpanBound, TriangleBatches};
 
 /// Proof that this CPU has AVX2 (and POPCNT and BMI1): only [`Avx2::detect`] makes one, so
 /// holding one makes the vector kernels safe to call.
@@ -89,31 +90,24 @@ impl Avx2 {
         }
     }
 
-    /// Depth test and write of a run of covered pixels, eight at a time, as the scalar
-    /// `plot_span` does, to the bit. Returns false, having written nothing, where the run's
-    /// last eight pixels would reach past the buffers (the caller writes it).
-    pub(super) fn span(
+    /// Writes a wide box's rows (see [`WideBox`]), as the scalar loop over its spans does, to
+    /// the bit; returns the pixels covered.
+    pub(super) fn wide(
         self,
         target: &mut RenderTarget,
-        run: &Run,
+        b: &WideBox,
         min_inv_z: f32,
         id: u16,
-    ) -> bool {
-        let end = run.first + run.len.next_multiple_of(LANES);
-        if end > target.inv_depth.len() || end > target.link.len() {
-            return false;
-        }
+    ) -> u64 {
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: `self` proves AVX2; every chunk read and written lies below `end`.
-        unsafe {
-            x86::span(target, run, min_inv_z, id)
-        };
+        // SAFETY: `self` proves AVX2; the kernel checks each chunk it writes against the
+        // buffers' ends.
+        return unsafe { x86::wide(target, b, min_inv_z, id) };
         #[cfg(not(target_arch = "x86_64"))]
         {
-            let _ = (target, run, min_inv_z, id);
+            let _ = (target, b, min_inv_z, id);
             unreachable!("no Avx2 proof exists off x86-64")
         }
-        true
     }
 
     /// Scans a narrow box with eight pixels in lanes (see [`NarrowBox`]); returns the pixels
@@ -157,17 +151,25 @@ impl Avx2 {
     }
 }
 
-/// A run of covered pixels of one row: buffer indices `first..first + len`, 1/z starting at
-/// `iz` and stepping by `didx` (as the scalar `plot_span` takes them).
-pub(super) struct Run {
-    /// Buffer index of the first pixel.
+/// A triangle's pixel box wider than eight columns, set up by the scalar `fill`: the three
+/// edges' exact span bounds at its first row and the plane of 1/z. Row j's covered pixels are
+/// the columns the bounds leave, 1/z at its first one `(iz_first + didy·j) + didx·k`, as in
+/// the scalar loop.
+pub(super) struct WideBox {
+    /// Buffer index of the box's first pixel.
     pub first: usize,
-    /// Pixels.
-    pub len: usize,
-    /// 1/z at the first pixel.
-    pub iz: f32,
+    /// Rows.
+    pub rows: usize,
+    /// Columns beyond the first (the scalar `width`).
+    pub width: usize,
+    /// The edges' bounds at the first row.
+    pub bounds: [SpanBound; 3],
+    /// 1/z at the first centre.
+    pub iz_first: f32,
     /// 1/z step one column right.
     pub didx: f32,
+    /// 1/z step one row down.
+    pub didy: f32,
 }
 
 /// A triangle's pixel box at most eight columns wide, set up by the scalar `fill`: the edge
@@ -201,10 +203,11 @@ mod x86 {
     use super::super::batches::ConeLanes;
     use super::super::batches::LANES;
     use super::super::{
-        BEHIND_NEAR, BEYOND_FAR, SCREEN_LIMIT, SMALL_SPAN, SUBPIXEL, draw_triangle,
+        BEHIND_NEAR, BEYOND_FAR, SCREEN_LIMIT, SMALL_SPAN, SUBPIXEL, draw_triangle, plot_span,
     };
     use super::{
-        NarrowBox, PartDraw, RasterStats, RenderTarget, Run, ScreenVertex, TriangleBatches,
+        NarrowBox, PartDraw, RasterStats, RenderTarget, ScreenVertex, SpanBound, TriangleBatches,
+        WideBox,
     };
 
     /// Vertices within ±2^24 (65 536 px) and triangles under 2^14 (64 px) across keep every
@@ -748,54 +751,175 @@ mod x86 {
         }
     }
 
-    /// See [`super::Avx2::span`]. The run goes eight pixels at a time: depth and link read
-    /// whole, the passing lanes blended in and both written back whole (the pixels past the
-    /// run get their own values back), so that neither the write nor the loop branches on
-    /// the depth test.
+    /// One edge's span bound in a form that needs no branch per row: the bound `k` with its
+    /// exact remainder `m` (see `SpanBound`), added to each row as `step` plus `carry` where
+    /// the remainder wraps. A left bound raises the span's first column, a right one lowers
+    /// its last; a flat edge (a = 0), whose rows are wholly in or out, is held apart.
+    #[derive(Clone, Copy)]
+    struct RowBound {
+        k: i64,
+        m: i64,
+        divisor: i64,
+        rc: i64,
+        step: i64,
+        carry: i64,
+        left: bool,
+    }
+
+    impl RowBound {
+        /// Changes nothing: a left bound at −2^62 that never moves.
+        const NONE: Self = Self {
+            k: -(1 << 62),
+            m: 0,
+            divisor: 1,
+            rc: 0,
+            step: 0,
+            carry: 0,
+            left: true,
+        };
+
+        /// Narrows `lo..=hi` (cmovs, no branch).
+        #[inline(always)]
+        fn clamp(&self, lo: &mut i64, hi: &mut i64) {
+            let (l, h) = if self.left {
+                (self.k, i64::MAX)
+            } else {
+                (i64::MIN, self.k)
+            };
+            *lo = (*lo).max(l);
+            *hi = (*hi).min(h);
+        }
+
+        /// To the next row: `SpanBound::step`, with the direction folded into `step` and
+        /// `carry`.
+        #[inline(always)]
+        fn step(&mut self) {
+            let s = self.m + self.rc;
+            let wraps = -i64::from(s >= self.divisor);
+            self.k += self.step + (self.carry & wraps);
+            self.m = s - (self.divisor & wraps);
+        }
+    }
+
+    /// See [`super::Avx2::wide`]. Each row's span goes eight pixels at a time: depth and
+    /// link read whole, the passing lanes blended in and both written back whole (the pixels
+    /// past the span get their own values back), so that neither the write nor the loop
+    /// branches on the depth test; a row whose last chunk would pass the buffers' end is
+    /// written by the scalar `plot_span`.
     ///
     /// # Safety
-    /// The CPU must have AVX2; `run.first + run.len` rounded up to eight must not pass the
-    /// end of either buffer.
+    /// The CPU must have AVX2.
     #[target_feature(enable = "avx2,popcnt,bmi1")]
-    pub(super) unsafe fn span(target: &mut RenderTarget, run: &Run, min_inv_z: f32, id: u16) {
+    pub(super) unsafe fn wide(
+        target: &mut RenderTarget,
+        b: &WideBox,
+        min_inv_z: f32,
+        id: u16,
+    ) -> u64 {
+        let mut bounds = [RowBound::NONE; 3];
+        // A flat edge's function on the row, and its growth per row (none: never negative).
+        let (mut flat, mut flat_step) = (0i64, 0i64);
+        for (out, bound) in bounds.iter_mut().zip(&b.bounds) {
+            match *bound {
+                SpanBound::Left { k, m, a, qc, rc } => {
+                    *out = RowBound {
+                        k,
+                        m,
+                        divisor: a,
+                        rc,
+                        step: -qc,
+                        carry: -1,
+                        left: true,
+                    }
+                }
+                SpanBound::Right { k, m, b, qc, rc } => {
+                    *out = RowBound {
+                        k,
+                        m,
+                        divisor: b,
+                        rc,
+                        step: qc,
+                        carry: 1,
+                        left: false,
+                    }
+                }
+                SpanBound::Flat { e, c } => (flat, flat_step) = (e, c),
+            }
+        }
         let lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
         // The scalar `base + didx·j` per lane, `base` growing by `didx·8` per chunk.
         let steps = _mm256_mul_ps(
-            _mm256_set1_ps(run.didx),
+            _mm256_set1_ps(b.didx),
             _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0),
         );
-        let min_inv_z = _mm256_set1_ps(min_inv_z);
+        let min_inv_z_v = _mm256_set1_ps(min_inv_z);
         let ids = _mm_set1_epi16(id as i16);
-        let depth = target.inv_depth.as_mut_ptr();
-        let link = target.link.as_mut_ptr();
-        let mut base = run.iz;
-        let mut at = 0;
-        while at < run.len {
-            let live = _mm256_cmpgt_epi32(_mm256_set1_epi32((run.len - at) as i32), lanes);
-            let iz = _mm256_add_ps(_mm256_set1_ps(base), steps);
-            // SAFETY: chunk `at` lies below the rounded-up end (the caller's promise).
-            unsafe {
-                let d_at = depth.add(run.first + at);
-                let d = _mm256_loadu_ps(d_at);
-                let pass = _mm256_and_ps(
-                    _mm256_castsi256_ps(live),
-                    _mm256_and_ps(
-                        _mm256_cmp_ps::<_CMP_GT_OQ>(iz, d),
-                        _mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z),
-                    ),
-                );
-                _mm256_storeu_ps(d_at, _mm256_blendv_ps(d, iz, pass));
-                let pass = _mm256_castps_si256(pass);
-                let pass16 = _mm_packs_epi32(
-                    _mm256_castsi256_si128(pass),
-                    _mm256_extracti128_si256::<1>(pass),
-                );
-                let l_at = link.add(run.first + at).cast::<__m128i>();
-                _mm_storeu_si128(l_at, _mm_blendv_epi8(_mm_loadu_si128(l_at), ids, pass16));
+        let pixels = target.inv_depth.len().min(target.link.len());
+        let width = target.width as usize;
+        let mut fragments = 0;
+        let mut iz_row = b.iz_first;
+        for j in 0..b.rows {
+            let (mut lo, mut hi) = (0i64, b.width as i64);
+            for bound in &mut bounds {
+                bound.clamp(&mut lo, &mut hi);
+                bound.step();
             }
-            base += run.didx * LANES as f32;
-            at += LANES;
+            hi = if flat < 0 { -1 } else { hi };
+            flat += flat_step;
+            if lo <= hi {
+                let row = b.first + j * width;
+                let (first, len) = (row + lo as usize, (hi - lo + 1) as usize);
+                fragments += len as u64;
+                let iz = iz_row + b.didx * lo as f32;
+                if first + len.next_multiple_of(LANES) > pixels {
+                    plot_span(
+                        &mut target.inv_depth[first..first + len],
+                        &mut target.link[first..first + len],
+                        iz,
+                        b.didx,
+                        min_inv_z,
+                        id,
+                    );
+                } else {
+                    let depth = target.inv_depth.as_mut_ptr();
+                    let link = target.link.as_mut_ptr();
+                    let mut base = iz;
+                    let mut at = 0;
+                    while at < len {
+                        let live = _mm256_cmpgt_epi32(_mm256_set1_epi32((len - at) as i32), lanes);
+                        let iz = _mm256_add_ps(_mm256_set1_ps(base), steps);
+                        // SAFETY: chunk `at` lies below the rounded-up end, checked above
+                        // against both buffers' lengths.
+                        unsafe {
+                            let d_at = depth.add(first + at);
+                            let d = _mm256_loadu_ps(d_at);
+                            let pass = _mm256_and_ps(
+                                _mm256_castsi256_ps(live),
+                                _mm256_and_ps(
+                                    _mm256_cmp_ps::<_CMP_GT_OQ>(iz, d),
+                                    _mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z_v),
+                                ),
+                            );
+                            _mm256_storeu_ps(d_at, _mm256_blendv_ps(d, iz, pass));
+                            let pass = _mm256_castps_si256(pass);
+                            let pass16 = _mm_packs_epi32(
+                                _mm256_castsi256_si128(pass),
+                                _mm256_extracti128_si256::<1>(pass),
+                            );
+                            let l_at = link.add(first + at).cast::<__m128i>();
+                            _mm_storeu_si128(
+                                l_at,
+                                _mm_blendv_epi8(_mm_loadu_si128(l_at), ids, pass16),
+                            );
+                        }
+                        base += b.didx * LANES as f32;
+                        at += LANES;
+                    }
+                }
+            }
+            iz_row += b.didy;
         }
+        fragments
     }
 
     /// See [`super::Avx2::narrow`].

@@ -508,6 +508,18 @@ fn fill(
         SpanBound::new(r1, a1, c1),
         SpanBound::new(r2, a2, c2),
     ];
+    if let Some(avx2) = avx2 {
+        let wide = avx2::WideBox {
+            first: (min_y * w + min_x) as usize,
+            rows: (max_y - min_y + 1) as usize,
+            width,
+            bounds,
+            iz_first: iz_row,
+            didx,
+            didy,
+        };
+        return avx2.wide(target, &wide, min_inv_z, id);
+    }
     for y in min_y..=max_y {
         let (mut lo, mut hi) = (0i64, width as i64);
         for b in &mut bounds {
@@ -519,22 +531,14 @@ fn fill(
             let (lo, hi) = (row + lo as usize, row + hi as usize);
             fragments += (hi - lo + 1) as u64;
             let iz = iz_row + didx * (lo - row) as f32;
-            let run = avx2::Run {
-                first: lo,
-                len: hi - lo + 1,
+            plot_span(
+                &mut target.inv_depth[lo..=hi],
+                &mut target.link[lo..=hi],
                 iz,
                 didx,
-            };
-            if !avx2.is_some_and(|v| v.span(target, &run, min_inv_z, id)) {
-                plot_span(
-                    &mut target.inv_depth[lo..=hi],
-                    &mut target.link[lo..=hi],
-                    iz,
-                    didx,
-                    min_inv_z,
-                    id,
-                );
-            }
+                min_inv_z,
+                id,
+            );
         }
         iz_row += didy;
     }

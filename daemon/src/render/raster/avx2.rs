@@ -122,7 +122,9 @@ impl Avx2 {
         // Largest |edge function| anywhere in the box: exact in i32 below 2^31.
         let reach =
             |k: usize| b.edges[k].abs() + 8 * b.right[k].abs() + b.rows as i64 * b.down[k].abs();
+        // (Pixel indices travel in i32 lanes.)
         let fits = (0..3).all(|k| reach(k) < i32::MAX as i64)
+            && target.inv_depth.len() <= i32::MAX as usize
             && b.width <= 8
             && b.first + (b.rows - 1) * target.width as usize + b.width <= target.inv_depth.len();
         if !fits {
@@ -199,6 +201,7 @@ pub(super) struct NarrowBox {
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use std::arch::x86_64::*;
+    use std::mem::MaybeUninit;
 
     use super::super::batches::ConeLanes;
     use super::super::batches::LANES;
@@ -368,12 +371,10 @@ mod x86 {
         let (last_col, last_row) = (_mm256_set1_epi32(w - 1), _mm256_set1_epi32(h - 1));
         let (c127, c128) = (_mm256_set1_epi32(127), _mm256_set1_epi32(128));
         let min_inv_z = _mm256_set1_ps(draw.min_inv_z);
-        // The fragments of the small boxes that pass the far plane, 1/z and buffer index,
-        // queued in scan order and written by `flush` (no branch on how many lanes of a step
-        // pass, which varies from step to step).
-        let mut queue_iz = [0f32; QUEUE];
-        let mut queue_at = [0i32; QUEUE];
-        let mut queued = 0;
+        // The fragments of the small boxes that pass the far plane, queued in scan order and
+        // written together (no branch on how many lanes of a step pass, which varies from
+        // step to step).
+        let mut queue = Fragments::<QUEUE>::new();
         // The pixel indices, kept in i32 lanes, rely on this.
         let pixels = (w as usize) * (h as usize);
         assert!(target.inv_depth.len() == pixels && target.link.len() == pixels);
@@ -597,28 +598,7 @@ mod x86 {
                         let near_enough =
                             _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z));
                         let pass = bits(_mm256_and_si256(covered, near_enough));
-                        // The passing lanes moved to the front in lane order and queued:
-                        // whole vectors are stored, the lanes past the passing ones
-                        // overwritten by the next step's.
-                        let order = _mm256_cvtepu8_epi32(_mm_set1_epi64x(i64::from_le_bytes(
-                            COMPRESS[pass as usize],
-                        )));
-                        let (iz_slot, at_slot) = (
-                            &mut queue_iz[queued..queued + LANES],
-                            &mut queue_at[queued..queued + LANES],
-                        );
-                        // SAFETY: eight f32 and eight i32 into slices of eight.
-                        unsafe {
-                            _mm256_storeu_ps(
-                                iz_slot.as_mut_ptr(),
-                                _mm256_permutevar8x32_ps(iz, order),
-                            );
-                            _mm256_storeu_si256(
-                                at_slot.as_mut_ptr().cast(),
-                                _mm256_permutevar8x32_epi32(pixel, order),
-                            );
-                        }
-                        queued += pass.count_ones() as usize;
+                        queue.push(iz, pixel, pass);
                         for (e, s) in e.iter_mut().zip(&right) {
                             *e = _mm256_add_epi32(*e, *s);
                         }
@@ -630,9 +610,8 @@ mod x86 {
                     }
                 }
                 stats.fragments += fragments;
-                if queued >= QUEUE_FLUSH {
-                    flush(target, &queue_iz[..queued], &queue_at[..queued], draw.id);
-                    queued = 0;
+                if queue.len >= QUEUE_FLUSH {
+                    queue.write(target, draw.id);
                 }
             }
             let mut lanes = bits(defer);
@@ -643,24 +622,72 @@ mod x86 {
             }
         }
         mark(target, &mut dirty);
-        flush(target, &queue_iz[..queued], &queue_at[..queued], draw.id);
+        queue.write(target, draw.id);
     }
 
-    /// Depth test and write of queued fragments (1/z and buffer index), in queue order.
-    #[inline]
-    #[target_feature(enable = "avx2,popcnt,bmi1")]
-    fn flush(target: &mut RenderTarget, iz: &[f32], at: &[i32], id: u16) {
-        let pixels = target.inv_depth.len().min(target.link.len());
-        // The buffers' addresses held in registers: written through `target`, the compiler
-        // must assume each store may change the vectors' own pointers, and reloads them.
-        let depth_at = target.inv_depth.as_mut_ptr();
-        let link_at = target.link.as_mut_ptr();
-        for (&iz, &at) in iz.iter().zip(at) {
-            let i = at as usize;
-            assert!(i < pixels);
-            // SAFETY: below the length of both buffers (asserted), which are not otherwise
-            // touched here.
-            unsafe { keep_nearer(&mut *depth_at.add(i), &mut *link_at.add(i), iz, id) };
+    /// Fragments (1/z and buffer index) queued to be depth-tested and written together,
+    /// at most `N`. Uninitialised past `len`: a queue is made per part and per narrow box,
+    /// and zeroing its arrays each time cost more than their writes.
+    struct Fragments<const N: usize> {
+        iz: [MaybeUninit<f32>; N],
+        at: [MaybeUninit<i32>; N],
+        len: usize,
+    }
+
+    impl<const N: usize> Fragments<N> {
+        fn new() -> Self {
+            Self {
+                iz: [const { MaybeUninit::uninit() }; N],
+                at: [const { MaybeUninit::uninit() }; N],
+                len: 0,
+            }
+        }
+
+        /// Queues the lanes set in `pass`, in lane order: moved to the front by a
+        /// permutation table and stored as whole vectors, the lanes past the passing ones
+        /// overwritten by the next push. Panics when eight more would not fit.
+        #[inline]
+        #[target_feature(enable = "avx2,popcnt,bmi1")]
+        fn push(&mut self, iz: __m256, at: __m256i, pass: u32) {
+            assert!(self.len + LANES <= N, "fragment queue full");
+            let order = _mm256_cvtepu8_epi32(_mm_set1_epi64x(i64::from_le_bytes(
+                COMPRESS[pass as usize & 0xff],
+            )));
+            // SAFETY: eight f32 and eight i32 at `len`, below N (asserted).
+            unsafe {
+                _mm256_storeu_ps(
+                    self.iz.as_mut_ptr().add(self.len).cast(),
+                    _mm256_permutevar8x32_ps(iz, order),
+                );
+                _mm256_storeu_si256(
+                    self.at.as_mut_ptr().add(self.len).cast(),
+                    _mm256_permutevar8x32_epi32(at, order),
+                );
+            }
+            self.len += (pass & 0xff).count_ones() as usize;
+        }
+
+        /// Depth-tests and writes the queued fragments in queue order, and empties the
+        /// queue.
+        #[inline]
+        #[target_feature(enable = "avx2,popcnt,bmi1")]
+        fn write(&mut self, target: &mut RenderTarget, id: u16) {
+            let pixels = target.inv_depth.len().min(target.link.len());
+            // The buffers' addresses held in registers: written through `target`, the
+            // compiler must assume each store may change the vectors' own pointers, and
+            // reloads them.
+            let depth_at = target.inv_depth.as_mut_ptr();
+            let link_at = target.link.as_mut_ptr();
+            for k in 0..self.len {
+                // SAFETY: the first `len` entries were written by `push`.
+                let (iz, i) =
+                    unsafe { (self.iz[k].assume_init(), self.at[k].assume_init() as usize) };
+                assert!(i < pixels);
+                // SAFETY: below the length of both buffers (asserted), which are not
+                // otherwise touched here.
+                unsafe { keep_nearer(&mut *depth_at.add(i), &mut *link_at.add(i), iz, id) };
+            }
+            self.len = 0;
         }
     }
 
@@ -673,6 +700,9 @@ mod x86 {
 
     /// Room for a flush's worth and one more box of full steps.
     const QUEUE: usize = QUEUE_FLUSH + STEPS * LANES;
+
+    /// A narrow box's queue: written out whenever eight more might not fit.
+    const NARROW_QUEUE: usize = 512;
 
     /// For each 8-bit lane mask, the indices of its set lanes in order, then zeros: the
     /// permutation that moves a step's passing lanes to the front.
@@ -720,35 +750,27 @@ mod x86 {
         *link = l as u16;
     }
 
-    /// The depth test of the first `lanes` fragments of a narrow box's row or column and the
-    /// writes of those that pass: lanes `inside` the triangle whose 1/z `iz` is not beyond
-    /// the far plane and nearer than the buffer's; lane k is pixel `index(k)`. Every one of
-    /// the `lanes` goes through [`keep_nearer`], a failing one with 1/z = 0 (never nearer
-    /// than the buffer's, ≥ 0): the loop runs the box's width, the same for all its rows,
-    /// rather than once per passing lane, which varies from row to row and was mispredicted;
-    /// and the buffer is read by `keep_nearer` alone, with no gather before it.
+    /// Queues the fragments of a narrow box's row or column that lie `inside` the triangle
+    /// and whose 1/z `iz` is not beyond the far plane, lane k at buffer index `at` + k·`apart`;
+    /// writes the queue out first when it is full. Only those fragments are depth-tested and
+    /// written, with no branch on how many there are.
     #[inline]
     #[target_feature(enable = "avx2,popcnt,bmi1")]
-    fn write_nearer(
+    #[allow(clippy::too_many_arguments)]
+    fn queue_nearer(
+        queue: &mut Fragments<NARROW_QUEUE>,
         target: &mut RenderTarget,
         inside: __m256i,
         iz: __m256,
         min_inv_z: __m256,
         id: u16,
-        lanes: usize,
-        index: impl Fn(usize) -> usize,
+        at: __m256i,
     ) {
-        let pass = _mm256_and_ps(
-            _mm256_castsi256_ps(inside),
-            _mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z),
-        );
-        let mut iz_out = [0f32; LANES];
-        // SAFETY: eight f32 into an [f32; 8].
-        unsafe { _mm256_storeu_ps(iz_out.as_mut_ptr(), _mm256_and_ps(iz, pass)) };
-        for (k, &iz) in iz_out.iter().enumerate().take(lanes) {
-            let i = index(k);
-            keep_nearer(&mut target.inv_depth[i], &mut target.link[i], iz, id);
+        if queue.len + LANES > NARROW_QUEUE {
+            queue.write(target, id);
         }
+        let near_enough = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(iz, min_inv_z));
+        queue.push(iz, at, bits(_mm256_and_si256(inside, near_enough)));
     }
 
     /// One edge's span bound in a form that needs no branch per row: the bound `k` with its
@@ -948,6 +970,7 @@ mod x86 {
         let mut edges = b.edges.map(|e| e as i32);
         let down = b.down.map(|d| d as i32);
         let mut fragments = 0;
+        let mut queue = Fragments::<NARROW_QUEUE>::new();
         let width = target.width as usize;
         for y in 0..b.rows {
             let row = b.first + y * width;
@@ -961,11 +984,13 @@ mod x86 {
             fragments += count(inside);
             let iz_row = b.iz_first + b.didy * y as f32;
             let iz = _mm256_add_ps(_mm256_set1_ps(iz_row), iz_steps);
-            write_nearer(target, inside, iz, min_inv_z, id, b.width, |k| row + k);
+            let at = _mm256_add_epi32(_mm256_set1_epi32(row as i32), columns);
+            queue_nearer(&mut queue, target, inside, iz, min_inv_z, id, at);
             for (e, d) in edges.iter_mut().zip(&down) {
                 *e += d;
             }
         }
+        queue.write(target, id);
         fragments
     }
 
@@ -989,7 +1014,10 @@ mod x86 {
         let down = b
             .down
             .map(|d| _mm256_mullo_epi32(_mm256_set1_epi32(d as i32), lanes));
+        // Lane j's pixel is j rows below the group's.
+        let rows_apart = _mm256_mullo_epi32(_mm256_set1_epi32(width), lanes);
         let mut fragments = 0;
+        let mut queue = Fragments::<NARROW_QUEUE>::new();
         for group in (0..b.rows).step_by(LANES) {
             let in_box = _mm256_cmpgt_epi32(_mm256_set1_epi32((b.rows - group) as i32), lanes);
             let row_index =
@@ -1016,16 +1044,14 @@ mod x86 {
                 fragments += count(inside);
                 let iz = _mm256_add_ps(iz_rows, _mm256_set1_ps(b.didx * k as f32));
                 let column = group_first + k;
-                let rows_apart = width as usize;
-                let rows = (b.rows - group).min(LANES);
-                write_nearer(target, inside, iz, min_inv_z, id, rows, |j| {
-                    column + j * rows_apart
-                });
+                let at = _mm256_add_epi32(_mm256_set1_epi32(column as i32), rows_apart);
+                queue_nearer(&mut queue, target, inside, iz, min_inv_z, id, at);
                 for (e, r) in e.iter_mut().zip(&right) {
                     *e = _mm256_add_epi32(*e, *r);
                 }
             }
         }
+        queue.write(target, id);
         fragments
     }
 

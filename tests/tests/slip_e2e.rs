@@ -192,17 +192,18 @@ fn nan_samples_are_rejected_counted_and_the_loop_goes_on() {
         );
     }
     assert!(flagged > 50, "{flagged} states flagged REJECTED_INPUT");
+    // The simulator sent about 130 NaN samples by now. Statistics samples queue up in the
+    // subscriber's buffer, so the first one in order may be from early on (seen in CI on a
+    // loaded VM: 40): wait for the newest count to reach 50.
+    let mut seen = 0;
     let st = common::wait_for(Duration::from_secs(3), || {
-        stats
-            .next(Duration::from_millis(200))
-            .unwrap()
-            .filter(|s| s.rejected_samples > 0)
-    })
-    .expect("statistics count rejected samples");
+        let s = stats.latest().unwrap()?;
+        seen = s.rejected_samples;
+        (s.rejected_samples >= 50).then_some(s)
+    });
     assert!(
-        st.rejected_samples >= 50,
-        "{} rejected",
-        st.rejected_samples
+        st.is_some(),
+        "statistics count at least 50 rejected samples within 3 s (last count {seen})"
     );
 }
 

@@ -751,8 +751,8 @@ mod x86 {
     }
 
     /// Queues the fragments of a narrow box's row or column that lie `inside` the triangle
-    /// and whose 1/z `iz` is not beyond the far plane, lane k at buffer index `at` + k·`apart`;
-    /// writes the queue out first when it is full. Only those fragments are depth-tested and
+    /// and whose 1/z `iz` is not beyond the far plane, lane k at buffer index `at[k]`; writes
+    /// the queue out first when it is full. Only those fragments are depth-tested and
     /// written, with no branch on how many there are.
     #[inline]
     #[target_feature(enable = "avx2,popcnt,bmi1")]

@@ -16,15 +16,14 @@
 //!   depth test and write are scalar (and branch-free), one per covered pixel;
 //! - boxes up to eight columns wide that reach the scalar set-up are scanned eight pixels of
 //!   a row at a time, or eight rows of a column for tall slivers; the exact spans of wider
-//!   ones (bounds set up by the scalar path, stepped from row to row without a branch) are
-//!   written eight pixels at a time.
+//!   ones (`RowSpans`, as the scalar path steps them) are written eight pixels at a time.
 //!
 //! What lanes cannot settle exactly in 32 bits (a triangle cut by the near plane, a vertex
 //! far out of the image, a triangle more than 64 px across) goes to the scalar set-up, and so
 //! do boxes of more than 10×10 centres.
 
 use super::batches::LANES;
-use super::{PartDraw, RasterStats, RenderTarget, ScreenVertex, SpanBound, TriangleBatches};
+use super::{PartDraw, RasterStats, RenderTarget, RowSpans, ScreenVertex, TriangleBatches};
 
 /// Proof that this CPU has AVX2 (and POPCNT and BMI1): only [`Avx2::detect`] makes one, so
 /// holding one makes the vector kernels safe to call.
@@ -153,19 +152,16 @@ impl Avx2 {
     }
 }
 
-/// A triangle's pixel box wider than eight columns, set up by the scalar `fill`: the three
-/// edges' exact span bounds at its first row and the plane of 1/z. Row j's covered pixels are
-/// the columns the bounds leave, 1/z at its first one `(iz_first + didy·j) + didx·k`, as in
-/// the scalar loop.
+/// A triangle's pixel box wider than eight columns, set up by the scalar `fill`: its rows'
+/// spans and the plane of 1/z. Row j's span starting at column k has 1/z
+/// `(iz_first + didy·j) + didx·k` there, as in the scalar loop.
 pub(super) struct WideBox {
     /// Buffer index of the box's first pixel.
     pub first: usize,
     /// Rows.
     pub rows: usize,
-    /// Columns beyond the first (the scalar `width`).
-    pub width: usize,
-    /// The edges' bounds at the first row.
-    pub bounds: [SpanBound; 3],
+    /// The rows' spans, from the first row on.
+    pub spans: RowSpans,
     /// 1/z at the first centre.
     pub iz_first: f32,
     /// 1/z step one column right.
@@ -209,8 +205,7 @@ mod x86 {
         BEHIND_NEAR, BEYOND_FAR, SCREEN_LIMIT, SMALL_SPAN, SUBPIXEL, draw_triangle, plot_span,
     };
     use super::{
-        NarrowBox, PartDraw, RasterStats, RenderTarget, ScreenVertex, SpanBound, TriangleBatches,
-        WideBox,
+        NarrowBox, PartDraw, RasterStats, RenderTarget, ScreenVertex, TriangleBatches, WideBox,
     };
 
     /// Vertices within ±2^24 (65 536 px) and triangles under 2^14 (64 px) across keep every
@@ -773,56 +768,6 @@ mod x86 {
         queue.push(iz, at, bits(_mm256_and_si256(inside, near_enough)));
     }
 
-    /// One edge's span bound in a form that needs no branch per row: the bound `k` with its
-    /// exact remainder `m` (see `SpanBound`), added to each row as `step` plus `carry` where
-    /// the remainder wraps. A left bound raises the span's first column, a right one lowers
-    /// its last; a flat edge (a = 0), whose rows are wholly in or out, is held apart.
-    #[derive(Clone, Copy)]
-    struct RowBound {
-        k: i64,
-        m: i64,
-        divisor: i64,
-        rc: i64,
-        step: i64,
-        carry: i64,
-        left: bool,
-    }
-
-    impl RowBound {
-        /// Changes nothing: a left bound at −2^62 that never moves.
-        const NONE: Self = Self {
-            k: -(1 << 62),
-            m: 0,
-            divisor: 1,
-            rc: 0,
-            step: 0,
-            carry: 0,
-            left: true,
-        };
-
-        /// Narrows `lo..=hi` (cmovs, no branch).
-        #[inline(always)]
-        fn clamp(&self, lo: &mut i64, hi: &mut i64) {
-            let (l, h) = if self.left {
-                (self.k, i64::MAX)
-            } else {
-                (i64::MIN, self.k)
-            };
-            *lo = (*lo).max(l);
-            *hi = (*hi).min(h);
-        }
-
-        /// To the next row: `SpanBound::step`, with the direction folded into `step` and
-        /// `carry`.
-        #[inline(always)]
-        fn step(&mut self) {
-            let s = self.m + self.rc;
-            let wraps = -i64::from(s >= self.divisor);
-            self.k += self.step + (self.carry & wraps);
-            self.m = s - (self.divisor & wraps);
-        }
-    }
-
     /// See [`super::Avx2::wide`]. Each row's span goes eight pixels at a time: depth and
     /// link read whole, the passing lanes blended in and both written back whole (the pixels
     /// past the span get their own values back), so that neither the write nor the loop
@@ -838,36 +783,7 @@ mod x86 {
         min_inv_z: f32,
         id: u16,
     ) -> u64 {
-        let mut bounds = [RowBound::NONE; 3];
-        // A flat edge's function on the row, and its growth per row (none: never negative).
-        let (mut flat, mut flat_step) = (0i64, 0i64);
-        for (out, bound) in bounds.iter_mut().zip(&b.bounds) {
-            match *bound {
-                SpanBound::Left { k, m, a, qc, rc } => {
-                    *out = RowBound {
-                        k,
-                        m,
-                        divisor: a,
-                        rc,
-                        step: -qc,
-                        carry: -1,
-                        left: true,
-                    }
-                }
-                SpanBound::Right { k, m, b, qc, rc } => {
-                    *out = RowBound {
-                        k,
-                        m,
-                        divisor: b,
-                        rc,
-                        step: qc,
-                        carry: 1,
-                        left: false,
-                    }
-                }
-                SpanBound::Flat { e, c } => (flat, flat_step) = (e, c),
-            }
-        }
+        let mut spans = b.spans;
         let lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
         // The scalar `base + didx·j` per lane, `base` growing by `didx·8` per chunk.
         let steps = _mm256_mul_ps(
@@ -881,13 +797,7 @@ mod x86 {
         let mut fragments = 0;
         let mut iz_row = b.iz_first;
         for j in 0..b.rows {
-            let (mut lo, mut hi) = (0i64, b.width as i64);
-            for bound in &mut bounds {
-                bound.clamp(&mut lo, &mut hi);
-                bound.step();
-            }
-            hi = if flat < 0 { -1 } else { hi };
-            flat += flat_step;
+            let (lo, hi) = spans.next_row();
             if lo <= hi {
                 let row = b.first + j * width;
                 let (first, len) = (row + lo as usize, (hi - lo + 1) as usize);

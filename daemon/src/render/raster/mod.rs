@@ -503,17 +503,12 @@ fn fill(
     }
     // Wide box: each row's covered span comes from the three edges' exact bounds, stepped
     // from row to row with integer adds: no per-pixel test, no division per row.
-    let mut bounds = [
-        SpanBound::new(r0, a0, c0),
-        SpanBound::new(r1, a1, c1),
-        SpanBound::new(r2, a2, c2),
-    ];
+    let mut spans = RowSpans::new(width as i64, [(r0, a0, c0), (r1, a1, c1), (r2, a2, c2)]);
     if let Some(avx2) = avx2 {
         let wide = avx2::WideBox {
             first: (min_y * w + min_x) as usize,
             rows: (max_y - min_y + 1) as usize,
-            width,
-            bounds,
+            spans,
             iz_first: iz_row,
             didx,
             didy,
@@ -521,11 +516,7 @@ fn fill(
         return avx2.wide(target, &wide, min_inv_z, id);
     }
     for y in min_y..=max_y {
-        let (mut lo, mut hi) = (0i64, width as i64);
-        for b in &mut bounds {
-            b.clamp(&mut lo, &mut hi);
-            b.step();
-        }
+        let (lo, hi) = spans.next_row();
         if lo <= hi {
             let row = (y * w + min_x) as usize;
             let (lo, hi) = (row + lo as usize, row + hi as usize);
@@ -545,93 +536,140 @@ fn fill(
     fragments
 }
 
-/// The pixels of a row (offsets k from the box's left column) on the inside of one edge,
-/// whose edge function is `e + k·a` on the current row and grows by `c` per row, kept
-/// exactly as a quotient and remainder so that moving down a row is a few integer adds.
+/// The covered columns (offsets from the box's left column, `0..=width`) of each row of a
+/// wide box, row after row, from its three edges' exact bounds, with no branch per row (the
+/// carry along a sloped edge is irregular, and a branch on it was mispredicted). Shared by
+/// the scalar loop and the AVX2 kernel.
 #[derive(Debug, Clone, Copy)]
-enum SpanBound {
-    /// a > 0: inside from `k = ceil(-e / a)` on; `m = k·a + e` ∈ [0, a).
-    Left {
-        k: i64,
-        m: i64,
-        a: i64,
-        qc: i64,
-        rc: i64,
-    },
-    /// a < 0: inside up to `k = floor(e / -a)`; `m = e - k·(-a)` ∈ [0, -a).
-    Right {
-        k: i64,
-        m: i64,
-        b: i64,
-        qc: i64,
-        rc: i64,
-    },
-    /// a = 0: the whole row is inside or outside.
-    Flat { e: i64, c: i64 },
+struct RowSpans {
+    width: i64,
+    bounds: [SpanBound; 3],
+    /// A level edge's function on the row (a = 0: its rows are wholly in or out) and its
+    /// growth per row; 0 and 0 (never outside) without one.
+    level: i64,
+    level_step: i64,
+}
+
+impl RowSpans {
+    /// For edge functions `e + k·a` on the first row (fill-rule bias included), growing by
+    /// `c` per row. A triangle has at most one level edge (two would make it degenerate, and
+    /// degenerate triangles are not drawn).
+    fn new(width: i64, edges: [(i64, i64, i64); 3]) -> Self {
+        let mut spans = Self {
+            width,
+            bounds: [SpanBound::NONE; 3],
+            level: 0,
+            level_step: 0,
+        };
+        for (bound, (e, a, c)) in spans.bounds.iter_mut().zip(edges) {
+            match SpanBound::new(e, a, c) {
+                Some(b) => *bound = b,
+                None => (spans.level, spans.level_step) = (e, c),
+            }
+        }
+        spans
+    }
+
+    /// The next row's span `lo..=hi` (empty when `lo > hi`).
+    #[inline(always)]
+    fn next_row(&mut self) -> (i64, i64) {
+        let (mut lo, mut hi) = (0, self.width);
+        for b in &mut self.bounds {
+            b.clamp(&mut lo, &mut hi);
+            b.step();
+        }
+        let hi = if self.level < 0 { -1 } else { hi };
+        self.level += self.level_step;
+        (lo, hi)
+    }
+}
+
+/// The columns of a row (offsets k from the box's left column) on the inside of one sloped
+/// edge, whose edge function is `e + k·a` on the current row and grows by `c` per row: the
+/// bound `k` kept exactly as a quotient and remainder `m`, so that moving down a row is a few
+/// integer adds. For a > 0 the inside starts at `k = ceil(-e / a)` (`m = k·a + e` ∈ [0, a));
+/// for a < 0 it ends at `k = floor(e / -a)` (`m = e - k·(-a)` ∈ [0, -a)).
+#[derive(Debug, Clone, Copy)]
+struct SpanBound {
+    k: i64,
+    m: i64,
+    /// |a|.
+    divisor: i64,
+    /// The remainder of c by |a|.
+    rc: i64,
+    /// k's change per row before the carry: -floor(c / a) for a left bound, floor(c / -a)
+    /// for a right one.
+    step: i64,
+    /// k's change when the remainder wraps: -1 left, +1 right.
+    carry: i64,
+    /// a > 0: the bound raises the span's first column; else it lowers its last.
+    left: bool,
 }
 
 impl SpanBound {
-    fn new(e: i64, a: i64, c: i64) -> Self {
+    /// Changes nothing: a left bound at −2^62 that never moves.
+    const NONE: Self = Self {
+        k: -(1 << 62),
+        m: 0,
+        divisor: 1,
+        rc: 0,
+        step: 0,
+        carry: 0,
+        left: true,
+    };
+
+    /// The bound of a sloped edge; `None` for a level one (a = 0).
+    fn new(e: i64, a: i64, c: i64) -> Option<Self> {
         if a > 0 {
+            // -e shrinks by c = qc·a + rc per row.
             let n = -e;
             let k = n.div_euclid(a) + i64::from(n.rem_euclid(a) != 0);
-            Self::Left {
+            Some(Self {
                 k,
                 m: k * a - n,
-                a,
-                qc: c.div_euclid(a),
+                divisor: a,
                 rc: c.rem_euclid(a),
-            }
+                step: -c.div_euclid(a),
+                carry: -1,
+                left: true,
+            })
         } else if a < 0 {
+            // e grows by c = qc·b + rc per row.
             let b = -a;
             let k = e.div_euclid(b);
-            Self::Right {
+            Some(Self {
                 k,
                 m: e - k * b,
-                b,
-                qc: c.div_euclid(b),
+                divisor: b,
                 rc: c.rem_euclid(b),
-            }
+                step: c.div_euclid(b),
+                carry: 1,
+                left: false,
+            })
         } else {
-            Self::Flat { e, c }
+            None
         }
     }
 
-    /// Narrows the row's span `lo..=hi` to this edge's inside.
+    /// Narrows the row's span `lo..=hi` to this edge's inside (cmovs, no branch).
     #[inline(always)]
     fn clamp(&self, lo: &mut i64, hi: &mut i64) {
-        match *self {
-            Self::Left { k, .. } => *lo = (*lo).max(k),
-            Self::Right { k, .. } => *hi = (*hi).min(k),
-            Self::Flat { e, .. } => {
-                if e < 0 {
-                    *hi = -1;
-                }
-            }
-        }
+        let (l, h) = if self.left {
+            (self.k, i64::MAX)
+        } else {
+            (i64::MIN, self.k)
+        };
+        *lo = (*lo).max(l);
+        *hi = (*hi).min(h);
     }
 
-    /// Moves to the next row (the edge function grows by c).
+    /// Moves to the next row.
     #[inline(always)]
     fn step(&mut self) {
-        match self {
-            // -e shrinks by c = qc·a + rc. Without a branch: the carry's pattern along a
-            // sloped edge is irregular, and the jump was mispredicted.
-            Self::Left { k, m, a, qc, rc } => {
-                let s = *m + *rc;
-                let carry = i64::from(s >= *a);
-                *k -= *qc + carry;
-                *m = s - (*a & -carry);
-            }
-            // e grows by c = qc·b + rc.
-            Self::Right { k, m, b, qc, rc } => {
-                let s = *m + *rc;
-                let carry = i64::from(s >= *b);
-                *k += *qc + carry;
-                *m = s - (*b & -carry);
-            }
-            Self::Flat { e, c } => *e += *c,
-        }
+        let s = self.m + self.rc;
+        let wraps = -i64::from(s >= self.divisor);
+        self.k += self.step + (self.carry & wraps);
+        self.m = s - (self.divisor & wraps);
     }
 }
 
